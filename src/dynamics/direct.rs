@@ -1,0 +1,72 @@
+//! Direct dynamic model: platform acceleration from actuator efforts.
+//!
+//! The inverse model is affine in the platform acceleration `dV`:
+//! `Gamma = A(X) dV + h(X, V)`. Its Cartesian-to-actuator inertia `A` and
+//! bias `h` therefore come from the inverse model itself, `h` at zero
+//! acceleration and column k of `A` at unit acceleration k less `h`; then
+//! `dV` solves `A dV = Gamma - h`.
+
+use super::inverse::actuator_efforts;
+use crate::kinematics::{robot_geometry, RobotGeometry};
+use crate::math::{Mat6, Real, Vec3, Vec6, LEGS};
+use crate::model::Robot;
+use crate::state::{State, Status};
+
+/// One sample's direct dynamics.
+#[derive(Clone, Copy, Debug)]
+pub struct DirectSample {
+    /// `ok`, or why the sample could not be computed.
+    pub status: Status,
+    /// `[a; dw]`, base frame (m/s^2, rad/s^2); NaN unless `status` is `ok`.
+    pub acceleration: [Real; 6],
+}
+
+/// `A(X)` and `h(X, V)` of `Gamma = A dV + h` at the pose and twist of
+/// `state` (its acceleration is not used).
+pub fn actuator_space_model(robot: &Robot, geometry: &RobotGeometry, state: &State) -> (Mat6, Vec6) {
+    let mut s = *state;
+    s.acceleration = Vec3::zeros();
+    s.angular_acceleration = Vec3::zeros();
+    let bias = Vec6::from(actuator_efforts(robot, geometry, &s).0);
+    let mut inertia = Mat6::zeros();
+    for k in 0..6 {
+        let mut unit = s;
+        if k < 3 {
+            unit.acceleration[k] = 1.0;
+        } else {
+            unit.angular_acceleration[k - 3] = 1.0;
+        }
+        let column = Vec6::from(actuator_efforts(robot, geometry, &unit).0) - bias;
+        inertia.set_column(k, &column);
+    }
+    (inertia, bias)
+}
+
+/// Direct dynamics of one sample: the platform acceleration that the
+/// efforts `tau` produce at the pose and twist of `state`.
+pub fn direct_dynamics(robot: &Robot, state: &State, tau: &[Real; LEGS]) -> DirectSample {
+    let mut out = DirectSample {
+        status: Status::Ok,
+        acceleration: [Real::NAN; 6],
+    };
+    let mut s = *state;
+    s.acceleration = Vec3::zeros();
+    s.angular_acceleration = Vec3::zeros();
+    if !s.is_finite() || !tau.iter().all(|x| x.is_finite()) {
+        out.status = Status::NonFinite;
+        return out;
+    }
+    let geometry = match robot_geometry(robot, &s).geometry {
+        Ok(g) => g,
+        Err(status) => {
+            out.status = status;
+            return out;
+        }
+    };
+    let (inertia, bias) = actuator_space_model(robot, &geometry, &s);
+    match inertia.lu().solve(&(Vec6::from(*tau) - bias)) {
+        Some(a) if a.iter().all(|x| x.is_finite()) => out.acceleration = a.into(),
+        _ => out.status = Status::SingularJacobian,
+    }
+    out
+}

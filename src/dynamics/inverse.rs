@@ -1,0 +1,95 @@
+//! Inverse dynamic model of the whole robot by structural decomposition:
+//! platform by Newton-Euler, each leg by recursive Newton-Euler, both
+//! projected onto the actuators (eq. 16).
+
+use super::leg::leg_inverse_dynamics;
+use super::platform::{external_wrench, platform_wrench};
+use crate::kinematics::{robot_geometry, RobotGeometry};
+use crate::math::{sign0, Real, Vec3, Vec6, LEGS};
+use crate::model::Robot;
+use crate::state::{State, Status};
+
+/// One sample's inverse dynamics.
+#[derive(Clone, Copy, Debug)]
+pub struct InverseSample {
+    /// `ok`, or why the sample could not be computed.
+    pub status: Status,
+    /// Actuated joint variables `q_i` (m or rad); NaN where unknown.
+    pub q: [Real; LEGS],
+    /// Actuated joint rates `qd_i`; NaN unless `status` is `ok`.
+    pub qd: [Real; LEGS],
+    /// Actuator efforts `tau_i` (N or N m), friction included; NaN unless
+    /// `status` is `ok`.
+    pub tau: [Real; LEGS],
+}
+
+/// Inverse dynamics of one sample: the actuator efforts that produce the
+/// platform motion of `state`.
+pub fn inverse_dynamics(robot: &Robot, state: &State) -> InverseSample {
+    let mut out = InverseSample {
+        status: Status::Ok,
+        q: [Real::NAN; LEGS],
+        qd: [Real::NAN; LEGS],
+        tau: [Real::NAN; LEGS],
+    };
+    if !state.is_finite() {
+        out.status = Status::NonFinite;
+        return out;
+    }
+    let outcome = robot_geometry(robot, state);
+    out.q = outcome.q;
+    let geometry = match outcome.geometry {
+        Ok(g) => g,
+        Err(status) => {
+            out.status = status;
+            return out;
+        }
+    };
+    let (tau, qd) = actuator_efforts(robot, &geometry, state);
+    if tau.iter().chain(&qd).all(|x| x.is_finite()) {
+        out.tau = tau;
+        out.qd = qd;
+    } else {
+        out.status = Status::NonFinite;
+    }
+    out
+}
+
+/// Eq. (16): `Gamma = H^a + J_p^T [F_p + sum_i J_vi^T J_i^{-T}(:, p_i) H_i^p]`,
+/// less the external wrench, plus joint friction. Returns the efforts and
+/// the actuated joint rates.
+pub(crate) fn actuator_efforts(
+    robot: &Robot,
+    geometry: &RobotGeometry,
+    state: &State,
+) -> ([Real; LEGS], [Real; LEGS]) {
+    let mut wrench = platform_wrench(&robot.carried, &geometry.rotation, state, &robot.gravity)
+        - external_wrench(&robot.wrench, &geometry.rotation);
+    let mut direct = [0.0; LEGS];
+    let mut qd_a = [0.0; LEGS];
+    for (i, leg) in robot.legs.iter().enumerate() {
+        let g = &geometry.legs[i];
+        let (v_b, a_b) = geometry.attachment_motion(state, i);
+        let motion = g.joint_motion(&leg.chain, &v_b, &a_b);
+        let h = leg_inverse_dynamics(&leg.chain, g, &motion, &robot.gravity);
+        let a = leg.chain.actuated;
+        direct[i] = h[a];
+        qd_a[i] = motion.qd[a];
+        // The passive joints' efforts, carried to B_i as a force on the
+        // platform through J_i^{-T}(:, p_i), then to its origin by J_vi^T.
+        let mut force = Vec3::zeros();
+        for (j, h_j) in h.iter().enumerate() {
+            if j != a {
+                force += g.jacobian_inv.row(j).transpose() * *h_j;
+            }
+        }
+        let moment = geometry.arm[i].cross(&force);
+        wrench += Vec6::new(force.x, force.y, force.z, moment.x, moment.y, moment.z);
+    }
+    let projected = geometry.jacobian.transpose() * wrench;
+    let mut tau = [0.0; LEGS];
+    for (i, leg) in robot.legs.iter().enumerate() {
+        tau[i] = direct[i] + projected[i] + leg.viscous * qd_a[i] + leg.coulomb * sign0(qd_a[i]);
+    }
+    (tau, qd_a)
+}

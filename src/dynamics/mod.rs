@@ -1,0 +1,13 @@
+//! Dynamics by structural decomposition (Khalil): the platform
+//! (`platform`), each leg (`leg`), their projection onto the actuators
+//! (`inverse`) and the direct model that follows from it (`direct`).
+
+pub mod direct;
+pub mod inverse;
+pub mod leg;
+pub mod platform;
+
+pub use direct::{actuator_space_model, direct_dynamics, DirectSample};
+pub use inverse::{inverse_dynamics, InverseSample};
+pub use leg::leg_inverse_dynamics;
+pub use platform::{external_wrench, platform_wrench};

@@ -1,0 +1,878 @@
+//! Reading state files (CSV or Parquet) into a [`StateTable`].
+
+use std::collections::HashMap;
+use std::fs::File;
+use std::path::Path;
+use std::sync::Arc;
+
+use arrow::array::{Array, ArrayRef, Float64Array, StringBuilder};
+use arrow::compute::{cast, concat_batches};
+use arrow::datatypes::{DataType, Field, Schema, SchemaRef};
+use arrow::error::ArrowError;
+use arrow::record_batch::RecordBatch;
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use parquet::errors::ParquetError;
+
+use super::error::IoError;
+use super::writer::{field_with_unit, UNIT_KEY};
+use super::Format;
+
+/// The 18 state columns in contract order.
+pub const STATE_COLUMNS: [&str; 18] = [
+    "x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz", "wx", "wy", "wz", "ax", "ay", "az",
+    "dwx", "dwy", "dwz",
+];
+
+/// The SI unit of each state column, in the order of [`STATE_COLUMNS`].
+pub const STATE_UNITS: [&str; 18] = [
+    "m", "m", "m", "rad", "rad", "rad", "m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s", "m/s^2",
+    "m/s^2", "m/s^2", "rad/s^2", "rad/s^2", "rad/s^2",
+];
+
+/// The name of the optional time column.
+pub const TIME_COLUMN: &str = "t";
+
+/// The unit of the time column.
+pub const TIME_UNIT: &str = "s";
+
+/// A state file read into memory.
+#[derive(Debug, Clone)]
+pub struct StateTable {
+    /// Number of rows.
+    pub rows: usize,
+    /// The 18 state columns (contract order), each `rows` long. NaN/inf are
+    /// kept as they are (the engine gives those samples status `non_finite`).
+    pub columns: [Vec<f64>; 18],
+    /// `t` if the file has it.
+    pub time: Option<Vec<f64>>,
+    /// Every input column (including the state ones and t) as Arrow arrays,
+    /// in file order, to pass through into outputs.
+    ///
+    /// From CSV, the state columns and `t` are `Float64` and every other
+    /// column is `Utf8`, holding the cell text as it appears in the file.
+    /// From Parquet, every column keeps its type and field metadata. Either
+    /// way the state columns and `t` carry their unit under the field
+    /// metadata key [`UNIT_KEY`] (unless a Parquet field already has one);
+    /// schema-level metadata of the input is not carried.
+    pub passthrough: RecordBatch,
+}
+
+impl StateTable {
+    /// The values of the state column `name` (one of [`STATE_COLUMNS`]), or
+    /// `None` if `name` is not a state column.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        STATE_COLUMNS
+            .iter()
+            .position(|c| *c == name)
+            .map(|k| self.columns[k].as_slice())
+    }
+}
+
+/// Reads a CSV (header row required, comma separated, `nan`, `NaN`, `inf`,
+/// `-inf`, `infinity` accepted case-insensitively as non-finite numbers;
+/// surrounding whitespace trimmed) or Parquet state file (state columns may
+/// be any float or integer type; nulls in a state column are an error naming
+/// the row and column) chosen by extension (.csv / .parquet,
+/// case-insensitive). Unknown extension: error. Empty file / no header:
+/// error. Zero data rows is allowed (rows = 0).
+///
+/// Columns may come in any order; columns other than the state columns and
+/// `t` are only passed through. `t`, when present, must be numeric like the
+/// state columns. Column names must be unique (CSV header names are trimmed).
+pub fn read_states(path: &Path) -> Result<StateTable, IoError> {
+    match Format::of(path) {
+        Some(Format::Csv) => read_csv(path),
+        Some(Format::Parquet) => read_parquet(path),
+        None => Err(IoError::UnknownStateFormat {
+            path: path.to_path_buf(),
+        }),
+    }
+}
+
+/// What a column of a state file is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Role {
+    /// State column `k` of [`STATE_COLUMNS`].
+    State(usize),
+    /// The time column.
+    Time,
+    /// Any other column (passed through only).
+    Other,
+}
+
+/// Assigns each column its role; checks for duplicate and missing columns.
+fn assign_roles<S: AsRef<str>>(path: &Path, names: &[S]) -> Result<Vec<Role>, IoError> {
+    let mut seen: HashMap<&str, usize> = HashMap::with_capacity(names.len());
+    for (i, name) in names.iter().enumerate() {
+        let name = name.as_ref();
+        if let Some(first) = seen.insert(name, i) {
+            return Err(IoError::DuplicateColumn {
+                path: path.to_path_buf(),
+                column: name.to_string(),
+                first: first + 1,
+                second: i + 1,
+            });
+        }
+    }
+    if let Some(missing) = STATE_COLUMNS.iter().find(|c| !seen.contains_key(*c)) {
+        return Err(IoError::MissingColumn {
+            path: path.to_path_buf(),
+            column: (*missing).to_string(),
+        });
+    }
+    Ok(names
+        .iter()
+        .map(|name| {
+            let name = name.as_ref();
+            if name == TIME_COLUMN {
+                Role::Time
+            } else {
+                STATE_COLUMNS
+                    .iter()
+                    .position(|c| *c == name)
+                    .map_or(Role::Other, Role::State)
+            }
+        })
+        .collect())
+}
+
+/// The field of a numeric column read from CSV, with its unit.
+fn numeric_field(name: &str, role: Role) -> Field {
+    let unit = match role {
+        Role::State(k) => STATE_UNITS[k],
+        _ => TIME_UNIT,
+    };
+    field_with_unit(name, DataType::Float64, false, unit)
+}
+
+fn io_error<'a>(
+    path: &'a Path,
+    action: &'static str,
+) -> impl FnOnce(std::io::Error) -> IoError + 'a {
+    move |error| IoError::Io {
+        path: path.to_path_buf(),
+        action,
+        error,
+    }
+}
+
+fn arrow_error(path: &Path) -> impl FnOnce(ArrowError) -> IoError + '_ {
+    move |error| IoError::Arrow {
+        path: path.to_path_buf(),
+        error,
+    }
+}
+
+fn parquet_error(path: &Path) -> impl FnOnce(ParquetError) -> IoError + '_ {
+    move |error| IoError::Parquet {
+        path: path.to_path_buf(),
+        error,
+    }
+}
+
+/// Parses one numeric CSV cell: trimmed, Rust float syntax, which includes
+/// `nan`, `inf`, `infinity` (any case, optionally signed).
+fn parse_number(cell: &[u8]) -> Result<f64, String> {
+    match std::str::from_utf8(cell) {
+        Ok(text) => {
+            let text = text.trim();
+            text.parse::<f64>().map_err(|_| text.to_string())
+        }
+        Err(_) => Err(String::from_utf8_lossy(cell).trim().to_string()),
+    }
+}
+
+/// Where a column's values go while reading CSV.
+enum Sink {
+    State(usize),
+    Time,
+    Text(StringBuilder),
+}
+
+fn read_csv(path: &Path) -> Result<StateTable, IoError> {
+    let file = File::open(path).map_err(io_error(path, "cannot open"))?;
+    let csv_error = |error| IoError::Csv {
+        path: path.to_path_buf(),
+        error,
+    };
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .from_reader(file);
+
+    let mut record = csv::ByteRecord::new();
+    if !reader.read_byte_record(&mut record).map_err(csv_error)? {
+        return Err(IoError::Empty {
+            path: path.to_path_buf(),
+        });
+    }
+    let header_line = record.position().map_or(1, |p| p.line());
+    let mut names = Vec::with_capacity(record.len());
+    for (i, field) in record.iter().enumerate() {
+        let name = std::str::from_utf8(field).map_err(|_| IoError::HeaderNotUtf8 {
+            path: path.to_path_buf(),
+            index: i + 1,
+            line: header_line,
+        })?;
+        names.push(name.trim().to_string());
+    }
+    let roles = assign_roles(path, &names)?;
+    let ncols = names.len();
+
+    let mut columns: [Vec<f64>; 18] = std::array::from_fn(|_| Vec::new());
+    let mut time: Vec<f64> = Vec::new();
+    let mut sinks: Vec<Sink> = roles
+        .iter()
+        .map(|role| match *role {
+            Role::State(k) => Sink::State(k),
+            Role::Time => Sink::Time,
+            Role::Other => Sink::Text(StringBuilder::new()),
+        })
+        .collect();
+
+    let mut row: u64 = 0;
+    while reader.read_byte_record(&mut record).map_err(csv_error)? {
+        row += 1;
+        let line = record.position().map_or(0, |p| p.line());
+        if record.len() != ncols {
+            return Err(IoError::RaggedRow {
+                path: path.to_path_buf(),
+                row,
+                line,
+                fields: record.len(),
+                expected: ncols,
+            });
+        }
+        for ((cell, sink), name) in record.iter().zip(sinks.iter_mut()).zip(&names) {
+            let target = match sink {
+                Sink::State(k) => &mut columns[*k],
+                Sink::Time => &mut time,
+                Sink::Text(builder) => {
+                    let text = std::str::from_utf8(cell).map_err(|_| IoError::InvalidUtf8 {
+                        path: path.to_path_buf(),
+                        row,
+                        line,
+                        column: name.clone(),
+                    })?;
+                    // Utf8 offsets are i32: refuse, rather than overflow, a huge column.
+                    if builder.values_slice().len() + text.len() > i32::MAX as usize {
+                        return Err(IoError::TooLarge {
+                            path: path.to_path_buf(),
+                            column: name.clone(),
+                        });
+                    }
+                    builder.append_value(text);
+                    continue;
+                }
+            };
+            let value = parse_number(cell).map_err(|value| IoError::NotANumber {
+                path: path.to_path_buf(),
+                row,
+                line,
+                column: name.clone(),
+                value,
+            })?;
+            target.push(value);
+        }
+    }
+    let rows = usize::try_from(row).map_err(|_| IoError::Arrow {
+        path: path.to_path_buf(),
+        error: ArrowError::MemoryError("too many rows".to_string()),
+    })?;
+
+    let mut fields = Vec::with_capacity(ncols);
+    let mut arrays: Vec<ArrayRef> = Vec::with_capacity(ncols);
+    for ((sink, name), role) in sinks.iter_mut().zip(&names).zip(&roles) {
+        let array: ArrayRef = match sink {
+            Sink::State(k) => Arc::new(Float64Array::from(columns[*k].clone())),
+            Sink::Time => Arc::new(Float64Array::from(time.clone())),
+            Sink::Text(builder) => Arc::new(builder.finish()),
+        };
+        fields.push(match sink {
+            Sink::Text(_) => Field::new(name.as_str(), DataType::Utf8, false),
+            _ => numeric_field(name, *role),
+        });
+        arrays.push(array);
+    }
+    let passthrough =
+        RecordBatch::try_new(Arc::new(Schema::new(fields)), arrays).map_err(arrow_error(path))?;
+    let has_time = roles.contains(&Role::Time);
+    Ok(StateTable {
+        rows,
+        columns,
+        time: has_time.then_some(time),
+        passthrough,
+    })
+}
+
+/// Whether a Parquet/Arrow column type is accepted for a state column or `t`.
+fn is_numeric(data_type: &DataType) -> bool {
+    matches!(
+        data_type,
+        DataType::Int8
+            | DataType::Int16
+            | DataType::Int32
+            | DataType::Int64
+            | DataType::UInt8
+            | DataType::UInt16
+            | DataType::UInt32
+            | DataType::UInt64
+            | DataType::Float16
+            | DataType::Float32
+            | DataType::Float64
+    )
+}
+
+/// Converts a numeric column to `f64` values; nulls are an error.
+fn to_f64(path: &Path, name: &str, array: &ArrayRef) -> Result<Vec<f64>, IoError> {
+    if array.null_count() > 0 {
+        let first_null = (0..array.len())
+            .find(|&i| array.is_null(i))
+            .unwrap_or_default();
+        return Err(IoError::NullValue {
+            path: path.to_path_buf(),
+            row: first_null as u64 + 1,
+            column: name.to_string(),
+        });
+    }
+    let converted = cast(array, &DataType::Float64).map_err(arrow_error(path))?;
+    let values = converted
+        .as_any()
+        .downcast_ref::<Float64Array>()
+        .ok_or_else(|| IoError::Arrow {
+            path: path.to_path_buf(),
+            error: ArrowError::CastError(format!("column `{name}` did not convert to Float64")),
+        })?;
+    Ok(values.values().to_vec())
+}
+
+fn read_parquet(path: &Path) -> Result<StateTable, IoError> {
+    let file = File::open(path).map_err(io_error(path, "cannot open"))?;
+    let len = file
+        .metadata()
+        .map_err(io_error(path, "cannot read"))?
+        .len();
+    if len == 0 {
+        return Err(IoError::Empty {
+            path: path.to_path_buf(),
+        });
+    }
+    let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(parquet_error(path))?;
+    let schema: SchemaRef = Arc::clone(builder.schema());
+    let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
+    let roles = assign_roles(path, &names)?;
+    for (field, role) in schema.fields().iter().zip(&roles) {
+        if *role != Role::Other && !is_numeric(field.data_type()) {
+            return Err(IoError::UnsupportedStateType {
+                path: path.to_path_buf(),
+                column: field.name().clone(),
+                data_type: field.data_type().clone(),
+            });
+        }
+    }
+
+    let reader = builder.build().map_err(parquet_error(path))?;
+    let batches = reader
+        .collect::<Result<Vec<RecordBatch>, ArrowError>>()
+        .map_err(arrow_error(path))?;
+    let batch = concat_batches(&schema, &batches).map_err(arrow_error(path))?;
+    drop(batches);
+
+    let mut columns: [Vec<f64>; 18] = std::array::from_fn(|_| Vec::new());
+    let mut time = None;
+    let mut fields = Vec::with_capacity(schema.fields().len());
+    for ((field, role), array) in schema.fields().iter().zip(&roles).zip(batch.columns()) {
+        let unit = match *role {
+            Role::State(k) => {
+                columns[k] = to_f64(path, field.name(), array)?;
+                Some(STATE_UNITS[k])
+            }
+            Role::Time => {
+                time = Some(to_f64(path, field.name(), array)?);
+                Some(TIME_UNIT)
+            }
+            Role::Other => None,
+        };
+        let mut field = field.as_ref().clone();
+        if let Some(unit) = unit {
+            if !field.metadata().contains_key(UNIT_KEY) {
+                let mut metadata = field.metadata().clone();
+                metadata.insert(UNIT_KEY, unit);
+                field.set_metadata(metadata);
+            }
+        }
+        fields.push(field);
+    }
+    let passthrough = RecordBatch::try_new(Arc::new(Schema::new(fields)), batch.columns().to_vec())
+        .map_err(arrow_error(path))?;
+    Ok(StateTable {
+        rows: batch.num_rows(),
+        columns,
+        time,
+        passthrough,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use arrow::array::{Float32Array, Int64Array, StringArray, UInt8Array};
+    use parquet::arrow::ArrowWriter;
+    use std::path::PathBuf;
+
+    const HEADER: &str = "x,y,z,roll,pitch,yaw,vx,vy,vz,wx,wy,wz,ax,ay,az,dwx,dwy,dwz";
+
+    fn write_file(dir: &tempfile::TempDir, name: &str, contents: &[u8]) -> PathBuf {
+        let path = dir.path().join(name);
+        std::fs::write(&path, contents).expect("write test file");
+        path
+    }
+
+    /// A row of 18 numbers `base + k` in contract order.
+    fn row(base: f64) -> String {
+        (0..18)
+            .map(|k| format!("{}", base + k as f64))
+            .collect::<Vec<_>>()
+            .join(",")
+    }
+
+    fn err_string(result: Result<StateTable, IoError>) -> String {
+        match result {
+            Ok(_) => panic!("expected an error"),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    #[test]
+    fn csv_extra_columns_and_shuffled_order() {
+        let dir = tempfile::tempdir().unwrap();
+        // State columns reversed, `t` and two extra columns interleaved.
+        let mut names: Vec<&str> = STATE_COLUMNS.to_vec();
+        names.reverse();
+        names.insert(3, "label");
+        names.insert(0, "t");
+        names.push("note");
+        let header = names.join(" , ");
+        let mut text = format!("{header}\n");
+        for r in 0..3 {
+            let cells: Vec<String> = names
+                .iter()
+                .map(|n| match *n {
+                    "t" => format!("{}", 0.5 * r as f64),
+                    "label" => format!(" lab{r}"),
+                    "note" => format!("\"a, \"\"quoted\"\" {r}\""),
+                    state => {
+                        let k = STATE_COLUMNS.iter().position(|c| *c == state).unwrap();
+                        format!(" {} ", 100.0 * r as f64 + k as f64)
+                    }
+                })
+                .collect();
+            text.push_str(&cells.join(","));
+            text.push('\n');
+        }
+        let path = write_file(&dir, "states.csv", text.as_bytes());
+        let table = read_states(&path).unwrap();
+        assert_eq!(table.rows, 3);
+        for (k, column) in table.columns.iter().enumerate() {
+            let expected: Vec<f64> = (0..3).map(|r| 100.0 * r as f64 + k as f64).collect();
+            assert_eq!(column, &expected, "column {}", STATE_COLUMNS[k]);
+        }
+        assert_eq!(table.column("vy"), Some(&[7.0, 107.0, 207.0][..]));
+        assert_eq!(table.column("nope"), None);
+        assert_eq!(table.time, Some(vec![0.0, 0.5, 1.0]));
+
+        let schema = table.passthrough.schema();
+        let got: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
+        assert_eq!(got, names);
+        assert_eq!(table.passthrough.num_rows(), 3);
+        let label = schema.field_with_name("label").unwrap();
+        assert_eq!(label.data_type(), &DataType::Utf8);
+        let labels = table
+            .passthrough
+            .column_by_name("label")
+            .unwrap()
+            .as_any()
+            .downcast_ref::<StringArray>()
+            .unwrap();
+        // Passed-through text is kept as it appears (not trimmed).
+        assert_eq!(labels.value(2), " lab2");
+        let notes = table
+            .passthrough
+            .column_by_name("note")
+            .unwrap()
+            .as_any()
+            .downcast_ref::<StringArray>()
+            .unwrap();
+        assert_eq!(notes.value(1), "a, \"quoted\" 1");
+        let vy = schema.field_with_name("vy").unwrap();
+        assert_eq!(vy.data_type(), &DataType::Float64);
+        assert_eq!(vy.metadata().get(UNIT_KEY).map(String::as_str), Some("m/s"));
+        let t = schema.field_with_name("t").unwrap();
+        assert_eq!(t.metadata().get(UNIT_KEY).map(String::as_str), Some("s"));
+        let vy_values = table
+            .passthrough
+            .column_by_name("vy")
+            .unwrap()
+            .as_any()
+            .downcast_ref::<Float64Array>()
+            .unwrap();
+        assert_eq!(vy_values.values().to_vec(), vec![7.0, 107.0, 207.0]);
+    }
+
+    #[test]
+    fn csv_non_finite_tokens() {
+        let dir = tempfile::tempdir().unwrap();
+        let tokens = [
+            "nan",
+            "NaN",
+            "NAN",
+            "inf",
+            "-inf",
+            "Inf",
+            "infinity",
+            "-Infinity",
+            "INFINITY",
+            "+inf",
+            " nan ",
+            "\t-inf",
+            "1.5",
+            "-2e-3",
+            "1E300",
+            ".5",
+            "3",
+            "0",
+        ];
+        let text = format!("{HEADER}\n{}\n", tokens.join(","));
+        let path = write_file(&dir, "states.CSV", text.as_bytes());
+        let table = read_states(&path).unwrap();
+        assert_eq!(table.rows, 1);
+        assert!(table.time.is_none());
+        let values: Vec<f64> = table.columns.iter().map(|c| c[0]).collect();
+        for v in &values[0..3] {
+            assert!(v.is_nan());
+        }
+        assert_eq!(values[3], f64::INFINITY);
+        assert_eq!(values[4], f64::NEG_INFINITY);
+        assert_eq!(values[5], f64::INFINITY);
+        assert_eq!(values[6], f64::INFINITY);
+        assert_eq!(values[7], f64::NEG_INFINITY);
+        assert_eq!(values[8], f64::INFINITY);
+        assert_eq!(values[9], f64::INFINITY);
+        assert!(values[10].is_nan());
+        assert_eq!(values[11], f64::NEG_INFINITY);
+        assert_eq!(&values[12..], &[1.5, -2e-3, 1e300, 0.5, 3.0, 0.0]);
+    }
+
+    #[test]
+    fn csv_zero_rows_bom_crlf_and_blank_lines() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = write_file(&dir, "empty_rows.csv", format!("{HEADER},t\n").as_bytes());
+        let table = read_states(&path).unwrap();
+        assert_eq!(table.rows, 0);
+        assert!(table.columns.iter().all(Vec::is_empty));
+        assert_eq!(table.time, Some(vec![]));
+        assert_eq!(table.passthrough.num_rows(), 0);
+        assert_eq!(table.passthrough.num_columns(), 19);
+
+        let text = format!("\u{feff}{HEADER}\r\n{}\r\n\r\n{}\r\n", row(0.0), row(10.0));
+        let path = write_file(&dir, "bom.csv", text.as_bytes());
+        let table = read_states(&path).unwrap();
+        assert_eq!(table.rows, 2);
+        assert_eq!(table.columns[0], vec![0.0, 10.0]);
+        assert_eq!(table.columns[17], vec![17.0, 27.0]);
+    }
+
+    #[test]
+    fn csv_not_a_number_names_file_row_line_and_column() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut cells: Vec<String> = (0..18).map(|k| k.to_string()).collect();
+        cells[7] = "abc".to_string();
+        let mut text = format!("{HEADER}\n");
+        for r in 0..6 {
+            text.push_str(&row(r as f64));
+            text.push('\n');
+        }
+        text.push_str(&cells.join(","));
+        text.push('\n');
+        let path = write_file(&dir, "states.csv", text.as_bytes());
+        let msg = err_string(read_states(&path));
+        assert!(
+            msg.ends_with("states.csv: row 7, column `vy`: `abc` is not a number (line 8)"),
+            "{msg}"
+        );
+        assert!(msg.starts_with(&path.display().to_string()), "{msg}");
+
+        // Empty cell.
+        cells[7] = "2".to_string();
+        cells[0] = "  ".to_string();
+        let text = format!("{HEADER}\n{}\n", cells.join(","));
+        let path = write_file(&dir, "empty_cell.csv", text.as_bytes());
+        let msg = err_string(read_states(&path));
+        assert!(
+            msg.ends_with(
+                "empty_cell.csv: row 1, column `x`: an empty cell is not a number (line 2)"
+            ),
+            "{msg}"
+        );
+
+        // `t` must be a number too.
+        let text = format!("t,{HEADER}\nnoon,{}\n", row(0.0));
+        let path = write_file(&dir, "time.csv", text.as_bytes());
+        let msg = err_string(read_states(&path));
+        assert!(
+            msg.contains("row 1, column `t`: `noon` is not a number"),
+            "{msg}"
+        );
+
+        // A quoted multi-line record: the line is where the record starts.
+        let text = format!("{HEADER},note\n{},\"a\nb\"\n{},x\n", row(0.0), row(1.0));
+        let text = text.replacen(",18,", ",oops,", 1);
+        let path = write_file(&dir, "multiline.csv", text.as_bytes());
+        let msg = err_string(read_states(&path));
+        assert!(
+            msg.ends_with("row 2, column `dwz`: `oops` is not a number (line 4)"),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn csv_missing_column_message() {
+        let dir = tempfile::tempdir().unwrap();
+        let header = HEADER.replace(",dwz", ",extra");
+        let path = write_file(&dir, "states.csv", format!("{header}\n").as_bytes());
+        let msg = err_string(read_states(&path));
+        assert_eq!(
+            msg,
+            format!(
+                "{}: missing column `dwz` (a state file needs x y z roll pitch yaw vx vy vz wx wy wz ax ay az dwx dwy dwz)",
+                path.display()
+            )
+        );
+    }
+
+    #[test]
+    fn csv_ragged_row_message() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut text = format!("{HEADER},t\n");
+        for r in 0..2 {
+            text.push_str(&format!("{},0\n", row(r as f64)));
+        }
+        // Third row: 17 fields instead of 19.
+        let short: Vec<String> = (0..17).map(|k| k.to_string()).collect();
+        text.push_str(&short.join(","));
+        text.push('\n');
+        let path = write_file(&dir, "states.csv", text.as_bytes());
+        let msg = err_string(read_states(&path));
+        assert!(
+            msg.ends_with("states.csv: row 3 has 17 fields, the header has 19 (line 4)"),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn csv_other_errors_name_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+
+        let path = write_file(&dir, "empty.csv", b"");
+        let msg = err_string(read_states(&path));
+        assert!(
+            msg.starts_with(&format!("{}: the file is empty", path.display())),
+            "{msg}"
+        );
+        let path = write_file(&dir, "blank.csv", b"\n\n");
+        assert!(matches!(read_states(&path), Err(IoError::Empty { .. })));
+
+        let path = write_file(&dir, "dup.csv", format!("{HEADER},x\n").as_bytes());
+        let msg = err_string(read_states(&path));
+        assert!(
+            msg.ends_with("dup.csv: column `x` appears more than once (columns 1 and 19)"),
+            "{msg}"
+        );
+
+        let mut bytes = format!("{HEADER},label\n{},", row(0.0)).into_bytes();
+        bytes.extend_from_slice(b"caf\xe9\n");
+        let path = write_file(&dir, "latin1.csv", &bytes);
+        let msg = err_string(read_states(&path));
+        assert!(
+            msg.ends_with(
+                "latin1.csv: row 1, column `label`: the cell is not valid UTF-8 (line 2)"
+            ),
+            "{msg}"
+        );
+
+        let mut bytes = format!("{HEADER},").into_bytes();
+        bytes.extend_from_slice(b"\xff\n");
+        let path = write_file(&dir, "badheader.csv", &bytes);
+        let msg = err_string(read_states(&path));
+        assert!(
+            msg.ends_with("badheader.csv: header field 19 is not valid UTF-8 (line 1)"),
+            "{msg}"
+        );
+
+        let path = dir.path().join("absent.csv");
+        let msg = err_string(read_states(&path));
+        assert!(
+            msg.starts_with(&format!("{}: cannot open: ", path.display())),
+            "{msg}"
+        );
+
+        let path = write_file(&dir, "states.txt", HEADER.as_bytes());
+        let msg = err_string(read_states(&path));
+        assert_eq!(
+            msg,
+            format!(
+                "{}: unknown state file format (use .csv or .parquet)",
+                path.display()
+            )
+        );
+    }
+
+    /// Writes a Parquet state file: `x` as Int64, `roll` as Float32, `vz` as
+    /// UInt8, `t` and the other state columns as Float64, plus a string column.
+    fn write_parquet_states(path: &Path, rows: usize, null_row_in_pitch: Option<usize>) {
+        let mut fields = Vec::new();
+        let mut arrays: Vec<ArrayRef> = Vec::new();
+        fields.push(Field::new("name", DataType::Utf8, true));
+        arrays.push(Arc::new(StringArray::from_iter_values(
+            (0..rows).map(|r| format!("s{r}")),
+        )));
+        for (k, name) in STATE_COLUMNS.iter().enumerate().rev() {
+            let values = (0..rows).map(move |r| (10 * r + k) as f64);
+            let array: ArrayRef = match *name {
+                "x" => Arc::new(Int64Array::from_iter_values(values.map(|v| v as i64 - 5))),
+                "roll" => Arc::new(Float32Array::from_iter_values(
+                    values.map(|v| v as f32 + 0.25),
+                )),
+                "vz" => Arc::new(UInt8Array::from_iter_values(values.map(|v| v as u8))),
+                "pitch" => Arc::new(Float64Array::from_iter(
+                    values
+                        .enumerate()
+                        .map(|(r, v)| (Some(r) != null_row_in_pitch).then_some(v)),
+                )),
+                _ => Arc::new(Float64Array::from_iter_values(values)),
+            };
+            fields.push(Field::new(*name, array.data_type().clone(), true));
+            arrays.push(array);
+            if k == 9 {
+                fields.push(Field::new("t", DataType::Float64, false));
+                arrays.push(Arc::new(Float64Array::from_iter_values(
+                    (0..rows).map(|r| r as f64 * 0.01),
+                )));
+            }
+        }
+        let schema = Arc::new(Schema::new(fields));
+        let batch = RecordBatch::try_new(Arc::clone(&schema), arrays).unwrap();
+        let file = File::create(path).unwrap();
+        let mut writer = ArrowWriter::try_new(file, schema, None).unwrap();
+        writer.write(&batch).unwrap();
+        writer.close().unwrap();
+    }
+
+    #[test]
+    fn parquet_state_file_with_integer_and_f32_columns() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("states.PARQUET");
+        write_parquet_states(&path, 5, None);
+        let table = read_states(&path).unwrap();
+        assert_eq!(table.rows, 5);
+        assert_eq!(table.columns[0], vec![-5.0, 5.0, 15.0, 25.0, 35.0]); // x, Int64
+        assert_eq!(table.columns[3], vec![3.25, 13.25, 23.25, 33.25, 43.25]); // roll, Float32
+        assert_eq!(table.columns[8], vec![8.0, 18.0, 28.0, 38.0, 48.0]); // vz, UInt8
+        assert_eq!(table.columns[17], vec![17.0, 27.0, 37.0, 47.0, 57.0]);
+        assert_eq!(table.time, Some(vec![0.0, 0.01, 0.02, 0.03, 0.04]));
+
+        // Passthrough keeps file order, original types, and gains units.
+        let schema = table.passthrough.schema();
+        let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
+        assert_eq!(names[0], "name");
+        assert_eq!(names[1], "dwz");
+        assert_eq!(names.len(), 20);
+        assert_eq!(names[names.len() - 1], "x");
+        assert_eq!(
+            schema.field_with_name("x").unwrap().data_type(),
+            &DataType::Int64
+        );
+        assert_eq!(
+            schema.field_with_name("roll").unwrap().data_type(),
+            &DataType::Float32
+        );
+        let roll = schema.field_with_name("roll").unwrap();
+        assert_eq!(
+            roll.metadata().get(UNIT_KEY).map(String::as_str),
+            Some("rad")
+        );
+        assert!(schema
+            .field_with_name("name")
+            .unwrap()
+            .metadata()
+            .is_empty());
+        assert_eq!(table.passthrough.num_rows(), 5);
+    }
+
+    #[test]
+    fn parquet_many_batches_and_zero_rows() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("big.parquet");
+        // More rows than the reader's default batch size (1024).
+        write_parquet_states(&path, 2500, None);
+        let table = read_states(&path).unwrap();
+        assert_eq!(table.rows, 2500);
+        assert_eq!(table.columns[1][2499], (10 * 2499 + 1) as f64);
+        assert_eq!(table.passthrough.num_rows(), 2500);
+
+        let path = dir.path().join("none.parquet");
+        write_parquet_states(&path, 0, None);
+        let table = read_states(&path).unwrap();
+        assert_eq!(table.rows, 0);
+        assert_eq!(table.passthrough.num_columns(), 20);
+    }
+
+    #[test]
+    fn parquet_errors_name_file_row_and_column() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("nulls.parquet");
+        write_parquet_states(&path, 6, Some(3));
+        let msg = err_string(read_states(&path));
+        assert!(
+            msg.ends_with("nulls.parquet: row 4, column `pitch`: null value (state columns and `t` must not have nulls)"),
+            "{msg}"
+        );
+
+        // A string state column.
+        let mut fields: Vec<Field> = STATE_COLUMNS
+            .iter()
+            .map(|n| Field::new(*n, DataType::Float64, false))
+            .collect();
+        fields[6] = Field::new("vx", DataType::Utf8, false);
+        let schema = Arc::new(Schema::new(fields));
+        let batch = RecordBatch::new_empty(Arc::clone(&schema));
+        let path = dir.path().join("strings.parquet");
+        let mut writer = ArrowWriter::try_new(File::create(&path).unwrap(), schema, None).unwrap();
+        writer.write(&batch).unwrap();
+        writer.close().unwrap();
+        let msg = err_string(read_states(&path));
+        assert!(
+            msg.ends_with("strings.parquet: column `vx` has type Utf8; state columns and `t` must have a float or integer type"),
+            "{msg}"
+        );
+
+        // A missing column.
+        let fields: Vec<Field> = STATE_COLUMNS[1..]
+            .iter()
+            .map(|n| Field::new(*n, DataType::Float64, false))
+            .collect();
+        let schema = Arc::new(Schema::new(fields));
+        let path = dir.path().join("missing.parquet");
+        let writer = ArrowWriter::try_new(File::create(&path).unwrap(), schema, None).unwrap();
+        writer.close().unwrap();
+        let msg = err_string(read_states(&path));
+        assert!(msg.ends_with("missing.parquet: missing column `x` (a state file needs x y z roll pitch yaw vx vy vz wx wy wz ax ay az dwx dwy dwz)"), "{msg}");
+
+        // Not a Parquet file, and an empty one.
+        let path = write_file(&dir, "garbage.parquet", HEADER.as_bytes());
+        let msg = err_string(read_states(&path));
+        assert!(msg.starts_with(&format!("{}: ", path.display())), "{msg}");
+        let path = write_file(&dir, "empty.parquet", b"");
+        assert!(matches!(read_states(&path), Err(IoError::Empty { .. })));
+    }
+}

@@ -1,0 +1,850 @@
+//! Writing result tables to CSV or Parquet, atomically and with provenance.
+
+use std::collections::HashMap;
+use std::ffi::OsString;
+use std::fs::File;
+use std::path::{Path, PathBuf};
+
+use arrow::array::new_empty_array;
+use arrow::datatypes::{DataType, Field, SchemaRef};
+use arrow::record_batch::RecordBatch;
+use arrow::util::display::{ArrayFormatter, FormatOptions};
+use parquet::arrow::ArrowWriter;
+use parquet::basic::{Compression, ZstdLevel};
+use parquet::file::metadata::KeyValue;
+use parquet::file::properties::WriterProperties;
+use sha2::{Digest, Sha256};
+
+use super::error::IoError;
+use super::Format;
+
+/// The field-metadata key under which a column's unit is stored.
+pub const UNIT_KEY: &str = "unit";
+
+/// The provenance key whose value becomes part of Parquet's `created_by`.
+const VERSION_KEY: &str = "pardyn.version";
+
+/// Zstandard level of Parquet output.
+const ZSTD_LEVEL: i32 = 3;
+
+/// Most rows in one Parquet row group.
+const MAX_ROW_GROUP_ROWS: usize = 1_048_576;
+
+/// Key-value provenance and units written into files.
+///
+/// Typical keys: `pardyn.version`, `pardyn.robot` (the robot's name),
+/// `pardyn.robot_sha256` (hex SHA-256 of the robot file, see
+/// [`sha256_hex`]). Entries are written in order, duplicates included.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Provenance {
+    /// The entries, in the order they are written.
+    pub entries: Vec<(String, String)>,
+}
+
+impl Provenance {
+    /// An empty provenance.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Appends an entry.
+    pub fn push(&mut self, key: impl Into<String>, value: impl Into<String>) -> &mut Self {
+        self.entries.push((key.into(), value.into()));
+        self
+    }
+
+    /// Returns `self` with an entry appended.
+    pub fn with(mut self, key: impl Into<String>, value: impl Into<String>) -> Self {
+        self.push(key, value);
+        self
+    }
+
+    /// The value of the first entry with `key`, if any.
+    pub fn get(&self, key: &str) -> Option<&str> {
+        self.entries
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.as_str())
+    }
+}
+
+/// SHA-256 hex of bytes (for robot file content hashes).
+///
+/// Lower-case, 64 hex digits.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    use std::fmt::Write as _;
+    let digest = Sha256::digest(bytes);
+    let mut hex = String::with_capacity(2 * digest.len());
+    for byte in digest {
+        // Writing to a String cannot fail.
+        let _ = write!(hex, "{byte:02x}");
+    }
+    hex
+}
+
+/// Builds an Arrow field with its unit in field metadata under key "unit"
+/// (e.g. "N", "m/s", "" for none).
+pub fn field_with_unit(name: &str, data_type: DataType, nullable: bool, unit: &str) -> Field {
+    Field::new(name, data_type, nullable)
+        .with_metadata(HashMap::from([(UNIT_KEY.to_string(), unit.to_string())]))
+}
+
+/// Writes `batch` to `path` in one go with a [`TableWriter`] (format by
+/// extension, atomic, with provenance).
+pub fn write_batch(
+    path: &Path,
+    batch: &RecordBatch,
+    provenance: &Provenance,
+) -> Result<(), IoError> {
+    let mut writer = TableWriter::create(path, batch.schema(), provenance)?;
+    writer.write(batch)?;
+    writer.finish()
+}
+
+/// The open output.
+enum Sink {
+    Csv {
+        writer: Box<csv::Writer<File>>,
+        record: csv::ByteRecord,
+        cell: String,
+    },
+    Parquet(Box<ArrowWriter<File>>),
+}
+
+/// Writes one RecordBatch (or several, streamed) to CSV or Parquet chosen by
+/// the extension of `path`.
+///
+/// Writes to a temporary file in the same directory (named like
+/// `.{file_name}.tmp-{pid}`) and renames it to `path` only when complete; on
+/// any error the temporary is removed and nothing is left under `path` (an
+/// existing file at `path` is left untouched until the rename succeeds).
+///
+/// Parquet: zstd compression (level 3), row groups of at most 1_048_576
+/// rows, the Arrow schema embedded (so field metadata like units
+/// round-trips), provenance entries as file key-value metadata, `created_by`
+/// = `"pardyn <version>"` where version is given in provenance under
+/// "pardyn.version" if present (plain "pardyn" otherwise).
+///
+/// CSV: header row, nulls as empty cells, floats in their shortest
+/// round-trip form (`0.1`, `1.0`, `1e300`, `NaN`, `inf`, `-inf`), other
+/// types as Arrow displays them; provenance is not written (CSV has no
+/// metadata).
+///
+/// Dropping a `TableWriter` without [`finish`](Self::finish) removes the
+/// temporary file. After an error from [`write`](Self::write) the writer is
+/// spent: the temporary is already removed and further calls fail with
+/// [`IoError::WriterFailed`]. Two writers for the same `path` in one process
+/// at the same time would share the temporary file: don't.
+pub struct TableWriter {
+    path: PathBuf,
+    tmp_path: PathBuf,
+    schema: SchemaRef,
+    sink: Option<Sink>,
+    /// The temporary has been renamed into place (or removed): nothing to clean up.
+    done: bool,
+}
+
+impl std::fmt::Debug for TableWriter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("TableWriter")
+            .field("path", &self.path)
+            .field("tmp_path", &self.tmp_path)
+            .field(
+                "format",
+                &match self.sink {
+                    Some(Sink::Csv { .. }) => "csv",
+                    Some(Sink::Parquet(_)) => "parquet",
+                    None => "closed",
+                },
+            )
+            .finish()
+    }
+}
+
+/// The options every CSV cell is formatted with.
+fn csv_format_options() -> FormatOptions<'static> {
+    FormatOptions::new().with_null("").with_display_error(false)
+}
+
+impl TableWriter {
+    /// Opens a writer for `path` (format by extension, `.csv` or `.parquet`,
+    /// case-insensitive) with the given schema, creating the temporary file
+    /// next to `path`. For CSV the header row is written at once; for
+    /// Parquet the provenance goes into the file's key-value metadata.
+    pub fn create(
+        path: &Path,
+        schema: SchemaRef,
+        provenance: &Provenance,
+    ) -> Result<Self, IoError> {
+        let format = Format::of(path).ok_or_else(|| IoError::UnknownOutputFormat {
+            path: path.to_path_buf(),
+        })?;
+        let file_name = path
+            .file_name()
+            .ok_or_else(|| IoError::UnknownOutputFormat {
+                path: path.to_path_buf(),
+            })?;
+        let mut tmp_name = OsString::from(".");
+        tmp_name.push(file_name);
+        tmp_name.push(format!(".tmp-{}", std::process::id()));
+        let tmp_path = path.with_file_name(tmp_name);
+
+        if format == Format::Csv {
+            // Refuse types that cannot be shown as text before touching the disk.
+            let options = csv_format_options();
+            for field in schema.fields() {
+                let empty = new_empty_array(field.data_type());
+                if ArrayFormatter::try_new(empty.as_ref(), &options).is_err() {
+                    return Err(IoError::UnsupportedCsvType {
+                        path: path.to_path_buf(),
+                        column: field.name().clone(),
+                        data_type: field.data_type().clone(),
+                    });
+                }
+            }
+        }
+
+        let file = File::create(&tmp_path).map_err(|error| IoError::Io {
+            path: path.to_path_buf(),
+            action: "cannot create a temporary file next to it",
+            error,
+        })?;
+        // From here on, dropping `writer` (also on an early return) removes the temporary.
+        let mut writer = TableWriter {
+            path: path.to_path_buf(),
+            tmp_path,
+            schema: SchemaRef::clone(&schema),
+            sink: None,
+            done: false,
+        };
+        let sink = match format {
+            Format::Csv => {
+                let mut csv_writer = csv::Writer::from_writer(file);
+                let header: csv::ByteRecord = schema
+                    .fields()
+                    .iter()
+                    .map(|f| f.name().as_bytes())
+                    .collect();
+                csv_writer
+                    .write_byte_record(&header)
+                    .map_err(|error| writer.csv_error(error))?;
+                Sink::Csv {
+                    writer: Box::new(csv_writer),
+                    record: csv::ByteRecord::new(),
+                    cell: String::new(),
+                }
+            }
+            Format::Parquet => {
+                let level = ZstdLevel::try_new(ZSTD_LEVEL).map_err(|e| writer.parquet_error(e))?;
+                let created_by = match provenance.get(VERSION_KEY) {
+                    Some(version) => format!("pardyn {version}"),
+                    None => "pardyn".to_string(),
+                };
+                let key_values: Vec<KeyValue> = provenance
+                    .entries
+                    .iter()
+                    .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
+                    .collect();
+                let props = WriterProperties::builder()
+                    .set_compression(Compression::ZSTD(level))
+                    .set_max_row_group_row_count(Some(MAX_ROW_GROUP_ROWS))
+                    .set_created_by(created_by)
+                    .set_key_value_metadata((!key_values.is_empty()).then_some(key_values))
+                    .build();
+                let arrow_writer = ArrowWriter::try_new(file, schema, Some(props))
+                    .map_err(|e| writer.parquet_error(e))?;
+                Sink::Parquet(Box::new(arrow_writer))
+            }
+        };
+        writer.sink = Some(sink);
+        Ok(writer)
+    }
+
+    /// The final output path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The schema every batch must have.
+    pub fn schema(&self) -> &SchemaRef {
+        &self.schema
+    }
+
+    /// Appends a batch. Its columns must match the writer's schema in
+    /// number, names and types (metadata may differ). On error the
+    /// temporary file is removed and the writer is spent.
+    pub fn write(&mut self, batch: &RecordBatch) -> Result<(), IoError> {
+        let result = self.write_inner(batch);
+        if result.is_err() {
+            self.abort();
+        }
+        result
+    }
+
+    /// Flushes, closes and renames into place.
+    ///
+    /// The data is synced to disk before the rename, so `path` holds either
+    /// its old content or the complete new file.
+    pub fn finish(mut self) -> Result<(), IoError> {
+        let sink = self.sink.take().ok_or_else(|| IoError::WriterFailed {
+            path: self.path.clone(),
+        })?;
+        // On any error below, `self` is dropped and removes the temporary.
+        let file = match sink {
+            Sink::Csv { writer, .. } => writer.into_inner().map_err(|e| IoError::Io {
+                path: self.path.clone(),
+                action: "cannot write",
+                error: e.into_error(),
+            })?,
+            Sink::Parquet(writer) => writer.into_inner().map_err(|e| self.parquet_error(e))?,
+        };
+        file.sync_all().map_err(|error| IoError::Io {
+            path: self.path.clone(),
+            action: "cannot write",
+            error,
+        })?;
+        drop(file);
+        std::fs::rename(&self.tmp_path, &self.path).map_err(|error| IoError::Io {
+            path: self.path.clone(),
+            action: "cannot move the finished file into place",
+            error,
+        })?;
+        self.done = true;
+        Ok(())
+    }
+
+    fn write_inner(&mut self, batch: &RecordBatch) -> Result<(), IoError> {
+        self.check_schema(batch)?;
+        let path = &self.path;
+        match self.sink.as_mut() {
+            None => Err(IoError::WriterFailed { path: path.clone() }),
+            Some(Sink::Parquet(writer)) => writer.write(batch).map_err(|error| IoError::Parquet {
+                path: path.clone(),
+                error,
+            }),
+            Some(Sink::Csv {
+                writer,
+                record,
+                cell,
+            }) => {
+                let arrow_error = |error| IoError::Arrow {
+                    path: path.clone(),
+                    error,
+                };
+                let options = csv_format_options();
+                let formatters = batch
+                    .columns()
+                    .iter()
+                    .map(|array| ArrayFormatter::try_new(array.as_ref(), &options))
+                    .collect::<Result<Vec<_>, _>>()
+                    .map_err(arrow_error)?;
+                for row in 0..batch.num_rows() {
+                    record.clear();
+                    for formatter in &formatters {
+                        cell.clear();
+                        formatter.value(row).write(cell).map_err(arrow_error)?;
+                        record.push_field(cell.as_bytes());
+                    }
+                    writer
+                        .write_byte_record(record)
+                        .map_err(|error| IoError::Csv {
+                            path: path.clone(),
+                            error,
+                        })?;
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// Checks that `batch` has the writer's column names and types.
+    fn check_schema(&self, batch: &RecordBatch) -> Result<(), IoError> {
+        let expected = self.schema.fields();
+        let batch_schema = batch.schema();
+        let got = batch_schema.fields();
+        let mismatch = |detail: String| IoError::SchemaMismatch {
+            path: self.path.clone(),
+            detail,
+        };
+        if got.len() != expected.len() {
+            return Err(mismatch(format!(
+                "it has {} columns, the output has {}",
+                got.len(),
+                expected.len()
+            )));
+        }
+        for (i, (g, e)) in got.iter().zip(expected.iter()).enumerate() {
+            if g.name() != e.name() || g.data_type() != e.data_type() {
+                return Err(mismatch(format!(
+                    "column {} is `{}` ({}), the output expects `{}` ({})",
+                    i + 1,
+                    g.name(),
+                    g.data_type(),
+                    e.name(),
+                    e.data_type()
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// Closes and removes the temporary file; the writer is spent.
+    fn abort(&mut self) {
+        self.sink = None;
+        if !self.done {
+            let _ = std::fs::remove_file(&self.tmp_path);
+            self.done = true;
+        }
+    }
+
+    fn csv_error(&self, error: csv::Error) -> IoError {
+        IoError::Csv {
+            path: self.path.clone(),
+            error,
+        }
+    }
+
+    fn parquet_error(&self, error: parquet::errors::ParquetError) -> IoError {
+        IoError::Parquet {
+            path: self.path.clone(),
+            error,
+        }
+    }
+}
+
+impl Drop for TableWriter {
+    fn drop(&mut self) {
+        self.abort();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::{read_states, STATE_COLUMNS};
+    use arrow::array::{
+        Array, ArrayRef, BooleanArray, Float32Array, Float64Array, Int32Array, StringArray,
+    };
+    use arrow::datatypes::Schema;
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+    use std::sync::Arc;
+
+    fn dir_entries(dir: &Path) -> Vec<String> {
+        let mut names: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        names
+    }
+
+    fn sample_schema() -> SchemaRef {
+        Arc::new(Schema::new(vec![
+            field_with_unit("tau_1", DataType::Float64, true, "N"),
+            field_with_unit("q_1", DataType::Float32, false, "m"),
+            field_with_unit("n", DataType::Int32, false, ""),
+            Field::new("status", DataType::Utf8, false),
+            Field::new("flag", DataType::Boolean, true),
+        ]))
+    }
+
+    fn sample_batch(schema: &SchemaRef, offset: i32) -> RecordBatch {
+        let columns: Vec<ArrayRef> = vec![
+            Arc::new(Float64Array::from(vec![
+                Some(0.1),
+                None,
+                Some(1.0 / 3.0),
+                Some(1e300),
+                Some(-0.0),
+                Some(f64::NAN),
+                Some(f64::NEG_INFINITY),
+                Some(5e-324),
+            ])),
+            Arc::new(Float32Array::from(vec![
+                0.1f32,
+                1.0 / 3.0,
+                2.5,
+                f32::MAX,
+                f32::MIN_POSITIVE,
+                -1.0,
+                f32::INFINITY,
+                0.0,
+            ])),
+            Arc::new(Int32Array::from_iter_values(offset..offset + 8)),
+            Arc::new(StringArray::from(vec![
+                "ok",
+                "non_finite",
+                "a,b",
+                "say \"hi\"",
+                "",
+                "x",
+                "y",
+                "z",
+            ])),
+            Arc::new(BooleanArray::from(vec![
+                Some(true),
+                Some(false),
+                None,
+                Some(true),
+                None,
+                None,
+                None,
+                Some(false),
+            ])),
+        ];
+        RecordBatch::try_new(Arc::clone(schema), columns).unwrap()
+    }
+
+    fn provenance() -> Provenance {
+        Provenance::new()
+            .with("pardyn.version", "0.1.0")
+            .with("pardyn.robot", "example-hexapod")
+            .with("pardyn.robot_sha256", sha256_hex(b"robot file"))
+    }
+
+    #[test]
+    fn sha256_known_vectors() {
+        assert_eq!(
+            sha256_hex(b"abc"),
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
+        );
+        assert_eq!(
+            sha256_hex(b""),
+            "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855"
+        );
+    }
+
+    #[test]
+    fn provenance_helpers() {
+        let mut p = Provenance::new();
+        p.push("a", "1").push("b", "2").push("a", "3");
+        assert_eq!(p.get("a"), Some("1"));
+        assert_eq!(p.get("b"), Some("2"));
+        assert_eq!(p.get("c"), None);
+        assert_eq!(p.entries.len(), 3);
+    }
+
+    #[test]
+    fn field_unit_metadata() {
+        let f = field_with_unit("v", DataType::Float64, false, "m/s");
+        assert_eq!(f.name(), "v");
+        assert_eq!(f.data_type(), &DataType::Float64);
+        assert!(!f.is_nullable());
+        assert_eq!(f.metadata().get(UNIT_KEY).map(String::as_str), Some("m/s"));
+        let f = field_with_unit("n", DataType::Int32, true, "");
+        assert_eq!(f.metadata().get(UNIT_KEY).map(String::as_str), Some(""));
+    }
+
+    #[test]
+    fn parquet_round_trip_keeps_units_and_provenance() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("out.parquet");
+        let schema = sample_schema();
+        let mut writer = TableWriter::create(&path, Arc::clone(&schema), &provenance()).unwrap();
+        assert_eq!(writer.path(), path.as_path());
+        writer.write(&sample_batch(&schema, 0)).unwrap();
+        writer.write(&sample_batch(&schema, 8)).unwrap();
+        // Nothing at the final path until finish.
+        assert!(!path.exists());
+        writer.finish().unwrap();
+        assert_eq!(dir_entries(dir.path()), vec!["out.parquet".to_string()]);
+
+        let builder = ParquetRecordBatchReaderBuilder::try_new(File::open(&path).unwrap()).unwrap();
+        let meta = builder.metadata().file_metadata();
+        assert_eq!(meta.created_by(), Some("pardyn 0.1.0"));
+        let kv: HashMap<&str, Option<&str>> = meta
+            .key_value_metadata()
+            .unwrap()
+            .iter()
+            .map(|kv| (kv.key.as_str(), kv.value.as_deref()))
+            .collect();
+        for (k, v) in &provenance().entries {
+            assert_eq!(kv.get(k.as_str()), Some(&Some(v.as_str())), "{k}");
+        }
+        let rg = builder.metadata().row_group(0);
+        assert!(matches!(rg.column(0).compression(), Compression::ZSTD(_)));
+
+        let read_schema = Arc::clone(builder.schema());
+        let unit = |name: &str| {
+            read_schema
+                .field_with_name(name)
+                .unwrap()
+                .metadata()
+                .get(UNIT_KEY)
+                .cloned()
+        };
+        assert_eq!(unit("tau_1").as_deref(), Some("N"));
+        assert_eq!(unit("q_1").as_deref(), Some("m"));
+        assert_eq!(unit("n").as_deref(), Some(""));
+        assert_eq!(unit("status"), None);
+
+        let batches: Vec<RecordBatch> = builder.build().unwrap().map(|b| b.unwrap()).collect();
+        let total: usize = batches.iter().map(RecordBatch::num_rows).sum();
+        assert_eq!(total, 16);
+        let first = &batches[0];
+        let tau = first
+            .column(0)
+            .as_any()
+            .downcast_ref::<Float64Array>()
+            .unwrap();
+        assert!(tau.is_null(1));
+        assert_eq!(tau.value(2).to_bits(), (1.0f64 / 3.0).to_bits());
+        assert!(tau.value(5).is_nan());
+    }
+
+    #[test]
+    fn parquet_created_by_without_version_and_row_groups() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("many.parquet");
+        let schema = Arc::new(Schema::new(vec![Field::new("i", DataType::Int32, false)]));
+        let rows = MAX_ROW_GROUP_ROWS as i32 + 10;
+        let batch = RecordBatch::try_new(
+            Arc::clone(&schema),
+            vec![Arc::new(Int32Array::from_iter_values(0..rows)) as ArrayRef],
+        )
+        .unwrap();
+        write_batch(&path, &batch, &Provenance::new()).unwrap();
+        let builder = ParquetRecordBatchReaderBuilder::try_new(File::open(&path).unwrap()).unwrap();
+        let meta = builder.metadata();
+        assert_eq!(meta.file_metadata().created_by(), Some("pardyn"));
+        assert_eq!(meta.num_row_groups(), 2);
+        assert_eq!(meta.row_group(0).num_rows(), MAX_ROW_GROUP_ROWS as i64);
+        assert_eq!(meta.row_group(1).num_rows(), 10);
+    }
+
+    #[test]
+    fn csv_output_text() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("out.csv");
+        let schema = sample_schema();
+        write_batch(&path, &sample_batch(&schema, 0), &provenance()).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[0], "tau_1,q_1,n,status,flag");
+        assert_eq!(lines[1], "0.1,0.1,0,ok,true");
+        assert_eq!(lines[2], ",0.33333334,1,non_finite,false");
+        assert_eq!(lines[3], "0.3333333333333333,2.5,2,\"a,b\",");
+        assert_eq!(lines[4], "1e300,3.4028235e38,3,\"say \"\"hi\"\"\",true");
+        assert_eq!(lines[5], "-0.0,1.1754944e-38,4,,");
+        assert_eq!(lines[6], "NaN,-1.0,5,x,");
+        assert_eq!(lines[7], "-inf,inf,6,y,");
+        assert_eq!(lines[8], "5e-324,0.0,7,z,false");
+        assert_eq!(lines.len(), 9);
+        assert!(text.ends_with('\n'));
+    }
+
+    #[test]
+    fn csv_state_round_trip_is_exact() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("states.csv");
+        let mut fields: Vec<Field> = STATE_COLUMNS
+            .iter()
+            .map(|n| Field::new(*n, DataType::Float64, false))
+            .collect();
+        fields.push(Field::new("t", DataType::Float64, false));
+        let schema = Arc::new(Schema::new(fields));
+        let specials = [
+            0.1,
+            1.0 / 3.0,
+            -2.0f64.sqrt(),
+            1e-310,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            123_456_789.123_456_79,
+            -0.0,
+        ];
+        let columns: Vec<ArrayRef> = (0..19)
+            .map(|k| {
+                Arc::new(Float64Array::from_iter_values(
+                    specials.iter().map(|v| v * (k as f64 + 1.0).sqrt()),
+                )) as ArrayRef
+            })
+            .collect();
+        let batch = RecordBatch::try_new(Arc::clone(&schema), columns.clone()).unwrap();
+        write_batch(&path, &batch, &Provenance::new()).unwrap();
+        let table = read_states(&path).unwrap();
+        assert_eq!(table.rows, specials.len());
+        for (k, column) in table.columns.iter().enumerate() {
+            let expected = columns[k].as_any().downcast_ref::<Float64Array>().unwrap();
+            for (got, want) in column.iter().zip(expected.values()) {
+                assert_eq!(got.to_bits(), want.to_bits(), "column {k}");
+            }
+        }
+        assert_eq!(table.time.map(|t| t.len()), Some(specials.len()));
+    }
+
+    #[test]
+    fn dropped_writer_leaves_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        for name in ["out.csv", "out.parquet"] {
+            let path = dir.path().join(name);
+            let schema = sample_schema();
+            let mut writer =
+                TableWriter::create(&path, Arc::clone(&schema), &provenance()).unwrap();
+            writer.write(&sample_batch(&schema, 0)).unwrap();
+            let tmp = dir
+                .path()
+                .join(format!(".{name}.tmp-{}", std::process::id()));
+            assert!(tmp.exists(), "temporary {}", tmp.display());
+            drop(writer);
+            assert!(!path.exists());
+            assert!(!tmp.exists());
+        }
+        assert!(dir_entries(dir.path()).is_empty());
+    }
+
+    #[test]
+    fn existing_file_untouched_until_finish() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("out.csv");
+        std::fs::write(&path, "old\n").unwrap();
+        let schema = sample_schema();
+        let mut writer = TableWriter::create(&path, Arc::clone(&schema), &provenance()).unwrap();
+        writer.write(&sample_batch(&schema, 0)).unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "old\n");
+        drop(writer);
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "old\n");
+
+        let mut writer = TableWriter::create(&path, Arc::clone(&schema), &provenance()).unwrap();
+        writer.write(&sample_batch(&schema, 0)).unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "old\n");
+        writer.finish().unwrap();
+        assert!(std::fs::read_to_string(&path)
+            .unwrap()
+            .starts_with("tau_1,q_1,n,status,flag\n"));
+        assert_eq!(dir_entries(dir.path()), vec!["out.csv".to_string()]);
+    }
+
+    #[test]
+    fn mismatched_batch_spends_the_writer() {
+        let dir = tempfile::tempdir().unwrap();
+        for name in ["out.csv", "out.parquet"] {
+            let path = dir.path().join(name);
+            let schema = sample_schema();
+            let mut writer =
+                TableWriter::create(&path, Arc::clone(&schema), &provenance()).unwrap();
+            let other = Arc::new(Schema::new(vec![Field::new("z", DataType::Int32, false)]));
+            let batch = RecordBatch::try_new(
+                Arc::clone(&other),
+                vec![Arc::new(Int32Array::from(vec![1])) as ArrayRef],
+            )
+            .unwrap();
+            let msg = writer.write(&batch).unwrap_err().to_string();
+            assert_eq!(
+                msg,
+                format!(
+                    "{}: batch does not match the output schema: it has 1 columns, the output has 5",
+                    path.display()
+                )
+            );
+            // The temporary is gone already; the writer is spent.
+            assert!(dir_entries(dir.path()).is_empty());
+            let err = writer.write(&sample_batch(&schema, 0)).unwrap_err();
+            assert!(matches!(err, IoError::WriterFailed { .. }), "{err}");
+            let err = writer.finish().unwrap_err();
+            assert!(matches!(err, IoError::WriterFailed { .. }), "{err}");
+            assert!(!path.exists());
+        }
+        // Same names, different type.
+        let path = dir.path().join("typed.csv");
+        let schema = Arc::new(Schema::new(vec![Field::new("a", DataType::Int32, false)]));
+        let mut writer = TableWriter::create(&path, schema, &Provenance::new()).unwrap();
+        let other = Arc::new(Schema::new(vec![Field::new("a", DataType::Utf8, false)]));
+        let batch = RecordBatch::try_new(
+            other,
+            vec![Arc::new(StringArray::from(vec!["1"])) as ArrayRef],
+        )
+        .unwrap();
+        let msg = writer.write(&batch).unwrap_err().to_string();
+        assert!(
+            msg.ends_with("column 1 is `a` (Utf8), the output expects `a` (Int32)"),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn batch_field_metadata_may_differ() {
+        let dir = tempfile::tempdir().unwrap();
+        let schema = sample_schema();
+        let plain = Arc::new(Schema::new(
+            schema
+                .fields()
+                .iter()
+                .map(|f| f.as_ref().clone().with_metadata(HashMap::new()))
+                .collect::<Vec<_>>(),
+        ));
+        let batch = sample_batch(&schema, 0);
+        let batch = RecordBatch::try_new(plain, batch.columns().to_vec()).unwrap();
+        for name in ["out.csv", "out.parquet"] {
+            let path = dir.path().join(name);
+            let mut writer =
+                TableWriter::create(&path, Arc::clone(&schema), &provenance()).unwrap();
+            writer.write(&batch).unwrap();
+            writer.finish().unwrap();
+        }
+        let path = dir.path().join("out.parquet");
+        let builder = ParquetRecordBatchReaderBuilder::try_new(File::open(&path).unwrap()).unwrap();
+        let tau = builder.schema().field_with_name("tau_1").unwrap().clone();
+        assert_eq!(tau.metadata().get(UNIT_KEY).map(String::as_str), Some("N"));
+        let rows: usize = builder
+            .build()
+            .unwrap()
+            .map(|b| b.unwrap().num_rows())
+            .sum();
+        assert_eq!(rows, 8);
+    }
+
+    #[test]
+    fn missing_directory_names_the_path() {
+        let dir = tempfile::tempdir().unwrap();
+        for name in ["out.csv", "out.parquet"] {
+            let path = dir.path().join("no").join("such").join(name);
+            let err = TableWriter::create(&path, sample_schema(), &provenance()).unwrap_err();
+            assert!(matches!(err, IoError::Io { .. }), "{err:?}");
+            let msg = err.to_string();
+            assert!(
+                msg.starts_with(&format!("{}: cannot create", path.display())),
+                "{msg}"
+            );
+        }
+        assert!(dir_entries(dir.path()).is_empty());
+    }
+
+    #[test]
+    fn unknown_output_format() {
+        let err =
+            TableWriter::create(Path::new("out.txt"), sample_schema(), &provenance()).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "out.txt: unknown output format (use .csv or .parquet)"
+        );
+        let err =
+            TableWriter::create(Path::new("out"), sample_schema(), &provenance()).unwrap_err();
+        assert!(matches!(err, IoError::UnknownOutputFormat { .. }));
+    }
+
+    #[test]
+    fn empty_table_files() {
+        let dir = tempfile::tempdir().unwrap();
+        let schema = sample_schema();
+        let path = dir.path().join("empty.csv");
+        TableWriter::create(&path, Arc::clone(&schema), &Provenance::new())
+            .unwrap()
+            .finish()
+            .unwrap();
+        assert_eq!(
+            std::fs::read_to_string(&path).unwrap(),
+            "tau_1,q_1,n,status,flag\n"
+        );
+        let path = dir.path().join("empty.parquet");
+        TableWriter::create(&path, Arc::clone(&schema), &Provenance::new())
+            .unwrap()
+            .finish()
+            .unwrap();
+        let builder = ParquetRecordBatchReaderBuilder::try_new(File::open(&path).unwrap()).unwrap();
+        assert_eq!(builder.metadata().file_metadata().num_rows(), 0);
+        assert_eq!(builder.schema().fields().len(), 5);
+    }
+}

@@ -1,0 +1,162 @@
+//! Kinematics of the whole robot at one sample: every leg's inverse
+//! geometric model and Jacobian, the robot's inverse Jacobian `J_r^{-1}`
+//! from the legs (eq. 26) and its inverse `J_r = J_p` (eq. 2-5, S = E_6),
+//! and the legs' joint rates and accelerations from the platform motion.
+
+pub mod leg;
+
+use crate::math::{skew, Mat3, Mat6, Real, Vec3, LEGS};
+use crate::model::Robot;
+use crate::state::{State, Status};
+pub use leg::{
+    forward_recursion, inverse_geometry, leg_geometry, JointPositions, LegGeometry, LegMotion,
+    LinkMotion, LEG_JACOBIAN_THRESHOLD, UJOINT_THRESHOLD,
+};
+
+/// Largest 1-norm condition number of the scaled `J_r^{-1}` (angular
+/// columns times the platform radius, so that the matrix is unit-free)
+/// before a pose is reported `singular_jacobian`.
+pub const JACOBIAN_CONDITION_LIMIT: Real = 1e8;
+
+/// Position-level kinematics of the robot at one pose.
+#[derive(Clone, Copy, Debug)]
+pub struct RobotGeometry {
+    /// `R`, platform orientation.
+    pub rotation: Mat3,
+    /// `R b_i`: each S-joint centre relative to the platform origin, base axes, m.
+    pub arm: [Vec3; LEGS],
+    /// Each leg's geometry.
+    pub legs: [LegGeometry; LEGS],
+    /// `J_r^{-1}` of eq. (26): `qd_a = J_r^{-1} V_p`, rows `L_i J_vi`.
+    pub jacobian_inv: Mat6,
+    /// `J_r = J_p`: `V_p = J_p qd_a` (eq. 2, 5).
+    pub jacobian: Mat6,
+    /// 1-norm condition number of the scaled `J_r^{-1}`.
+    pub condition: Real,
+}
+
+/// What the inverse geometric model gives for a pose: every leg's
+/// actuated variable where it could be solved (NaN otherwise) and the
+/// geometry if every check passed.
+pub struct GeometryOutcome {
+    /// `q_i` per leg, NaN where unknown.
+    pub q: [Real; LEGS],
+    /// The geometry, or the first failing reason in reporting order.
+    pub geometry: Result<RobotGeometry, Status>,
+}
+
+/// Inverse geometric model of the robot and its Jacobians at the pose of
+/// `state` (its velocities are not used).
+pub fn robot_geometry(robot: &Robot, state: &State) -> GeometryOutcome {
+    let mut q = [Real::NAN; LEGS];
+    if !(state.position.iter().chain(state.orientation.iter())).all(|x| x.is_finite()) {
+        return GeometryOutcome {
+            q,
+            geometry: Err(Status::NonFinite),
+        };
+    }
+    let rotation = state.rotation();
+    let mut status = Status::Ok;
+    let mut arm = [Vec3::zeros(); LEGS];
+    let mut legs: [Option<LegGeometry>; LEGS] = [None; LEGS];
+    for (i, leg) in robot.legs.iter().enumerate() {
+        arm[i] = rotation * leg.platform_point;
+        let b_o = state.position + arm[i];
+        let (qa, jp) = match inverse_geometry(leg, &b_o) {
+            Ok(x) => x,
+            Err(s) => {
+                status = status.worst(s);
+                continue;
+            }
+        };
+        q[i] = qa;
+        if let Some([lo, hi]) = leg.stroke {
+            if !(lo <= qa && qa <= hi) {
+                status = status.worst(Status::OutOfStroke);
+            }
+        }
+        match leg_geometry(&leg.chain, qa, &jp) {
+            Ok(g) => legs[i] = Some(g),
+            Err(s) => status = status.worst(s),
+        }
+    }
+    if status != Status::Ok {
+        return GeometryOutcome {
+            q,
+            geometry: Err(status),
+        };
+    }
+    let legs = legs.map(|g| g.expect("every leg has a geometry when the status is ok"));
+    GeometryOutcome {
+        q,
+        geometry: robot_jacobian(robot, rotation, arm, legs),
+    }
+}
+
+/// Eq. (26): row i of `J_r^{-1}` is `L_i J_vi = [L_i, (R b_i x L_i^T)^T]`,
+/// with `L_i` the actuated row of `J_i^{-1}` (eq. 24) and
+/// `J_vi = [E_3, -skew(R b_i)]` (eq. 14).
+fn robot_jacobian(
+    robot: &Robot,
+    rotation: Mat3,
+    arm: [Vec3; LEGS],
+    legs: [LegGeometry; LEGS],
+) -> Result<RobotGeometry, Status> {
+    let mut jacobian_inv = Mat6::zeros();
+    for (i, leg) in robot.legs.iter().enumerate() {
+        let l = legs[i].jacobian_inv.row(leg.chain.actuated).transpose();
+        let angular = arm[i].cross(&l);
+        for k in 0..3 {
+            jacobian_inv[(i, k)] = l[k];
+            jacobian_inv[(i, 3 + k)] = angular[k];
+        }
+    }
+    let jacobian = jacobian_inv
+        .try_inverse()
+        .ok_or(Status::SingularJacobian)?;
+    let rho = robot.platform_radius;
+    let mut scaled = jacobian_inv;
+    let mut scaled_inv = jacobian;
+    for k in 3..6 {
+        scaled.column_mut(k).scale_mut(1.0 / rho);
+        scaled_inv.row_mut(k).scale_mut(rho);
+    }
+    let condition = norm1(&scaled) * norm1(&scaled_inv);
+    if !(condition <= JACOBIAN_CONDITION_LIMIT) {
+        return Err(Status::SingularJacobian);
+    }
+    Ok(RobotGeometry {
+        rotation,
+        arm,
+        legs,
+        jacobian_inv,
+        jacobian,
+        condition,
+    })
+}
+
+/// Matrix 1-norm: the largest column sum of absolute values.
+fn norm1(m: &Mat6) -> Real {
+    m.column_iter()
+        .map(|c| c.iter().map(|x| x.abs()).sum::<Real>())
+        .fold(0.0, Real::max)
+}
+
+impl RobotGeometry {
+    /// Velocity and acceleration of `B_i` from the platform's twist and
+    /// acceleration: `v_Bi = v + w x R b_i` (eq. 14) and its derivative.
+    pub fn attachment_motion(&self, state: &State, i: usize) -> (Vec3, Vec3) {
+        let (w, r) = (state.angular_velocity, self.arm[i]);
+        let v = state.velocity + w.cross(&r);
+        let a = state.acceleration + state.angular_acceleration.cross(&r) + w.cross(&w.cross(&r));
+        (v, a)
+    }
+
+    /// `J_vi` of eq. (14) as a 3x6 map of the platform twist.
+    pub fn attachment_jacobian(&self, i: usize) -> nalgebra::Matrix3x6<Real> {
+        let mut j = nalgebra::Matrix3x6::zeros();
+        j.fixed_view_mut::<3, 3>(0, 0).copy_from(&Mat3::identity());
+        j.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-skew(&self.arm[i])));
+        j
+    }
+}

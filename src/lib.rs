@@ -1,0 +1,17 @@
+//! pardyn: inverse and direct dynamics of parallel robots (Gough-Stewart
+//! hexapods and their kin) in bulk, by Khalil's structural decomposition.
+//!
+//! Data flows one way: a robot file is read and validated into a
+//! [`Robot`] (`model`); a platform [`State`] gives each leg's geometry and
+//! Jacobians (`kinematics`); those give actuator efforts (`dynamics`).
+
+pub mod dynamics;
+pub mod io;
+pub mod kinematics;
+pub mod math;
+pub mod model;
+pub mod state;
+
+pub use dynamics::{direct_dynamics, inverse_dynamics, DirectSample, InverseSample};
+pub use model::{ModelError, Robot};
+pub use state::{State, Status};

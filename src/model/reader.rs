@@ -1,0 +1,268 @@
+//! A TOML table reader that knows where it is in the file, so that every
+//! error names the field (`legs[3].rod.mass`) and every key it was not asked
+//! for is reported as unknown: a typo is never silently ignored.
+
+use std::path::Path;
+
+use toml::{Table, Value};
+
+use super::error::ModelError;
+use crate::math::{Mat3, Vec3};
+
+/// One TOML table being read, with its dotted path in the file.
+pub(crate) struct TableReader<'a> {
+    file: &'a Path,
+    path: String,
+    table: &'a Table,
+    asked: Vec<&'a str>,
+}
+
+impl<'a> TableReader<'a> {
+    pub(crate) fn new(file: &'a Path, path: String, table: &'a Table) -> Self {
+        Self {
+            file,
+            path,
+            table,
+            asked: Vec::new(),
+        }
+    }
+
+    /// Dotted path of `key` in this table.
+    pub(crate) fn field(&self, key: &str) -> String {
+        if self.path.is_empty() {
+            key.to_string()
+        } else {
+            format!("{}.{}", self.path, key)
+        }
+    }
+
+    /// An error about `key` of this table.
+    pub(crate) fn error(&self, key: &str, problem: impl Into<String>) -> ModelError {
+        ModelError::Field {
+            path: self.file.to_path_buf(),
+            field: self.field(key),
+            problem: problem.into(),
+        }
+    }
+
+    fn get(&mut self, key: &'a str) -> Option<&'a Value> {
+        self.asked.push(key);
+        self.table.get(key)
+    }
+
+    fn required(&mut self, key: &'a str, what: &str) -> Result<&'a Value, ModelError> {
+        self.get(key)
+            .ok_or_else(|| self.error(key, format!("missing; expected {what}")))
+    }
+
+    /// A sub-table, required.
+    pub(crate) fn table(&mut self, key: &'a str) -> Result<TableReader<'a>, ModelError> {
+        let value = self.required(key, "a table")?;
+        self.as_table(key, value)
+    }
+
+    /// A sub-table, optional.
+    pub(crate) fn optional_table(
+        &mut self,
+        key: &'a str,
+    ) -> Result<Option<TableReader<'a>>, ModelError> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(value) => self.as_table(key, value).map(Some),
+        }
+    }
+
+    fn as_table(&self, key: &str, value: &'a Value) -> Result<TableReader<'a>, ModelError> {
+        match value {
+            Value::Table(table) => Ok(TableReader::new(self.file, self.field(key), table)),
+            other => Err(self.error(key, format!("expected a table, found {}", kind(other)))),
+        }
+    }
+
+    /// An array of tables (`[[key]]`), required.
+    pub(crate) fn tables(&mut self, key: &'a str) -> Result<Vec<TableReader<'a>>, ModelError> {
+        let value = self.required(key, "an array of tables ([[legs]] blocks)")?;
+        let Value::Array(items) = value else {
+            return Err(self.error(
+                key,
+                format!("expected an array of tables, found {}", kind(value)),
+            ));
+        };
+        items
+            .iter()
+            .enumerate()
+            .map(|(n, item)| match item {
+                Value::Table(table) => Ok(TableReader::new(
+                    self.file,
+                    format!("{}[{}]", self.field(key), n + 1),
+                    table,
+                )),
+                other => Err(self.error(
+                    &format!("{key}[{}]", n + 1),
+                    format!("expected a table, found {}", kind(other)),
+                )),
+            })
+            .collect()
+    }
+
+    /// A string, required.
+    pub(crate) fn string(&mut self, key: &'a str) -> Result<&'a str, ModelError> {
+        match self.required(key, "a string")? {
+            Value::String(s) => Ok(s),
+            other => Err(self.error(key, format!("expected a string, found {}", kind(other)))),
+        }
+    }
+
+    /// A string, optional.
+    pub(crate) fn optional_string(&mut self, key: &'a str) -> Result<Option<&'a str>, ModelError> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(Value::String(s)) => Ok(Some(s)),
+            Some(other) => Err(self.error(key, format!("expected a string, found {}", kind(other)))),
+        }
+    }
+
+    /// A finite number (integers are accepted), required.
+    pub(crate) fn number(&mut self, key: &'a str) -> Result<f64, ModelError> {
+        let value = self.required(key, "a number")?;
+        self.as_number(key, value)
+    }
+
+    /// A finite number, optional.
+    pub(crate) fn optional_number(&mut self, key: &'a str) -> Result<Option<f64>, ModelError> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(value) => self.as_number(key, value).map(Some),
+        }
+    }
+
+    /// A finite, strictly positive number, required.
+    pub(crate) fn positive(&mut self, key: &'a str) -> Result<f64, ModelError> {
+        let x = self.number(key)?;
+        if x > 0.0 {
+            Ok(x)
+        } else {
+            Err(self.error(key, format!("must be positive, found {x}")))
+        }
+    }
+
+    /// A finite, non-negative number, optional (default 0).
+    pub(crate) fn non_negative_or_zero(&mut self, key: &'a str) -> Result<f64, ModelError> {
+        let x = self.optional_number(key)?.unwrap_or(0.0);
+        if x >= 0.0 {
+            Ok(x)
+        } else {
+            Err(self.error(key, format!("must not be negative, found {x}")))
+        }
+    }
+
+    fn as_number(&self, key: &str, value: &Value) -> Result<f64, ModelError> {
+        let x = match value {
+            Value::Float(x) => *x,
+            Value::Integer(i) => *i as f64,
+            other => {
+                return Err(self.error(key, format!("expected a number, found {}", kind(other))))
+            }
+        };
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(self.error(key, format!("must be finite, found {x}")))
+        }
+    }
+
+    fn numbers<const N: usize>(&self, key: &str, value: &Value) -> Result<[f64; N], ModelError> {
+        let items = match value {
+            Value::Array(items) if items.len() == N => items,
+            Value::Array(items) => {
+                return Err(self.error(
+                    key,
+                    format!("expected {N} numbers, found {} values", items.len()),
+                ))
+            }
+            other => {
+                return Err(self.error(
+                    key,
+                    format!("expected an array of {N} numbers, found {}", kind(other)),
+                ))
+            }
+        };
+        let mut out = [0.0; N];
+        for (n, (slot, item)) in out.iter_mut().zip(items).enumerate() {
+            *slot = self.as_number(&format!("{key}[{n}]"), item)?;
+        }
+        Ok(out)
+    }
+
+    /// A finite 3-vector `[x, y, z]`, required.
+    pub(crate) fn vector(&mut self, key: &'a str) -> Result<Vec3, ModelError> {
+        let value = self.required(key, "an array [x, y, z]")?;
+        self.numbers::<3>(key, value).map(Vec3::from)
+    }
+
+    /// A finite 3-vector, optional.
+    pub(crate) fn optional_vector(&mut self, key: &'a str) -> Result<Option<Vec3>, ModelError> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(value) => self.numbers::<3>(key, value).map(|v| Some(Vec3::from(v))),
+        }
+    }
+
+    /// A finite pair `[min, max]`, optional.
+    pub(crate) fn optional_pair(&mut self, key: &'a str) -> Result<Option<[f64; 2]>, ModelError> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(value) => self.numbers::<2>(key, value).map(Some),
+        }
+    }
+
+    /// A finite 3x3 matrix given row-major as three rows, required.
+    pub(crate) fn matrix(&mut self, key: &'a str) -> Result<Mat3, ModelError> {
+        let value = self.required(key, "a 3x3 matrix [[xx, xy, xz], [yx, yy, yz], [zx, zy, zz]]")?;
+        let rows = match value {
+            Value::Array(rows) if rows.len() == 3 => rows,
+            _ => {
+                return Err(self.error(
+                    key,
+                    "expected a 3x3 matrix written as three rows [[xx, xy, xz], [yx, yy, yz], [zx, zy, zz]]",
+                ))
+            }
+        };
+        let mut m = Mat3::zeros();
+        for (r, row) in rows.iter().enumerate() {
+            let row = self.numbers::<3>(&format!("{key}[{r}]"), row)?;
+            for (c, x) in row.into_iter().enumerate() {
+                m[(r, c)] = x;
+            }
+        }
+        Ok(m)
+    }
+
+    /// Fails on the first key of this table that was never asked for: an
+    /// unknown key, most often a typo.
+    pub(crate) fn finish(self) -> Result<(), ModelError> {
+        match self
+            .table
+            .keys()
+            .find(|key| !self.asked.contains(&key.as_str()))
+        {
+            None => Ok(()),
+            Some(key) => Err(self.error(
+                key,
+                format!("unknown key (known here: {})", self.asked.join(", ")),
+            )),
+        }
+    }
+}
+
+fn kind(value: &Value) -> &'static str {
+    match value {
+        Value::String(_) => "a string",
+        Value::Integer(_) => "an integer",
+        Value::Float(_) => "a number",
+        Value::Boolean(_) => "a boolean",
+        Value::Datetime(_) => "a date",
+        Value::Array(_) => "an array",
+        Value::Table(_) => "a table",
+    }
+}
