@@ -6,6 +6,7 @@
 //! Jacobians (`kinematics`); those give actuator efforts (`dynamics`).
 
 pub mod dynamics;
+pub mod exec;
 pub mod io;
 pub mod kinematics;
 pub mod math;

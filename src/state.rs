@@ -23,8 +23,8 @@ pub struct State {
 impl State {
     /// Column names in contract order, the order of `from_array`.
     pub const COLUMNS: [&'static str; 18] = [
-        "x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz", "wx", "wy", "wz", "ax", "ay", "az",
-        "dwx", "dwy", "dwz",
+        "x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz", "wx", "wy", "wz", "ax", "ay",
+        "az", "dwx", "dwy", "dwz",
     ];
 
     /// Units of `COLUMNS`.

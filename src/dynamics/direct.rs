@@ -23,7 +23,11 @@ pub struct DirectSample {
 
 /// `A(X)` and `h(X, V)` of `Gamma = A dV + h` at the pose and twist of
 /// `state` (its acceleration is not used).
-pub fn actuator_space_model(robot: &Robot, geometry: &RobotGeometry, state: &State) -> (Mat6, Vec6) {
+pub fn actuator_space_model(
+    robot: &Robot,
+    geometry: &RobotGeometry,
+    state: &State,
+) -> (Mat6, Vec6) {
     let mut s = *state;
     s.acceleration = Vec3::zeros();
     s.angular_acceleration = Vec3::zeros();

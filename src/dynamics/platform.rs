@@ -39,7 +39,9 @@ mod tests {
     #[test]
     fn platform_wrench_equals_newton_euler_about_the_centre_of_mass() {
         let com = Vec3::new(0.03, -0.02, 0.05);
-        let i_com = Mat3::new(0.02, 0.001, -0.002, 0.001, 0.03, 0.0005, -0.002, 0.0005, 0.04);
+        let i_com = Mat3::new(
+            0.02, 0.001, -0.002, 0.001, 0.03, 0.0005, -0.002, 0.0005, 0.04,
+        );
         let mass = 1.7;
         let body = CarriedBody {
             mass,

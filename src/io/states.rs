@@ -16,18 +16,13 @@ use parquet::errors::ParquetError;
 use super::error::IoError;
 use super::writer::{field_with_unit, UNIT_KEY};
 use super::Format;
+use crate::state::State;
 
 /// The 18 state columns in contract order.
-pub const STATE_COLUMNS: [&str; 18] = [
-    "x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz", "wx", "wy", "wz", "ax", "ay", "az",
-    "dwx", "dwy", "dwz",
-];
+pub const STATE_COLUMNS: [&str; 18] = State::COLUMNS;
 
 /// The SI unit of each state column, in the order of [`STATE_COLUMNS`].
-pub const STATE_UNITS: [&str; 18] = [
-    "m", "m", "m", "rad", "rad", "rad", "m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s", "m/s^2",
-    "m/s^2", "m/s^2", "rad/s^2", "rad/s^2", "rad/s^2",
-];
+pub const STATE_UNITS: [&str; 18] = State::UNITS;
 
 /// The name of the optional time column.
 pub const TIME_COLUMN: &str = "t";

@@ -112,7 +112,7 @@ pub fn inverse_geometry(leg: &Leg, b_o: &Vec3) -> Result<(Real, JointPositions),
             let (p, q) = (d.dot(&x0), d.dot(&y0));
             let k = (d.norm_squared() + r * r - l * l) / (2.0 * r);
             let rho = p.hypot(q);
-            if !(k.abs() <= rho) || rho == 0.0 {
+            if k.is_nan() || k.abs() > rho || rho == 0.0 {
                 return Err(Status::Unreachable);
             }
             let mut theta = q.atan2(p) + branch * (k / rho).acos();
@@ -142,7 +142,7 @@ pub fn inverse_geometry(leg: &Leg, b_o: &Vec3) -> Result<(Real, JointPositions),
             let d = b_o - base;
             let de = d.dot(&rail);
             let disc = de * de - d.norm_squared() + l * l;
-            if !(disc >= 0.0) {
+            if disc.is_nan() || disc < 0.0 {
                 return Err(Status::Unreachable);
             }
             let q = de + branch * disc.sqrt();
@@ -223,17 +223,7 @@ fn mdh_transform(
     r: Real,
 ) -> (Mat3, Vec3) {
     let (ca, sa, ct, st) = (cos_alpha, sin_alpha, cos_theta, sin_theta);
-    let rotation = Mat3::new(
-        ct,
-        -st,
-        0.0,
-        ca * st,
-        ca * ct,
-        -sa,
-        sa * st,
-        sa * ct,
-        ca,
-    );
+    let rotation = Mat3::new(ct, -st, 0.0, ca * st, ca * ct, -sa, sa * st, sa * ct, ca);
     (rotation, Vec3::new(d, -sa * r, ca * r))
 }
 
@@ -277,13 +267,10 @@ pub fn leg_geometry(chain: &Chain, q: Real, jp: &JointPositions) -> Result<LegGe
     }
     let scale: Real = (0..3).map(|j| g.jacobian.column(j).norm()).product();
     let det = g.jacobian.determinant();
-    if !(det.abs() > LEG_JACOBIAN_THRESHOLD * scale) {
+    if det.is_nan() || det.abs() <= LEG_JACOBIAN_THRESHOLD * scale {
         return Err(Status::SingularLeg);
     }
-    g.jacobian_inv = g
-        .jacobian
-        .try_inverse()
-        .ok_or(Status::SingularLeg)?;
+    g.jacobian_inv = g.jacobian.try_inverse().ok_or(Status::SingularLeg)?;
     Ok(g)
 }
 
@@ -301,7 +288,12 @@ impl LegGeometry {
     /// Joint accelerations `qdd_i = J_i^{-1} (a_Bi - Jdot_i qd_i)`, where
     /// `Jdot_i qd_i` is the acceleration of `B_i` the joint rates alone
     /// give: the MDH velocity recursion run with `qdd = 0` and no gravity.
-    pub fn joint_motion(&self, chain: &Chain, b_velocity: &Vec3, b_acceleration: &Vec3) -> LegMotion {
+    pub fn joint_motion(
+        &self,
+        chain: &Chain,
+        b_velocity: &Vec3,
+        b_acceleration: &Vec3,
+    ) -> LegMotion {
         let qd = self.joint_rates(b_velocity);
         let zero = [0.0; 3];
         let k = forward_recursion(chain, self, &qd, &zero, &Vec3::zeros());

@@ -71,7 +71,7 @@ pub fn robot_geometry(robot: &Robot, state: &State) -> GeometryOutcome {
         };
         q[i] = qa;
         if let Some([lo, hi]) = leg.stroke {
-            if !(lo <= qa && qa <= hi) {
+            if qa.is_nan() || qa < lo || qa > hi {
                 status = status.worst(Status::OutOfStroke);
             }
         }
@@ -111,9 +111,7 @@ fn robot_jacobian(
             jacobian_inv[(i, 3 + k)] = angular[k];
         }
     }
-    let jacobian = jacobian_inv
-        .try_inverse()
-        .ok_or(Status::SingularJacobian)?;
+    let jacobian = jacobian_inv.try_inverse().ok_or(Status::SingularJacobian)?;
     let rho = robot.platform_radius;
     let mut scaled = jacobian_inv;
     let mut scaled_inv = jacobian;
@@ -122,7 +120,7 @@ fn robot_jacobian(
         scaled_inv.row_mut(k).scale_mut(rho);
     }
     let condition = norm1(&scaled) * norm1(&scaled_inv);
-    if !(condition <= JACOBIAN_CONDITION_LIMIT) {
+    if condition.is_nan() || condition > JACOBIAN_CONDITION_LIMIT {
         return Err(Status::SingularJacobian);
     }
     Ok(RobotGeometry {
@@ -156,7 +154,8 @@ impl RobotGeometry {
     pub fn attachment_jacobian(&self, i: usize) -> nalgebra::Matrix3x6<Real> {
         let mut j = nalgebra::Matrix3x6::zeros();
         j.fixed_view_mut::<3, 3>(0, 0).copy_from(&Mat3::identity());
-        j.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-skew(&self.arm[i])));
+        j.fixed_view_mut::<3, 3>(0, 3)
+            .copy_from(&(-skew(&self.arm[i])));
         j
     }
 }

@@ -336,7 +336,12 @@ fn pus(t: &mut TableReader<'_>, base: Vec3) -> Result<(LegKind, Chain, Real), Mo
             Joint::revolute(-FRAC_PI_2, 0.0, 0.0),
         ],
         links: [
-            LinkInertia::from_body(slider.mass, Vec3::zeros(), &Mat3::identity(), &Mat3::zeros()),
+            LinkInertia::from_body(
+                slider.mass,
+                Vec3::zeros(),
+                &Mat3::identity(),
+                &Mat3::zeros(),
+            ),
             LinkInertia::massless(),
             LinkInertia::from_body(
                 rod.mass,

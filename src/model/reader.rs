@@ -118,7 +118,9 @@ impl<'a> TableReader<'a> {
         match self.get(key) {
             None => Ok(None),
             Some(Value::String(s)) => Ok(Some(s)),
-            Some(other) => Err(self.error(key, format!("expected a string, found {}", kind(other)))),
+            Some(other) => {
+                Err(self.error(key, format!("expected a string, found {}", kind(other))))
+            }
         }
     }
 
@@ -218,7 +220,10 @@ impl<'a> TableReader<'a> {
 
     /// A finite 3x3 matrix given row-major as three rows, required.
     pub(crate) fn matrix(&mut self, key: &'a str) -> Result<Mat3, ModelError> {
-        let value = self.required(key, "a 3x3 matrix [[xx, xy, xz], [yx, yy, yz], [zx, zy, zz]]")?;
+        let value = self.required(
+            key,
+            "a 3x3 matrix [[xx, xy, xz], [yx, yy, yz], [zx, zy, zz]]",
+        )?;
         let rows = match value {
             Value::Array(rows) if rows.len() == 3 => rows,
             _ => {

@@ -39,7 +39,7 @@ fn stroke_slack(robot: &OracleRobot, q: &[f64; 6]) -> f64 {
 /// A zero-orientation pose straight above (or below) the base centroid,
 /// chosen on a height scan as the best-conditioned one that the oracle finds
 /// reachable, away from singularities and inside every stroke (preferably
-/// 10% of the stroke away from its ends).
+/// 10% of the stroke away from its ends, and above the base).
 fn find_nominal(robot: &OracleRobot, radius: f64) -> Option<[f64; 6]> {
     let mut cb = [0.0; 3];
     let mut cp = [0.0; 3];
@@ -52,7 +52,7 @@ fn find_nominal(robot: &OracleRobot, radius: f64) -> Option<[f64; 6]> {
         cb = f_add(cb, f_scale(base, 1.0 / 6.0));
         cp = f_add(cp, f_scale(leg.platform, 1.0 / 6.0));
     }
-    let mut best: Option<(bool, f64, [f64; 6])> = None;
+    let mut best: Option<((bool, bool, f64), [f64; 6])> = None;
     for n in -300..=300 {
         let z = n as f64 * 0.01;
         let p = f_add(f_sub(cb, cp), [0.0, 0.0, z]);
@@ -70,11 +70,14 @@ fn find_nominal(robot: &OracleRobot, radius: f64) -> Option<[f64; 6]> {
             continue;
         };
         let c = scaled_condition(&jac.d, radius);
-        if c.is_finite() && best.is_none_or(|(br, bc, _)| (roomy, -c) > (br, -bc)) {
-            best = Some((roomy, c, nominal));
+        // Prefer room in the strokes, then the platform above the base, then
+        // conditioning.
+        let score = (roomy, z > 0.0, -c);
+        if c.is_finite() && best.is_none_or(|(b, _)| score > b) {
+            best = Some((score, nominal));
         }
     }
-    best.map(|(_, _, n)| n)
+    best.map(|(_, n)| n)
 }
 
 fn check_shipped(name: &str, extra_nominal: Option<[f64; 6]>) {
@@ -124,7 +127,8 @@ fn check_shipped(name: &str, extra_nominal: Option<[f64; 6]>) {
 // Reads workloads/robots/seed.toml (must exist).
 #[test]
 fn oracle_vs_engine_shipped_seed() {
-    check_shipped("seed.toml", None);
+    // Also at its documented home pose p = (0, 0, 0.533), at rest.
+    check_shipped("seed.toml", Some([0.0, 0.0, 0.533, 0.0, 0.0, 0.0]));
 }
 
 // Reads workloads/robots/tsai2000.toml (must exist); also at rest at Tsai's

@@ -1,0 +1,185 @@
+//! Execution: samples in chunks across rayon's threads, every command
+//! through the same per-sample kernels, so that what is tested is what
+//! runs. Chunks are reduced in order, so results do not depend on the
+//! number of threads or the chunk size.
+
+use rayon::prelude::*;
+
+use crate::dynamics::{direct_dynamics, inverse_dynamics};
+use crate::math::{Real, LEGS};
+use crate::model::Robot;
+use crate::state::{State, Status};
+
+/// Samples per chunk unless told otherwise: large enough to amortise
+/// scheduling, small enough to balance two threads on short inputs.
+pub const DEFAULT_CHUNK: usize = 4096;
+
+/// A progress hook: called with the number of samples just finished.
+pub type Progress<'a> = &'a (dyn Fn(u64) + Sync);
+
+/// Samples as structure of arrays: the 18 state columns in
+/// `State::COLUMNS` order, all of one length.
+#[derive(Clone, Copy, Debug)]
+pub struct StateColumns<'a> {
+    columns: [&'a [Real]; 18],
+    len: usize,
+}
+
+impl<'a> StateColumns<'a> {
+    /// Borrows 18 columns; `None` if their lengths differ.
+    pub fn new(columns: [&'a [Real]; 18]) -> Option<Self> {
+        let len = columns[0].len();
+        columns
+            .iter()
+            .all(|c| c.len() == len)
+            .then_some(Self { columns, len })
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// True if there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Sample `row` gathered into a `State`.
+    pub fn state(&self, row: usize) -> State {
+        State::from_array(&std::array::from_fn(|k| self.columns[k][row]))
+    }
+}
+
+/// Inverse-dynamics results as columns, one entry per sample.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct InverseColumns {
+    /// Status per sample.
+    pub status: Vec<Status>,
+    /// `q_i` per leg; NaN where unknown.
+    pub q: [Vec<Real>; LEGS],
+    /// `qd_i` per leg; NaN unless ok.
+    pub qd: [Vec<Real>; LEGS],
+    /// `tau_i` per leg; NaN unless ok.
+    pub tau: [Vec<Real>; LEGS],
+}
+
+impl InverseColumns {
+    fn with_capacity(n: usize) -> Self {
+        Self {
+            status: Vec::with_capacity(n),
+            q: std::array::from_fn(|_| Vec::with_capacity(n)),
+            qd: std::array::from_fn(|_| Vec::with_capacity(n)),
+            tau: std::array::from_fn(|_| Vec::with_capacity(n)),
+        }
+    }
+
+    fn append(&mut self, other: Self) {
+        self.status.extend(other.status);
+        for i in 0..LEGS {
+            self.q[i].extend(&other.q[i]);
+            self.qd[i].extend(&other.qd[i]);
+            self.tau[i].extend(&other.tau[i]);
+        }
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.status.len()
+    }
+
+    /// True if there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.status.is_empty()
+    }
+}
+
+/// Direct-dynamics results as columns.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DirectColumns {
+    /// Status per sample.
+    pub status: Vec<Status>,
+    /// `ax, ay, az, dwx, dwy, dwz`; NaN unless ok.
+    pub acceleration: [Vec<Real>; 6],
+}
+
+/// How many samples ended with each status, in `Status::ALL` order.
+pub fn status_counts(status: &[Status]) -> [u64; 7] {
+    let mut counts = [0u64; 7];
+    for s in status {
+        counts[*s as usize] += 1;
+    }
+    counts
+}
+
+fn chunks(len: usize, chunk: usize) -> impl IndexedParallelIterator<Item = std::ops::Range<usize>> {
+    let chunk = chunk.max(1);
+    (0..len.div_ceil(chunk))
+        .into_par_iter()
+        .map(move |c| c * chunk..((c + 1) * chunk).min(len))
+}
+
+/// Inverse dynamics of every sample of `states`, in order.
+pub fn inverse_columns(
+    robot: &Robot,
+    states: StateColumns<'_>,
+    chunk: usize,
+    progress: Progress<'_>,
+) -> InverseColumns {
+    let parts: Vec<InverseColumns> = chunks(states.len(), chunk)
+        .map(|rows| {
+            let mut part = InverseColumns::with_capacity(rows.len());
+            for row in rows.clone() {
+                let s = inverse_dynamics(robot, &states.state(row));
+                part.status.push(s.status);
+                for i in 0..LEGS {
+                    part.q[i].push(s.q[i]);
+                    part.qd[i].push(s.qd[i]);
+                    part.tau[i].push(s.tau[i]);
+                }
+            }
+            progress(rows.len() as u64);
+            part
+        })
+        .collect();
+    let mut out = InverseColumns::with_capacity(states.len());
+    for part in parts {
+        out.append(part);
+    }
+    out
+}
+
+/// Direct dynamics of every sample: platform accelerations from the
+/// efforts `tau` (one column per actuator, as long as `states`).
+pub fn direct_columns(
+    robot: &Robot,
+    states: StateColumns<'_>,
+    tau: [&[Real]; LEGS],
+    chunk: usize,
+    progress: Progress<'_>,
+) -> DirectColumns {
+    let parts: Vec<(Vec<Status>, Vec<[Real; 6]>)> = chunks(states.len(), chunk)
+        .map(|rows| {
+            let mut status = Vec::with_capacity(rows.len());
+            let mut acc = Vec::with_capacity(rows.len());
+            for row in rows.clone() {
+                let t: [Real; LEGS] = std::array::from_fn(|i| tau[i][row]);
+                let d = direct_dynamics(robot, &states.state(row), &t);
+                status.push(d.status);
+                acc.push(d.acceleration);
+            }
+            progress(rows.len() as u64);
+            (status, acc)
+        })
+        .collect();
+    let mut out = DirectColumns::default();
+    for (status, acc) in parts {
+        out.status.extend(status);
+        for a in acc {
+            for (column, value) in out.acceleration.iter_mut().zip(a) {
+                column.push(value);
+            }
+        }
+    }
+    out
+}
