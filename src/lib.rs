@@ -11,6 +11,7 @@ pub mod io;
 pub mod kinematics;
 pub mod math;
 pub mod model;
+pub mod output;
 pub mod state;
 
 pub use dynamics::{direct_dynamics, inverse_dynamics, DirectSample, InverseSample};

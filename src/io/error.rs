@@ -53,7 +53,7 @@ pub enum IoError {
 
     /// A state column missing from a state file.
     #[error(
-        "{}: missing column `{column}` (a state file needs x y z roll pitch yaw vx vy vz wx wy wz ax ay az dwx dwy dwz)",
+        "{}: missing column `{column}` ({what} needs {needs})",
         path.display()
     )]
     MissingColumn {
@@ -61,6 +61,10 @@ pub enum IoError {
         path: PathBuf,
         /// The first missing state column, in contract order.
         column: String,
+        /// What kind of file it is.
+        what: &'static str,
+        /// The columns it needs.
+        needs: String,
     },
 
     /// Two columns of a state file with the same name.

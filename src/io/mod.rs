@@ -18,7 +18,10 @@ mod states;
 mod writer;
 
 pub use error::IoError;
-pub use states::{read_states, StateTable, STATE_COLUMNS, STATE_UNITS, TIME_COLUMN, TIME_UNIT};
+pub use states::{
+    read_numeric, read_states, read_states_with, NumericLayout, NumericTable, StateTable,
+    STATE_COLUMNS, STATE_UNITS, TIME_COLUMN, TIME_UNIT,
+};
 pub use writer::{field_with_unit, sha256_hex, write_batch, Provenance, TableWriter, UNIT_KEY};
 
 use std::path::Path;

@@ -30,6 +30,79 @@ pub const TIME_COLUMN: &str = "t";
 /// The unit of the time column.
 pub const TIME_UNIT: &str = "s";
 
+/// Which numeric columns a table file must, or may, have.
+#[derive(Debug, Clone)]
+pub struct NumericLayout {
+    /// Column names.
+    pub names: Vec<String>,
+    /// Unit of each column, written to field metadata of passed-through columns.
+    pub units: Vec<String>,
+    /// The first `required` names must be present; the others default to 0.
+    pub required: usize,
+    /// What such a file is, for messages ("a state file").
+    pub what: &'static str,
+}
+
+impl NumericLayout {
+    /// The contract's state file: all 18 state columns.
+    pub fn states() -> Self {
+        Self::new(&STATE_COLUMNS, &STATE_UNITS, 18, "a state file")
+    }
+
+    /// A state file for direct dynamics: pose and twist required, the
+    /// acceleration columns (which are then outputs) optional.
+    pub fn motion_states() -> Self {
+        Self::new(
+            &STATE_COLUMNS,
+            &STATE_UNITS,
+            12,
+            "a state file for direct dynamics",
+        )
+    }
+
+    /// A layout of the given columns.
+    pub fn new(names: &[&str], units: &[&str], required: usize, what: &'static str) -> Self {
+        Self {
+            names: names.iter().map(|s| s.to_string()).collect(),
+            units: units.iter().map(|s| s.to_string()).collect(),
+            required,
+            what,
+        }
+    }
+}
+
+/// A table file's numeric columns, read into memory.
+#[derive(Debug, Clone)]
+pub struct NumericTable {
+    /// Number of rows.
+    pub rows: usize,
+    /// The layout's columns in its order, each `rows` long (zeros where an
+    /// optional column is absent).
+    pub columns: Vec<Vec<f64>>,
+    /// `t` if the file has it.
+    pub time: Option<Vec<f64>>,
+    /// Every input column as Arrow arrays, in file order (see [`StateTable`]).
+    pub passthrough: RecordBatch,
+}
+
+/// Reads a CSV or Parquet file with the numeric columns of `layout`, by the
+/// same rules as [`read_states`].
+pub fn read_numeric(path: &Path, layout: &NumericLayout) -> Result<NumericTable, IoError> {
+    let mut table = match Format::of(path) {
+        Some(Format::Csv) => read_csv(path, layout),
+        Some(Format::Parquet) => read_parquet(path, layout),
+        None => Err(IoError::UnknownStateFormat {
+            path: path.to_path_buf(),
+        }),
+    }?;
+    for column in &mut table.columns {
+        if column.len() != table.rows {
+            *column = vec![0.0; table.rows];
+        }
+    }
+    Ok(table)
+}
+
 /// A state file read into memory.
 #[derive(Debug, Clone)]
 pub struct StateTable {
@@ -75,19 +148,26 @@ impl StateTable {
 /// `t` are only passed through. `t`, when present, must be numeric like the
 /// state columns. Column names must be unique (CSV header names are trimmed).
 pub fn read_states(path: &Path) -> Result<StateTable, IoError> {
-    match Format::of(path) {
-        Some(Format::Csv) => read_csv(path),
-        Some(Format::Parquet) => read_parquet(path),
-        None => Err(IoError::UnknownStateFormat {
-            path: path.to_path_buf(),
-        }),
-    }
+    read_states_with(path, &NumericLayout::states())
+}
+
+/// Reads a state file whose layout may leave some state columns optional
+/// (see [`NumericLayout::motion_states`]); absent ones are zeros.
+pub fn read_states_with(path: &Path, layout: &NumericLayout) -> Result<StateTable, IoError> {
+    let table = read_numeric(path, layout)?;
+    let mut columns = table.columns.into_iter();
+    Ok(StateTable {
+        rows: table.rows,
+        columns: std::array::from_fn(|_| columns.next().unwrap_or_default()),
+        time: table.time,
+        passthrough: table.passthrough,
+    })
 }
 
 /// What a column of a state file is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Role {
-    /// State column `k` of [`STATE_COLUMNS`].
+    /// Column `k` of the layout.
     State(usize),
     /// The time column.
     Time,
@@ -96,7 +176,11 @@ enum Role {
 }
 
 /// Assigns each column its role; checks for duplicate and missing columns.
-fn assign_roles<S: AsRef<str>>(path: &Path, names: &[S]) -> Result<Vec<Role>, IoError> {
+fn assign_roles<S: AsRef<str>>(
+    path: &Path,
+    names: &[S],
+    layout: &NumericLayout,
+) -> Result<Vec<Role>, IoError> {
     let mut seen: HashMap<&str, usize> = HashMap::with_capacity(names.len());
     for (i, name) in names.iter().enumerate() {
         let name = name.as_ref();
@@ -109,10 +193,15 @@ fn assign_roles<S: AsRef<str>>(path: &Path, names: &[S]) -> Result<Vec<Role>, Io
             });
         }
     }
-    if let Some(missing) = STATE_COLUMNS.iter().find(|c| !seen.contains_key(*c)) {
+    if let Some(missing) = layout.names[..layout.required]
+        .iter()
+        .find(|c| !seen.contains_key(c.as_str()))
+    {
         return Err(IoError::MissingColumn {
             path: path.to_path_buf(),
-            column: (*missing).to_string(),
+            column: missing.clone(),
+            what: layout.what,
+            needs: layout.names[..layout.required].join(" "),
         });
     }
     Ok(names
@@ -122,9 +211,10 @@ fn assign_roles<S: AsRef<str>>(path: &Path, names: &[S]) -> Result<Vec<Role>, Io
             if name == TIME_COLUMN {
                 Role::Time
             } else {
-                STATE_COLUMNS
+                layout
+                    .names
                     .iter()
-                    .position(|c| *c == name)
+                    .position(|c| c == name)
                     .map_or(Role::Other, Role::State)
             }
         })
@@ -132,9 +222,9 @@ fn assign_roles<S: AsRef<str>>(path: &Path, names: &[S]) -> Result<Vec<Role>, Io
 }
 
 /// The field of a numeric column read from CSV, with its unit.
-fn numeric_field(name: &str, role: Role) -> Field {
+fn numeric_field(name: &str, role: Role, layout: &NumericLayout) -> Field {
     let unit = match role {
-        Role::State(k) => STATE_UNITS[k],
+        Role::State(k) => layout.units[k].as_str(),
         _ => TIME_UNIT,
     };
     field_with_unit(name, DataType::Float64, false, unit)
@@ -184,7 +274,7 @@ enum Sink {
     Text(StringBuilder),
 }
 
-fn read_csv(path: &Path) -> Result<StateTable, IoError> {
+fn read_csv(path: &Path, layout: &NumericLayout) -> Result<NumericTable, IoError> {
     let file = File::open(path).map_err(io_error(path, "cannot open"))?;
     let csv_error = |error| IoError::Csv {
         path: path.to_path_buf(),
@@ -211,10 +301,10 @@ fn read_csv(path: &Path) -> Result<StateTable, IoError> {
         })?;
         names.push(name.trim().to_string());
     }
-    let roles = assign_roles(path, &names)?;
+    let roles = assign_roles(path, &names, layout)?;
     let ncols = names.len();
 
-    let mut columns: [Vec<f64>; 18] = std::array::from_fn(|_| Vec::new());
+    let mut columns: Vec<Vec<f64>> = vec![Vec::new(); layout.names.len()];
     let mut time: Vec<f64> = Vec::new();
     let mut sinks: Vec<Sink> = roles
         .iter()
@@ -285,14 +375,14 @@ fn read_csv(path: &Path) -> Result<StateTable, IoError> {
         };
         fields.push(match sink {
             Sink::Text(_) => Field::new(name.as_str(), DataType::Utf8, false),
-            _ => numeric_field(name, *role),
+            _ => numeric_field(name, *role, layout),
         });
         arrays.push(array);
     }
     let passthrough =
         RecordBatch::try_new(Arc::new(Schema::new(fields)), arrays).map_err(arrow_error(path))?;
     let has_time = roles.contains(&Role::Time);
-    Ok(StateTable {
+    Ok(NumericTable {
         rows,
         columns,
         time: has_time.then_some(time),
@@ -341,7 +431,7 @@ fn to_f64(path: &Path, name: &str, array: &ArrayRef) -> Result<Vec<f64>, IoError
     Ok(values.values().to_vec())
 }
 
-fn read_parquet(path: &Path) -> Result<StateTable, IoError> {
+fn read_parquet(path: &Path, layout: &NumericLayout) -> Result<NumericTable, IoError> {
     let file = File::open(path).map_err(io_error(path, "cannot open"))?;
     let len = file
         .metadata()
@@ -355,7 +445,7 @@ fn read_parquet(path: &Path) -> Result<StateTable, IoError> {
     let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(parquet_error(path))?;
     let schema: SchemaRef = Arc::clone(builder.schema());
     let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
-    let roles = assign_roles(path, &names)?;
+    let roles = assign_roles(path, &names, layout)?;
     for (field, role) in schema.fields().iter().zip(&roles) {
         if *role != Role::Other && !is_numeric(field.data_type()) {
             return Err(IoError::UnsupportedStateType {
@@ -373,14 +463,14 @@ fn read_parquet(path: &Path) -> Result<StateTable, IoError> {
     let batch = concat_batches(&schema, &batches).map_err(arrow_error(path))?;
     drop(batches);
 
-    let mut columns: [Vec<f64>; 18] = std::array::from_fn(|_| Vec::new());
+    let mut columns: Vec<Vec<f64>> = vec![Vec::new(); layout.names.len()];
     let mut time = None;
     let mut fields = Vec::with_capacity(schema.fields().len());
     for ((field, role), array) in schema.fields().iter().zip(&roles).zip(batch.columns()) {
         let unit = match *role {
             Role::State(k) => {
                 columns[k] = to_f64(path, field.name(), array)?;
-                Some(STATE_UNITS[k])
+                Some(layout.units[k].as_str())
             }
             Role::Time => {
                 time = Some(to_f64(path, field.name(), array)?);
@@ -400,7 +490,7 @@ fn read_parquet(path: &Path) -> Result<StateTable, IoError> {
     }
     let passthrough = RecordBatch::try_new(Arc::new(Schema::new(fields)), batch.columns().to_vec())
         .map_err(arrow_error(path))?;
-    Ok(StateTable {
+    Ok(NumericTable {
         rows: batch.num_rows(),
         columns,
         time,

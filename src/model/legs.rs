@@ -168,7 +168,7 @@ fn body(t: &mut TableReader<'_>, key: &'static str, mass_only: bool) -> Result<B
 pub(crate) fn leg(mut t: TableReader<'_>) -> Result<Leg, ModelError> {
     let kind_name = t.string("kind")?;
     let platform_point = t.vector("platform")?;
-    let stroke = t.optional_pair("stroke")?;
+    let stroke = t.optional_numbers::<2>("stroke")?;
     if let Some([lo, hi]) = stroke {
         if lo >= hi {
             return Err(t.error(

@@ -83,6 +83,9 @@ pub struct Leg {
 pub struct Robot {
     /// The file's `name`.
     pub name: String,
+    /// The file's `home` pose `[x, y, z, roll, pitch, yaw]`, if given: where
+    /// `pardyn check` evaluates statics and workloads start by default.
+    pub home: Option<[Real; 6]>,
     /// Gravity, base frame, m/s^2.
     pub gravity: Vec3,
     /// The platform alone.
@@ -120,6 +123,7 @@ impl Robot {
             })?;
         let mut root = TableReader::new(path, String::new(), &table);
         let name = root.optional_string("name")?.unwrap_or("robot").to_string();
+        let home = root.optional_numbers::<6>("home")?;
         let gravity = root
             .optional_vector("gravity")?
             .unwrap_or(Vec3::from(DEFAULT_GRAVITY));
@@ -176,6 +180,7 @@ impl Robot {
         }
         Ok(Self {
             name,
+            home,
             gravity,
             platform,
             payload,

@@ -210,11 +210,14 @@ impl<'a> TableReader<'a> {
         }
     }
 
-    /// A finite pair `[min, max]`, optional.
-    pub(crate) fn optional_pair(&mut self, key: &'a str) -> Result<Option<[f64; 2]>, ModelError> {
+    /// A finite array of `N` numbers, optional.
+    pub(crate) fn optional_numbers<const N: usize>(
+        &mut self,
+        key: &'a str,
+    ) -> Result<Option<[f64; N]>, ModelError> {
         match self.get(key) {
             None => Ok(None),
-            Some(value) => self.numbers::<2>(key, value).map(Some),
+            Some(value) => self.numbers::<N>(key, value).map(Some),
         }
     }
 

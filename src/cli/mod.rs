@@ -1,0 +1,116 @@
+//! Command-line interface: clap options turned into library calls, with
+//! error context, progress bars and terminal summaries. Nothing here
+//! computes dynamics.
+
+mod check;
+mod samples;
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use pardyn::Robot;
+
+/// Exit code of a command that failed (bad input, unwritable output).
+pub const EXIT_ERROR: u8 = 1;
+/// Exit code of a command that wrote its output but could not compute
+/// some samples (their rows say why).
+pub const EXIT_SOME_SAMPLES_FAILED: u8 = 3;
+
+const AFTER_HELP: &str = "\
+Exit codes: 0 success; 1 error (nothing written); 2 bad command line;
+3 output written but some samples were not computed (see their `status`).
+
+File formats, frames and output columns: docs/robot-format.md.
+Examples:
+  pardyn check workloads/robots/seed.toml
+  pardyn inverse --robot workloads/robots/seed.toml --states tests/data/seed-states.csv --out results/forces.csv";
+
+/// Inverse and direct dynamics of parallel robots (Gough-Stewart hexapods,
+/// 6-RUS, 6-PUS) in bulk, by Khalil's structural decomposition.
+#[derive(Parser, Debug)]
+#[command(name = "pardyn", version, about, long_about = None, after_help = AFTER_HELP)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// Options every batch command shares.
+#[derive(clap::Args, Debug)]
+struct RunOptions {
+    /// Worker threads (0: one per core).
+    #[arg(long, short = 'j', default_value_t = 0)]
+    threads: usize,
+    /// Samples per chunk of work (results do not depend on it).
+    #[arg(long, default_value_t = pardyn::exec::DEFAULT_CHUNK as u64, value_parser = clap::value_parser!(u64).range(1..))]
+    chunk: u64,
+    /// No progress bar and no summary on stderr.
+    #[arg(long, short = 'q')]
+    quiet: bool,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Validate a robot file and print a summary, with the static actuator
+    /// efforts at a pose.
+    Check(check::CheckArgs),
+    /// Actuator efforts for every state of a state file (inverse dynamics).
+    Inverse(samples::InverseArgs),
+    /// Platform accelerations from actuator efforts (direct dynamics).
+    Direct(samples::DirectArgs),
+}
+
+/// Parses the command line and runs the command.
+pub fn run() -> anyhow::Result<ExitCode> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Check(args) => check::run(args),
+        Command::Inverse(args) => samples::inverse(args),
+        Command::Direct(args) => samples::direct(args),
+    }
+}
+
+/// A robot file, read and validated, with its text for provenance.
+pub(crate) struct LoadedRobot {
+    pub robot: Robot,
+    pub path: PathBuf,
+    pub text: String,
+}
+
+pub(crate) fn load_robot(path: &Path) -> anyhow::Result<LoadedRobot> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read the robot file {}", path.display()))?;
+    let robot = Robot::from_toml_str(&text, path)?;
+    Ok(LoadedRobot {
+        robot,
+        path: path.to_path_buf(),
+        text,
+    })
+}
+
+/// A rayon pool of `threads` workers (0: one per core).
+pub(crate) fn thread_pool(threads: usize) -> anyhow::Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("cannot start the worker threads")
+}
+
+/// A progress bar over `total` samples with rate and ETA; hidden when
+/// stderr is not a terminal or with `--quiet`.
+pub(crate) fn progress_bar(total: u64, quiet: bool) -> ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
+    let style = ProgressStyle::with_template(
+        "{spinner} [{elapsed_precise}] {wide_bar} {human_pos}/{human_len} samples ({per_sec}, ETA {eta})",
+    )
+    .unwrap_or_else(|_| ProgressStyle::default_bar());
+    bar.set_style(style);
+    bar
+}
