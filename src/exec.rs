@@ -5,7 +5,7 @@
 
 use rayon::prelude::*;
 
-use crate::dynamics::{direct_dynamics, inverse_dynamics};
+use crate::dynamics::{direct_dynamics_with, inverse_dynamics_with, Workspace};
 use crate::math::{Real, LEGS};
 use crate::model::Robot;
 use crate::state::{State, Status};
@@ -129,8 +129,9 @@ pub fn inverse_columns(
     let parts: Vec<InverseColumns> = chunks(states.len(), chunk)
         .map(|rows| {
             let mut part = InverseColumns::with_capacity(rows.len());
+            let mut ws = Workspace::default();
             for row in rows.clone() {
-                let s = inverse_dynamics(robot, &states.state(row));
+                let s = inverse_dynamics_with(robot, &mut ws, &states.state(row));
                 part.status.push(s.status);
                 for i in 0..LEGS {
                     part.q[i].push(s.q[i]);
@@ -162,9 +163,10 @@ pub fn direct_columns(
         .map(|rows| {
             let mut status = Vec::with_capacity(rows.len());
             let mut acc = Vec::with_capacity(rows.len());
+            let mut ws = Workspace::default();
             for row in rows.clone() {
                 let t: [Real; LEGS] = std::array::from_fn(|i| tau[i][row]);
-                let d = direct_dynamics(robot, &states.state(row), &t);
+                let d = direct_dynamics_with(robot, &mut ws, &states.state(row), &t);
                 status.push(d.status);
                 acc.push(d.acceleration);
             }

@@ -7,7 +7,8 @@
 //! `dV` solves `A dV = Gamma - h`.
 
 use super::inverse::actuator_efforts;
-use crate::kinematics::{robot_geometry, RobotGeometry};
+use super::inverse::Workspace;
+use crate::kinematics::{robot_geometry_into, RobotGeometry};
 use crate::math::{Mat6, Real, Vec3, Vec6, LEGS};
 use crate::model::Robot;
 use crate::state::{State, Status};
@@ -49,6 +50,16 @@ pub fn actuator_space_model(
 /// Direct dynamics of one sample: the platform acceleration that the
 /// efforts `tau` produce at the pose and twist of `state`.
 pub fn direct_dynamics(robot: &Robot, state: &State, tau: &[Real; LEGS]) -> DirectSample {
+    direct_dynamics_with(robot, &mut Workspace::default(), state, tau)
+}
+
+/// [`direct_dynamics`] with a reusable workspace.
+pub fn direct_dynamics_with(
+    robot: &Robot,
+    ws: &mut Workspace,
+    state: &State,
+    tau: &[Real; LEGS],
+) -> DirectSample {
     let mut out = DirectSample {
         status: Status::Ok,
         acceleration: [Real::NAN; 6],
@@ -60,14 +71,12 @@ pub fn direct_dynamics(robot: &Robot, state: &State, tau: &[Real; LEGS]) -> Dire
         out.status = Status::NonFinite;
         return out;
     }
-    let geometry = match robot_geometry(robot, &s).geometry {
-        Ok(g) => g,
-        Err(status) => {
-            out.status = status;
-            return out;
-        }
-    };
-    let (inertia, bias) = actuator_space_model(robot, &geometry, &s);
+    let mut q = [Real::NAN; LEGS];
+    if let Err(status) = robot_geometry_into(robot, &s, &mut ws.geometry, &mut q) {
+        out.status = status;
+        return out;
+    }
+    let (inertia, bias) = actuator_space_model(robot, &ws.geometry, &s);
     match inertia.lu().solve(&(Vec6::from(*tau) - bias)) {
         Some(a) if a.iter().all(|x| x.is_finite()) => out.acceleration = a.into(),
         _ => out.status = Status::SingularJacobian,

@@ -4,7 +4,7 @@
 
 use super::leg::leg_inverse_dynamics;
 use super::platform::{external_wrench, platform_wrench};
-use crate::kinematics::{robot_geometry, RobotGeometry};
+use crate::kinematics::{robot_geometry_into, RobotGeometry};
 use crate::math::{sign0, Real, Vec3, Vec6, LEGS};
 use crate::model::Robot;
 use crate::state::{State, Status};
@@ -23,9 +23,23 @@ pub struct InverseSample {
     pub tau: [Real; LEGS],
 }
 
+/// Every intermediate of one sample, kept between samples so that the
+/// per-sample path neither allocates nor copies large values (Pinocchio's
+/// `Data`). One per thread.
+#[derive(Clone, Debug, Default)]
+pub struct Workspace {
+    /// The robot's geometry at the current pose.
+    pub geometry: RobotGeometry,
+}
+
 /// Inverse dynamics of one sample: the actuator efforts that produce the
 /// platform motion of `state`.
 pub fn inverse_dynamics(robot: &Robot, state: &State) -> InverseSample {
+    inverse_dynamics_with(robot, &mut Workspace::default(), state)
+}
+
+/// [`inverse_dynamics`] with a reusable workspace: the per-sample kernel.
+pub fn inverse_dynamics_with(robot: &Robot, ws: &mut Workspace, state: &State) -> InverseSample {
     let mut out = InverseSample {
         status: Status::Ok,
         q: [Real::NAN; LEGS],
@@ -36,16 +50,11 @@ pub fn inverse_dynamics(robot: &Robot, state: &State) -> InverseSample {
         out.status = Status::NonFinite;
         return out;
     }
-    let outcome = robot_geometry(robot, state);
-    out.q = outcome.q;
-    let geometry = match outcome.geometry {
-        Ok(g) => g,
-        Err(status) => {
-            out.status = status;
-            return out;
-        }
-    };
-    let (tau, qd) = actuator_efforts(robot, &geometry, state);
+    if let Err(status) = robot_geometry_into(robot, state, &mut ws.geometry, &mut out.q) {
+        out.status = status;
+        return out;
+    }
+    let (tau, qd) = actuator_efforts(robot, &ws.geometry, state);
     if tau.iter().chain(&qd).all(|x| x.is_finite()) {
         out.tau = tau;
         out.qd = qd;

@@ -2,7 +2,7 @@
 //! (free at the S-joint) by Khalil's recursive Newton-Euler algorithm in
 //! MDH link frames (Khalil & Dombre 2002, eq. 9.89-9.97).
 
-use crate::kinematics::{forward_recursion, LegGeometry, LegMotion};
+use crate::kinematics::{acceleration_recursion, LegGeometry, LegMotion};
 use crate::math::{Real, Vec3};
 use crate::model::{Chain, JointType};
 
@@ -23,7 +23,7 @@ pub fn leg_inverse_dynamics(
     gravity: &Vec3,
 ) -> [Real; 3] {
     let gravity_0 = chain.rotation.transpose() * gravity;
-    let k = forward_recursion(chain, geometry, &motion.qd, &motion.qdd, &(-gravity_0));
+    let k = acceleration_recursion(chain, geometry, &motion.bias, &motion.qdd, &(-gravity_0));
     let mut effort = [0.0; 3];
     let (mut f, mut n) = (Vec3::zeros(), Vec3::zeros());
     for j in (0..3).rev() {
@@ -33,9 +33,16 @@ pub fn leg_inverse_dynamics(
             &k.angular_acceleration[j],
             &k.linear_acceleration[j],
         );
-        let ms = &link.first_moment;
-        let force = dv * link.mass + dw.cross(ms) + w.cross(&w.cross(ms));
-        let moment = link.inertia * dw + w.cross(&(link.inertia * w)) + ms.cross(dv);
+        // The U-joint cross is massless: it only passes its child's wrench on.
+        let (force, moment) = if link.mass == 0.0 {
+            (Vec3::zeros(), Vec3::zeros())
+        } else {
+            let ms = &link.first_moment;
+            (
+                dv * link.mass + dw.cross(ms) + w.cross(&w.cross(ms)),
+                link.inertia * dw + w.cross(&(link.inertia * w)) + ms.cross(dv),
+            )
+        };
         if j < 2 {
             let rot = &geometry.rotation[j + 1];
             let f_next = rot * f;

@@ -7,7 +7,7 @@ pub mod inverse;
 pub mod leg;
 pub mod platform;
 
-pub use direct::{actuator_space_model, direct_dynamics, DirectSample};
-pub use inverse::{inverse_dynamics, InverseSample};
+pub use direct::{actuator_space_model, direct_dynamics, direct_dynamics_with, DirectSample};
+pub use inverse::{inverse_dynamics, inverse_dynamics_with, InverseSample, Workspace};
 pub use leg::leg_inverse_dynamics;
 pub use platform::{external_wrench, platform_wrench};

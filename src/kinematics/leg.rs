@@ -36,8 +36,10 @@ pub struct LegGeometry {
     pub rotation: [Mat3; 3],
     /// `P_{j-1,j}`: frame j's origin in frame j-1, m.
     pub offset: [Vec3; 3],
-    /// Orientation of frame j in the base frame.
-    pub o_rotation: [Mat3; 3],
+    /// Joint axis `z_j` in the base frame.
+    pub o_axis: [Vec3; 3],
+    /// Orientation of frame 3 (the last link) in the base frame.
+    pub o_end_rotation: Mat3,
     /// Origin of frame j in the base frame, m.
     pub o_origin: [Vec3; 3],
     /// `J_i` of eq. (13): `v_Bi = J_i qd_i`, base frame (columns per joint).
@@ -54,6 +56,8 @@ pub struct LegMotion {
     pub qd: [Real; 3],
     /// `qdd_i`.
     pub qdd: [Real; 3],
+    /// Link velocities and bias accelerations from `qd_i` alone.
+    pub bias: LinkMotion,
 }
 
 /// Solves the kind's inverse geometric model for the S-joint centre
@@ -170,44 +174,70 @@ pub struct LinkMotion {
 }
 
 /// Khalil's forward recursion of link velocities and accelerations along
-/// the MDH chain (Khalil & Dombre 2002, eq. 9.89-9.91), base link at rest
-/// with its origin accelerating at `base_acceleration` (frame 0): zero for
-/// kinematics, `-g` to fold gravity into the Newton-Euler algorithm.
-pub fn forward_recursion(
-    chain: &Chain,
-    g: &LegGeometry,
-    qd: &[Real; 3],
-    qdd: &[Real; 3],
-    base_acceleration: &Vec3,
-) -> LinkMotion {
+/// the MDH chain (Khalil & Dombre 2002, eq. 9.89-9.91) with the joint
+/// rates `qd` alone: zero joint accelerations, base at rest. Its
+/// accelerations are the velocity-product (bias) terms.
+pub fn velocity_recursion(chain: &Chain, g: &LegGeometry, qd: &[Real; 3]) -> LinkMotion {
     let mut m = LinkMotion {
         angular_velocity: [Vec3::zeros(); 3],
         angular_acceleration: [Vec3::zeros(); 3],
         linear_acceleration: [Vec3::zeros(); 3],
     };
-    let (mut w, mut dw, mut dv) = (Vec3::zeros(), Vec3::zeros(), *base_acceleration);
+    let (mut w, mut dw, mut dv) = (Vec3::zeros(), Vec3::zeros(), Vec3::zeros());
     for (j, joint) in chain.joints.iter().enumerate() {
         let rt = g.rotation[j].transpose();
         let p = &g.offset[j];
         let w_carried = rt * w;
         let dv_origin = rt * (dv + dw.cross(p) + w.cross(&w.cross(p)));
+        let qd_z = Vec3::new(0.0, 0.0, qd[j]);
         match joint.kind {
             JointType::Revolute => {
-                let qd_z = Vec3::new(0.0, 0.0, qd[j]);
                 w = w_carried + qd_z;
-                dw = rt * dw + Vec3::new(0.0, 0.0, qdd[j]) + w_carried.cross(&qd_z);
+                dw = rt * dw + w_carried.cross(&qd_z);
                 dv = dv_origin;
             }
             JointType::Prismatic => {
-                let qd_z = Vec3::new(0.0, 0.0, qd[j]);
                 w = w_carried;
                 dw = rt * dw;
-                dv = dv_origin + Vec3::new(0.0, 0.0, qdd[j]) + w_carried.cross(&qd_z) * 2.0;
+                dv = dv_origin + w_carried.cross(&qd_z) * 2.0;
             }
         }
         m.angular_velocity[j] = w;
         m.angular_acceleration[j] = dw;
         m.linear_acceleration[j] = dv;
+    }
+    m
+}
+
+/// The same recursion completed with joint accelerations `qdd` and the
+/// base origin accelerating at `base_acceleration` (frame 0; `-g` folds
+/// gravity into Newton-Euler). With velocities fixed the recursion is
+/// linear in these, so only their own terms are added to `bias`.
+pub fn acceleration_recursion(
+    chain: &Chain,
+    g: &LegGeometry,
+    bias: &LinkMotion,
+    qdd: &[Real; 3],
+    base_acceleration: &Vec3,
+) -> LinkMotion {
+    let mut m = *bias;
+    let (mut dw, mut dv) = (Vec3::zeros(), *base_acceleration);
+    for (j, joint) in chain.joints.iter().enumerate() {
+        let rt = g.rotation[j].transpose();
+        let dv_origin = rt * (dv + dw.cross(&g.offset[j]));
+        let qdd_z = Vec3::new(0.0, 0.0, qdd[j]);
+        match joint.kind {
+            JointType::Revolute => {
+                dw = rt * dw + qdd_z;
+                dv = dv_origin;
+            }
+            JointType::Prismatic => {
+                dw = rt * dw;
+                dv = dv_origin + qdd_z;
+            }
+        }
+        m.angular_acceleration[j] += dw;
+        m.linear_acceleration[j] += dv;
     }
     m
 }
@@ -227,18 +257,30 @@ fn mdh_transform(
     (rotation, Vec3::new(d, -sa * r, ca * r))
 }
 
-/// The leg's frames, Jacobian and its inverse at the joint positions `jp`;
-/// `Err(SingularLeg)` where `J_i` is not invertible.
-pub fn leg_geometry(chain: &Chain, q: Real, jp: &JointPositions) -> Result<LegGeometry, Status> {
-    let mut g = LegGeometry {
-        q,
-        rotation: [Mat3::identity(); 3],
-        offset: [Vec3::zeros(); 3],
-        o_rotation: [Mat3::identity(); 3],
-        o_origin: [Vec3::zeros(); 3],
-        jacobian: Mat3::zeros(),
-        jacobian_inv: Mat3::zeros(),
-    };
+impl Default for LegGeometry {
+    fn default() -> Self {
+        Self {
+            q: 0.0,
+            rotation: [Mat3::identity(); 3],
+            offset: [Vec3::zeros(); 3],
+            o_axis: [Vec3::z(); 3],
+            o_end_rotation: Mat3::identity(),
+            o_origin: [Vec3::zeros(); 3],
+            jacobian: Mat3::identity(),
+            jacobian_inv: Mat3::identity(),
+        }
+    }
+}
+
+/// Fills `g` with the leg's frames, Jacobian and its inverse at the joint
+/// positions `jp`; `Err(SingularLeg)` where `J_i` is not invertible.
+pub fn leg_geometry(
+    chain: &Chain,
+    q: Real,
+    jp: &JointPositions,
+    g: &mut LegGeometry,
+) -> Result<(), Status> {
+    g.q = q;
     let (mut o_rot, mut o_org) = (chain.rotation, chain.origin);
     for (j, joint) in chain.joints.iter().enumerate() {
         let (rot, off) = mdh_transform(
@@ -253,12 +295,13 @@ pub fn leg_geometry(chain: &Chain, q: Real, jp: &JointPositions) -> Result<LegGe
         o_rot *= rot;
         g.rotation[j] = rot;
         g.offset[j] = off;
-        g.o_rotation[j] = o_rot;
+        g.o_axis[j] = o_rot.column(2).into_owned();
         g.o_origin[j] = o_org;
     }
-    let end = g.o_origin[2] + g.o_rotation[2] * chain.end;
+    g.o_end_rotation = o_rot;
+    let end = g.o_origin[2] + o_rot * chain.end;
     for (j, joint) in chain.joints.iter().enumerate() {
-        let z = g.o_rotation[j].column(2).into_owned();
+        let z = g.o_axis[j];
         let column = match joint.kind {
             JointType::Revolute => z.cross(&(end - g.o_origin[j])),
             JointType::Prismatic => z,
@@ -271,13 +314,13 @@ pub fn leg_geometry(chain: &Chain, q: Real, jp: &JointPositions) -> Result<LegGe
         return Err(Status::SingularLeg);
     }
     g.jacobian_inv = g.jacobian.try_inverse().ok_or(Status::SingularLeg)?;
-    Ok(g)
+    Ok(())
 }
 
 impl LegGeometry {
     /// The S-joint centre according to the chain, base frame.
     pub fn end_point(&self, chain: &Chain) -> Vec3 {
-        self.o_origin[2] + self.o_rotation[2] * chain.end
+        self.o_origin[2] + self.o_end_rotation * chain.end
     }
 
     /// Joint rates `qd_i = J_i^{-1} v_Bi` (eq. 13 solved).
@@ -295,14 +338,13 @@ impl LegGeometry {
         b_acceleration: &Vec3,
     ) -> LegMotion {
         let qd = self.joint_rates(b_velocity);
-        let zero = [0.0; 3];
-        let k = forward_recursion(chain, self, &qd, &zero, &Vec3::zeros());
+        let k = velocity_recursion(chain, self, &qd);
         let end = chain.end;
         let bias_local = k.linear_acceleration[2]
             + k.angular_acceleration[2].cross(&end)
             + k.angular_velocity[2].cross(&k.angular_velocity[2].cross(&end));
-        let bias = self.o_rotation[2] * bias_local;
+        let bias = self.o_end_rotation * bias_local;
         let qdd = (self.jacobian_inv * (b_acceleration - bias)).into();
-        LegMotion { qd, qdd }
+        LegMotion { qd, qdd, bias: k }
     }
 }

@@ -9,8 +9,8 @@ use crate::math::{skew, Mat3, Mat6, Real, Vec3, LEGS};
 use crate::model::Robot;
 use crate::state::{State, Status};
 pub use leg::{
-    forward_recursion, inverse_geometry, leg_geometry, JointPositions, LegGeometry, LegMotion,
-    LinkMotion, LEG_JACOBIAN_THRESHOLD, UJOINT_THRESHOLD,
+    acceleration_recursion, inverse_geometry, leg_geometry, velocity_recursion, JointPositions,
+    LegGeometry, LegMotion, LinkMotion, LEG_JACOBIAN_THRESHOLD, UJOINT_THRESHOLD,
 };
 
 /// Largest 1-norm condition number of the scaled `J_r^{-1}` (angular
@@ -45,23 +45,48 @@ pub struct GeometryOutcome {
     pub geometry: Result<RobotGeometry, Status>,
 }
 
-/// Inverse geometric model of the robot and its Jacobians at the pose of
-/// `state` (its velocities are not used).
-pub fn robot_geometry(robot: &Robot, state: &State) -> GeometryOutcome {
-    let mut q = [Real::NAN; LEGS];
-    if !(state.position.iter().chain(state.orientation.iter())).all(|x| x.is_finite()) {
-        return GeometryOutcome {
-            q,
-            geometry: Err(Status::NonFinite),
-        };
+impl Default for RobotGeometry {
+    fn default() -> Self {
+        Self {
+            rotation: Mat3::identity(),
+            arm: [Vec3::zeros(); LEGS],
+            legs: [LegGeometry::default(); LEGS],
+            jacobian_inv: Mat6::identity(),
+            jacobian: Mat6::identity(),
+            condition: 1.0,
+        }
     }
-    let rotation = state.rotation();
+}
+
+/// Inverse geometric model of the robot and its Jacobians at the pose of
+/// `state` (its velocities are not used), as a value: for tools and
+/// tests. The per-sample path uses [`robot_geometry_into`].
+pub fn robot_geometry(robot: &Robot, state: &State) -> GeometryOutcome {
+    let mut g = RobotGeometry::default();
+    let mut q = [Real::NAN; LEGS];
+    let geometry = robot_geometry_into(robot, state, &mut g, &mut q).map(|()| g);
+    GeometryOutcome { q, geometry }
+}
+
+/// Fills `g` with the robot's geometry at the pose of `state`, and `q`
+/// with every leg's actuated variable where the leg's inverse geometric
+/// model could be solved (NaN otherwise). Fails with the first reason in
+/// reporting order; `g` is then incomplete.
+pub fn robot_geometry_into(
+    robot: &Robot,
+    state: &State,
+    g: &mut RobotGeometry,
+    q: &mut [Real; LEGS],
+) -> Result<(), Status> {
+    *q = [Real::NAN; LEGS];
+    if !(state.position.iter().chain(state.orientation.iter())).all(|x| x.is_finite()) {
+        return Err(Status::NonFinite);
+    }
+    g.rotation = state.rotation();
     let mut status = Status::Ok;
-    let mut arm = [Vec3::zeros(); LEGS];
-    let mut legs: [Option<LegGeometry>; LEGS] = [None; LEGS];
     for (i, leg) in robot.legs.iter().enumerate() {
-        arm[i] = rotation * leg.platform_point;
-        let b_o = state.position + arm[i];
+        g.arm[i] = g.rotation * leg.platform_point;
+        let b_o = state.position + g.arm[i];
         let (qa, jp) = match inverse_geometry(leg, &b_o) {
             Ok(x) => x,
             Err(s) => {
@@ -75,62 +100,45 @@ pub fn robot_geometry(robot: &Robot, state: &State) -> GeometryOutcome {
                 status = status.worst(Status::OutOfStroke);
             }
         }
-        match leg_geometry(&leg.chain, qa, &jp) {
-            Ok(g) => legs[i] = Some(g),
-            Err(s) => status = status.worst(s),
+        if let Err(s) = leg_geometry(&leg.chain, qa, &jp, &mut g.legs[i]) {
+            status = status.worst(s);
         }
     }
     if status != Status::Ok {
-        return GeometryOutcome {
-            q,
-            geometry: Err(status),
-        };
+        return Err(status);
     }
-    let legs = legs.map(|g| g.expect("every leg has a geometry when the status is ok"));
-    GeometryOutcome {
-        q,
-        geometry: robot_jacobian(robot, rotation, arm, legs),
-    }
+    robot_jacobian(robot, g)
 }
 
 /// Eq. (26): row i of `J_r^{-1}` is `L_i J_vi = [L_i, (R b_i x L_i^T)^T]`,
 /// with `L_i` the actuated row of `J_i^{-1}` (eq. 24) and
-/// `J_vi = [E_3, -skew(R b_i)]` (eq. 14).
-fn robot_jacobian(
-    robot: &Robot,
-    rotation: Mat3,
-    arm: [Vec3; LEGS],
-    legs: [LegGeometry; LEGS],
-) -> Result<RobotGeometry, Status> {
-    let mut jacobian_inv = Mat6::zeros();
+/// `J_vi = [E_3, -skew(R b_i)]` (eq. 14); then `J_r` and the condition
+/// number of the scaled `J_r^{-1}`.
+fn robot_jacobian(robot: &Robot, g: &mut RobotGeometry) -> Result<(), Status> {
     for (i, leg) in robot.legs.iter().enumerate() {
-        let l = legs[i].jacobian_inv.row(leg.chain.actuated).transpose();
-        let angular = arm[i].cross(&l);
+        let l = g.legs[i].jacobian_inv.row(leg.chain.actuated).transpose();
+        let angular = g.arm[i].cross(&l);
         for k in 0..3 {
-            jacobian_inv[(i, k)] = l[k];
-            jacobian_inv[(i, 3 + k)] = angular[k];
+            g.jacobian_inv[(i, k)] = l[k];
+            g.jacobian_inv[(i, 3 + k)] = angular[k];
         }
     }
-    let jacobian = jacobian_inv.try_inverse().ok_or(Status::SingularJacobian)?;
+    g.jacobian = g
+        .jacobian_inv
+        .try_inverse()
+        .ok_or(Status::SingularJacobian)?;
     let rho = robot.platform_radius;
-    let mut scaled = jacobian_inv;
-    let mut scaled_inv = jacobian;
+    let mut scaled = g.jacobian_inv;
+    let mut scaled_inv = g.jacobian;
     for k in 3..6 {
         scaled.column_mut(k).scale_mut(1.0 / rho);
         scaled_inv.row_mut(k).scale_mut(rho);
     }
-    let condition = norm1(&scaled) * norm1(&scaled_inv);
-    if condition.is_nan() || condition > JACOBIAN_CONDITION_LIMIT {
+    g.condition = norm1(&scaled) * norm1(&scaled_inv);
+    if g.condition.is_nan() || g.condition > JACOBIAN_CONDITION_LIMIT {
         return Err(Status::SingularJacobian);
     }
-    Ok(RobotGeometry {
-        rotation,
-        arm,
-        legs,
-        jacobian_inv,
-        jacobian,
-        condition,
-    })
+    Ok(())
 }
 
 /// Matrix 1-norm: the largest column sum of absolute values.

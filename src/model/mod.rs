@@ -6,7 +6,7 @@
 mod chain;
 mod error;
 mod legs;
-mod reader;
+pub(crate) mod reader;
 
 use std::path::Path;
 
