@@ -6,13 +6,17 @@
 //! Jacobians (`kinematics`); those give actuator efforts (`dynamics`).
 
 pub mod dynamics;
+pub mod envelope;
 pub mod exec;
 pub mod io;
 pub mod kinematics;
 pub mod math;
 pub mod model;
 pub mod output;
+pub mod plan;
 pub mod state;
+pub mod trajectory;
+pub mod workload;
 
 pub use dynamics::{direct_dynamics, inverse_dynamics, DirectSample, InverseSample};
 pub use model::{ModelError, Robot};

@@ -18,7 +18,9 @@ use pardyn::{direct_dynamics, inverse_dynamics, Robot, State, Status};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use random::{exp_so3, random_robot, random_state, u, u3, Kind, Spec, Wrench, BARE, FULL, LOADS, M3, V3};
+use random::{
+    exp_so3, random_robot, random_state, u, u3, Kind, Spec, Wrench, BARE, FULL, LOADS, M3, V3,
+};
 
 type M6 = Matrix6<f64>;
 type V6 = Vector6<f64>;
@@ -129,8 +131,10 @@ fn derivatives(f: impl Fn(f64) -> [f64; 6], h: f64, kind: Kind) -> ([f64; 6], [f
     let f0 = f(0.0);
     let d = |h: f64| {
         let (fp, fm) = (f(h), f(-h));
-        let d1: [f64; 6] = std::array::from_fn(|i| (dq(fp[i], f0[i], kind) - dq(fm[i], f0[i], kind)) / (2.0 * h));
-        let d2: [f64; 6] = std::array::from_fn(|i| (dq(fp[i], f0[i], kind) + dq(fm[i], f0[i], kind)) / (h * h));
+        let d1: [f64; 6] =
+            std::array::from_fn(|i| (dq(fp[i], f0[i], kind) - dq(fm[i], f0[i], kind)) / (2.0 * h));
+        let d2: [f64; 6] =
+            std::array::from_fn(|i| (dq(fp[i], f0[i], kind) + dq(fm[i], f0[i], kind)) / (h * h));
         (d1, d2)
     };
     let (a1, a2) = d(h);
@@ -145,11 +149,25 @@ fn derivatives(f: impl Fn(f64) -> [f64; 6], h: f64, kind: Kind) -> ([f64; 6], [f
 fn rpy_helper_inverts_the_contract_rotation() {
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     for _ in 0..100 {
-        let a = V3::new(u(&mut rng, -3.0, 3.0), u(&mut rng, -1.5, 1.5), u(&mut rng, -3.0, 3.0));
+        let a = V3::new(
+            u(&mut rng, -3.0, 3.0),
+            u(&mut rng, -1.5, 1.5),
+            u(&mut rng, -3.0, 3.0),
+        );
         let r = rotation_rpy(a.x, a.y, a.z);
         let b = rpy_from_matrix(&r);
         assert!((b - a).amax() < 1e-12, "{a:?} -> {b:?}");
-        assert!((exp_so3(V3::zeros()) - M3::identity()).amax() == 0.0);
+        // And Exp is a rotation about its argument by its length.
+        let phi = u3(&mut rng, 1.5);
+        let e = exp_so3(phi);
+        assert!((e * e.transpose() - M3::identity()).amax() < 1e-14);
+        assert!((e * phi - phi).amax() < 1e-14);
+        let angle = ((e.trace() - 1.0) / 2.0).clamp(-1.0, 1.0).acos();
+        assert!(
+            (angle - phi.norm()).abs() < 1e-7,
+            "{angle} vs {}",
+            phi.norm()
+        );
     }
 }
 
@@ -187,7 +205,10 @@ fn jacobian_inv_by_differences(kind: Kind, seed: u64) {
                     &d1,
                     scale,
                     1e-7,
-                    &format!("{kind:?}: column {k} of J_r^-1 vs dq/dt along e_{k}\n{}", spec.toml()),
+                    &format!(
+                        "{kind:?}: column {k} of J_r^-1 vs dq/dt along e_{k}\n{}",
+                        spec.toml()
+                    ),
                 );
             }
         }
@@ -246,7 +267,9 @@ fn joint_rates(kind: Kind, seed: u64) {
             assert_eq!(out.status, Status::Ok);
             let jv = g.jacobian_inv * twist;
             for i in 0..6 {
-                let bound: f64 = (0..6).map(|k| (g.jacobian_inv[(i, k)] * twist[k]).abs()).sum();
+                let bound: f64 = (0..6)
+                    .map(|k| (g.jacobian_inv[(i, k)] * twist[k]).abs())
+                    .sum();
                 assert!(
                     (out.qd[i] - jv[i]).abs() <= 1e-12 * bound,
                     "{kind:?}: qd[{i}] = {} but (J_r^-1 V)[{i}] = {}",
@@ -263,7 +286,13 @@ fn joint_rates(kind: Kind, seed: u64) {
                 3e-4,
                 kind,
             );
-            assert_close(&out.qd, &d1, inf_norm(&out.qd), 1e-7, &format!("{kind:?}: qd vs dq/dt"));
+            assert_close(
+                &out.qd,
+                &d1,
+                inf_norm(&out.qd),
+                1e-7,
+                &format!("{kind:?}: qd vs dq/dt"),
+            );
             let qdd: Vec<f64> = (0..6)
                 .map(|i| {
                     let leg = &robot.legs[i];
@@ -271,7 +300,13 @@ fn joint_rates(kind: Kind, seed: u64) {
                     g.legs[i].joint_motion(&leg.chain, &vb, &ab).qdd[leg.chain.actuated]
                 })
                 .collect();
-            assert_close(&qdd, &d2, inf_norm(&qdd), 1e-6, &format!("{kind:?}: qdd vs d2q/dt2"));
+            assert_close(
+                &qdd,
+                &d2,
+                inf_norm(&qdd),
+                1e-6,
+                &format!("{kind:?}: qdd vs d2q/dt2"),
+            );
         }
     }
 }
@@ -408,7 +443,9 @@ fn round_trips(kind: Kind, seed: u64) {
             assert_eq!(d.status, Status::Ok);
             let a = accel_of(&s);
             let scaled = |x: &[f64]| -> Vec<f64> {
-                (0..6).map(|k| if k < 3 { x[k] } else { x[k] * rho }).collect()
+                (0..6)
+                    .map(|k| if k < 3 { x[k] } else { x[k] * rho })
+                    .collect()
             };
             let expected = scaled(a.as_slice());
             assert_close(
@@ -423,7 +460,10 @@ fn round_trips(kind: Kind, seed: u64) {
                 std::array::from_fn(|i| t.tau[i] + u(&mut rng, -1.0, 1.0) * inf_norm(&t.tau));
             let d = direct_dynamics(&robot, &s, &tau0);
             assert_eq!(d.status, Status::Ok);
-            let back = inverse_dynamics(&robot, &with_motion(&s, &twist_of(&s), &V6::from(d.acceleration)));
+            let back = inverse_dynamics(
+                &robot,
+                &with_motion(&s, &twist_of(&s), &V6::from(d.acceleration)),
+            );
             assert_eq!(back.status, Status::Ok);
             assert_close(
                 &back.tau,
@@ -497,8 +537,18 @@ fn seed_in_vertical_translation_loads_every_actuator_alike() {
             );
         }
         let q0 = out.q[0];
-        assert!(out.q.iter().all(|q| (q - q0).abs() <= 1e-12 * q0), "{:?}", out.q);
-        assert!(out.qd.iter().all(|qd| (qd - out.qd[0]).abs() <= 1e-12 * vz.abs()), "{:?}", out.qd);
+        assert!(
+            out.q.iter().all(|q| (q - q0).abs() <= 1e-12 * q0),
+            "{:?}",
+            out.q
+        );
+        assert!(
+            out.qd
+                .iter()
+                .all(|qd| (qd - out.qd[0]).abs() <= 1e-12 * vz.abs()),
+            "{:?}",
+            out.qd
+        );
     }
 }
 
@@ -511,7 +561,10 @@ fn seed_holds_1_65_newton_per_actuator_at_home() {
     let out = inverse_dynamics(&robot, &s);
     assert_eq!(out.status, Status::Ok);
     for (i, t) in out.tau.iter().enumerate() {
-        assert!((t - 1.65).abs() <= REL * 1.65, "tau[{i}] = {t}, expected 1.65 N");
+        assert!(
+            (t - 1.65).abs() <= REL * 1.65,
+            "tau[{i}] = {t}, expected 1.65 N"
+        );
     }
 }
 
@@ -522,7 +575,11 @@ fn tsai2000_static_forces_at_the_published_pose() {
     let out = inverse_dynamics(&robot, &s);
     assert_eq!(out.status, Status::Ok);
     for (i, t) in out.tau.iter().enumerate() {
-        assert!((7.2154..=7.2178).contains(t), "tau[{i}] = {t} N, expected 7.2154..7.2178 ({:?})", out.tau);
+        assert!(
+            (7.2154..=7.2178).contains(t),
+            "tau[{i}] = {t} N, expected 7.2154..7.2178 ({:?})",
+            out.tau
+        );
     }
 }
 
@@ -599,7 +656,10 @@ fn status_out_of_stroke_gives_q_and_no_efforts() {
                 "z = {z}: q[{i}] = {} but |B - A| = {expected}",
                 out.q[i]
             );
-            assert!(out.tau[i].is_nan() && out.qd[i].is_nan(), "z = {z}: {out:?}");
+            assert!(
+                out.tau[i].is_nan() && out.qd[i].is_nan(),
+                "z = {z}: {out:?}"
+            );
         }
     }
     // One leg alone out of its stroke is enough.
@@ -622,7 +682,13 @@ fn status_out_of_stroke_gives_q_and_no_efforts() {
 #[test]
 fn status_singular_ujoint() {
     let p = V3::new(0.0, 0.0, 0.55);
-    for (tilt, singular) in [(0.0_f64, true), (5e-7, true), (-5e-7, true), (2e-6, false), (1e-3, false)] {
+    for (tilt, singular) in [
+        (0.0_f64, true),
+        (5e-7, true),
+        (-5e-7, true),
+        (2e-6, false),
+        (1e-3, false),
+    ] {
         let mut legs = hexapod_legs(None);
         let (base, platform, _, _) = legs[2];
         let l = (p + platform - base).normalize();
@@ -695,7 +761,11 @@ fn status_non_finite_in_every_state_value() {
             assert_eq!(out.status, Status::NonFinite, "{col} = {bad}");
             assert_eq!(out.status.as_str(), "non_finite");
             assert!(
-                out.q.iter().chain(&out.qd).chain(&out.tau).all(|x| x.is_nan()),
+                out.q
+                    .iter()
+                    .chain(&out.qd)
+                    .chain(&out.tau)
+                    .all(|x| x.is_nan()),
                 "{col} = {bad}: {out:?}"
             );
             let d = direct_dynamics(&robot, &s, &[1.0; 6]);
@@ -726,14 +796,25 @@ fn status_unreachable() {
             let robot = spec.robot();
             let n = spec.nominal_state();
             assert_eq!(inverse_dynamics(&robot, &n).status, Status::Ok);
-            for dp in [V3::new(0.0, 0.0, 5.0), V3::new(3.0, 0.0, 0.0), V3::new(0.0, -4.0, 1.0)] {
+            for dp in [
+                V3::new(0.0, 0.0, 5.0),
+                V3::new(3.0, 0.0, 0.0),
+                V3::new(0.0, -4.0, 1.0),
+            ] {
                 let s = State::at_rest(n.position + dp, n.orientation);
                 let out = inverse_dynamics(&robot, &s);
                 assert_eq!(out.status, Status::Unreachable, "{kind:?} moved by {dp:?}");
                 assert_eq!(out.status.as_str(), "unreachable");
                 assert!(out.tau.iter().chain(&out.qd).all(|x| x.is_nan()));
-                assert!(out.q.iter().any(|q| q.is_nan()), "{kind:?}: some leg has no q: {:?}", out.q);
-                assert_eq!(direct_dynamics(&robot, &s, &[0.0; 6]).status, Status::Unreachable);
+                assert!(
+                    out.q.iter().any(|q| q.is_nan()),
+                    "{kind:?}: some leg has no q: {:?}",
+                    out.q
+                );
+                assert_eq!(
+                    direct_dynamics(&robot, &s, &[0.0; 6]).status,
+                    Status::Unreachable
+                );
             }
         }
     }
@@ -758,15 +839,76 @@ fn status_singular_jacobian() {
     );
     let parallel: Vec<UpsLeg> = hexapod_legs(None)
         .into_iter()
-        .map(|(_, platform, u_axis, stroke)| (platform - V3::new(0.0, 0.0, 0.6), platform, u_axis, stroke))
+        .map(|(_, platform, u_axis, stroke)| {
+            (platform - V3::new(0.0, 0.0, 0.6), platform, u_axis, stroke)
+        })
         .collect();
     let robot = load(&ups_toml(&parallel), "parallel.toml");
     for p in [V3::zeros(), V3::new(0.05, -0.02, 0.1)] {
         let s = State::at_rest(p, V3::zeros());
         let out = inverse_dynamics(&robot, &s);
-        assert_eq!(out.status, Status::SingularJacobian, "parallel legs at {p:?}");
-        assert_eq!(direct_dynamics(&robot, &s, &[1.0; 6]).status, Status::SingularJacobian);
+        assert_eq!(
+            out.status,
+            Status::SingularJacobian,
+            "parallel legs at {p:?}"
+        );
+        assert_eq!(
+            direct_dynamics(&robot, &s, &[1.0; 6]).status,
+            Status::SingularJacobian
+        );
     }
+}
+
+/// A PUS leg whose rod is perpendicular to its rail (the two slider
+/// positions coincide) has a singular leg Jacobian: `singular_leg`. The
+/// numbers are dyadic, so the radicand is exactly zero.
+#[test]
+fn status_singular_leg() {
+    let mut s = String::from(
+        "[platform]\nmass = 1.0\ncom = [0.0, 0.0, 0.0]\n\
+         inertia = [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.02]]\n",
+    );
+    let d = std::f64::consts::PI / 180.0;
+    for i in 0..6 {
+        let (tb, tp) = if i == 0 {
+            (0.0, 0.0)
+        } else {
+            (60.0 * i as f64 * d, (60.0 * i as f64 + 20.0) * d)
+        };
+        let base = if i == 0 {
+            V3::new(1.0, 0.0, 0.0)
+        } else {
+            V3::new(tb.cos(), tb.sin(), 0.0)
+        };
+        let platform = if i == 0 {
+            V3::new(0.5, 0.0, 0.0)
+        } else {
+            V3::new(0.5 * tp.cos(), 0.5 * tp.sin(), 0.0)
+        };
+        let rod = if i == 0 { 0.5 } else { 0.8 };
+        s.push_str(&format!(
+            "\n[[legs]]\nkind = \"PUS\"\nbase = {}\nplatform = {}\nrail = [0.0, 0.0, 1.0]\n\
+             u_axis = {}\nrod_length = {rod:?}\nbranch = -1\n[legs.slider]\nmass = 0.2\n\
+             [legs.rod]\nmass = 0.1\ncom = 0.2\ninertia = [[1e-3, 0, 0], [0, 1e-3, 0], [0, 0, 0]]\n",
+            fmt3(base),
+            fmt3(platform),
+            fmt3(V3::new(-tb.sin(), tb.cos(), 0.0)),
+        ));
+    }
+    let robot = load(&s, "singular-leg.toml");
+    let out = inverse_dynamics(
+        &robot,
+        &State::at_rest(V3::new(0.0, 0.0, 0.25), V3::zeros()),
+    );
+    assert_eq!(out.status, Status::SingularLeg, "{out:?}");
+    assert_eq!(out.status.as_str(), "singular_leg");
+    assert!(out.tau.iter().chain(&out.qd).all(|x| x.is_nan()));
+    assert_eq!(
+        out.q[0], 0.25,
+        "the singular leg's slider position: {:?}",
+        out.q
+    );
+    assert!(out.q.iter().all(|q| q.is_finite()), "{:?}", out.q);
 }
 
 /// The order of the status table: a pose both out of stroke and singular is
@@ -778,7 +920,10 @@ fn status_first_reason_in_table_order() {
     assert_eq!(inverse_dynamics(&robot, &flat).status, Status::OutOfStroke);
     let mut x = flat.to_array();
     x[7] = f64::NAN;
-    assert_eq!(inverse_dynamics(&robot, &State::from_array(&x)).status, Status::NonFinite);
+    assert_eq!(
+        inverse_dynamics(&robot, &State::from_array(&x)).status,
+        Status::NonFinite
+    );
 }
 
 // 8. Structure of tau = A(X) dV + h(X, V) ------------------------------------
@@ -870,10 +1015,20 @@ fn friction_adds_viscous_and_coulomb_terms() {
         let expected: Vec<f64> = (0..6)
             .map(|i| a.tau[i] + coefficients[i].0 * a.qd[i] + coefficients[i].1 * a.qd[i].signum())
             .collect();
-        assert_close(&b.tau, &expected, inf_norm(&expected), REL, &format!("{kind:?}: friction"));
+        assert_close(
+            &b.tau,
+            &expected,
+            inf_norm(&expected),
+            REL,
+            &format!("{kind:?}: friction"),
+        );
         // At rest, sign(0) = 0: friction does nothing.
         let rest = State::at_rest(s.position, s.orientation);
-        assert_eq!(tau(&robot, &rest), tau(&rough, &rest), "{kind:?}: friction at rest");
+        assert_eq!(
+            tau(&robot, &rest),
+            tau(&rough, &rest),
+            "{kind:?}: friction at rest"
+        );
     }
 }
 
@@ -893,15 +1048,22 @@ fn mass_matrix_and_power(kind: Kind, seed: u64) {
             let mass = |st: &State| -> (M6, V6, V6) {
                 let g = geometry(&robot, st);
                 let (a, h) = actuator_space_model(&robot, &g, st);
-                let (_, h0) = actuator_space_model(&robot, &g, &State::at_rest(st.position, st.orientation));
+                let (_, h0) =
+                    actuator_space_model(&robot, &g, &State::at_rest(st.position, st.orientation));
                 let jt = g.jacobian_inv.transpose();
                 (jt * a, jt * h, jt * h0)
             };
             let (m, h, h0) = mass(&s);
             let asym = (m - m.transpose()).amax();
-            assert!(asym <= REL * m.amax(), "{kind:?}: M not symmetric by {asym:.3e}\n{m}");
+            assert!(
+                asym <= REL * m.amax(),
+                "{kind:?}: M not symmetric by {asym:.3e}\n{m}"
+            );
             let sym = (m + m.transpose()) * 0.5;
-            assert!(sym.cholesky().is_some(), "{kind:?}: M not positive definite\n{m}");
+            assert!(
+                sym.cholesky().is_some(),
+                "{kind:?}: M not positive definite\n{m}"
+            );
             // dM/dt along X(t) = (p + v t, Exp(t w) R0), Richardson.
             let r0 = s.rotation();
             let m_at = |t: f64| {
@@ -938,9 +1100,8 @@ fn mass_matrix_and_power_pus() {
     mass_matrix_and_power(Kind::Pus, 813);
 }
 
-/// Gravity and the external wrench are velocity-free: the whole `h(X, 0)`
-/// of a robot at rest is its static `tau`, and with zero gravity and no
-/// wrench a robot at rest needs no effort.
+/// With zero gravity and no external wrench, a robot at rest (even with
+/// friction and a payload) needs no effort at all.
 #[test]
 fn no_gravity_no_wrench_no_effort_at_rest() {
     let mut rng = ChaCha8Rng::seed_from_u64(821);
@@ -955,3 +1116,263 @@ fn no_gravity_no_wrench_no_effort_at_rest() {
     }
 }
 
+// 9. Invariance under changes of frame and of description ------------------
+
+fn flip_xz_yz(i: &M3) -> M3 {
+    let d = M3::from_diagonal(&V3::new(-1.0, -1.0, 1.0));
+    d * i * d
+}
+
+/// The same robot described in a base frame moved by `(Q, t)`: every
+/// base-frame point `x -> Q x + t`, every base-frame direction `d -> Q d`
+/// (scaled by `k`, which the contract says does not matter), gravity and
+/// the external force and couple turned by `Q`.
+fn move_base(spec: &Spec, q: &M3, t: V3, k: f64) -> Spec {
+    use random::LegSpec;
+    let mut out = spec.clone();
+    out.gravity = q * spec.gravity;
+    if let Some(w) = &mut out.wrench {
+        w.force = q * w.force;
+        w.moment = q * w.moment;
+    }
+    for leg in &mut out.legs {
+        leg.spec = match leg.spec {
+            LegSpec::Ups {
+                base,
+                u_axis,
+                cylinder,
+                rod,
+            } => LegSpec::Ups {
+                base: q * base + t,
+                u_axis: q * u_axis * k,
+                cylinder,
+                rod,
+            },
+            LegSpec::Rus {
+                base,
+                axis,
+                crank_zero,
+                crank_length,
+                rod_length,
+                branch,
+                crank,
+                rod,
+            } => LegSpec::Rus {
+                base: q * base + t,
+                axis: q * axis * k,
+                crank_zero: q * crank_zero / k,
+                crank_length,
+                rod_length,
+                branch,
+                crank,
+                rod,
+            },
+            LegSpec::Pus {
+                base,
+                rail,
+                u_axis,
+                rod_length,
+                branch,
+                slider_mass,
+                rod,
+            } => LegSpec::Pus {
+                base: q * base + t,
+                rail: q * rail / k,
+                u_axis: q * u_axis * k,
+                rod_length,
+                branch,
+                slider_mass,
+                rod,
+            },
+        };
+    }
+    out
+}
+
+/// A random rotation.
+fn random_rotation(rng: &mut ChaCha8Rng) -> M3 {
+    exp_so3(u3(rng, 2.0))
+}
+
+/// The engine's answer does not depend on where the base frame is: moving
+/// the whole robot and its motion by a rigid transformation (and rescaling
+/// every direction) leaves q, qd and tau unchanged.
+#[test]
+fn base_frame_invariance() {
+    let mut rng = ChaCha8Rng::seed_from_u64(901);
+    for kind in Kind::ALL {
+        for _ in 0..4 {
+            let spec = random_robot(&mut rng, kind, FULL);
+            let robot = spec.robot();
+            let q = random_rotation(&mut rng);
+            let t = u3(&mut rng, 1.0);
+            let moved_robot = move_base(&spec, &q, t, u(&mut rng, 0.3, 3.0)).robot();
+            for _ in 0..3 {
+                let s = random_state(&mut rng, &spec, &robot, false);
+                let s2 = State {
+                    position: q * s.position + t,
+                    orientation: rpy_from_matrix(&(q * s.rotation())),
+                    velocity: q * s.velocity,
+                    angular_velocity: q * s.angular_velocity,
+                    acceleration: q * s.acceleration,
+                    angular_acceleration: q * s.angular_acceleration,
+                };
+                let (a, b) = (
+                    inverse_dynamics(&robot, &s),
+                    inverse_dynamics(&moved_robot, &s2),
+                );
+                assert_eq!(b.status, Status::Ok, "{kind:?}: moved base");
+                let what = format!("{kind:?}: base frame moved by Q = {q:?}, t = {t:?}");
+                let qs: Vec<f64> = (0..6).map(|i| dq(b.q[i], a.q[i], kind)).collect();
+                assert_close(
+                    &qs,
+                    &[0.0; 6],
+                    inf_norm(&a.q).max(1.0),
+                    REL,
+                    &format!("{what}: q"),
+                );
+                assert_close(&b.qd, &a.qd, inf_norm(&a.qd), REL, &format!("{what}: qd"));
+                assert_close(
+                    &b.tau,
+                    &a.tau,
+                    inf_norm(&a.tau),
+                    REL,
+                    &format!("{what}: tau"),
+                );
+            }
+        }
+    }
+}
+
+/// The engine's answer does not depend on the choice of the platform frame:
+/// a frame turned by `Qp` and moved to `c` (platform coordinates) changes
+/// `b_i -> Qp^T (b_i - c)`, the centres of mass and the wrench's point
+/// likewise, the inertias to `Qp^T I Qp`, and the pose to `p + R c`,
+/// `R Qp` with the velocity and acceleration of the new origin.
+#[test]
+fn platform_frame_invariance() {
+    let mut rng = ChaCha8Rng::seed_from_u64(902);
+    for kind in Kind::ALL {
+        for _ in 0..4 {
+            let spec = random_robot(&mut rng, kind, FULL);
+            let robot = spec.robot();
+            // A small turn keeps the new frame's roll-pitch-yaw far from
+            // gimbal lock; the offset is a few cm.
+            let qp = exp_so3(u3(&mut rng, 0.3));
+            let c = u3(&mut rng, 0.05);
+            let mut other = spec.clone();
+            let to_new = |x: V3| qp.transpose() * (x - c);
+            let turn = |i: &M3| qp.transpose() * i * qp;
+            for leg in &mut other.legs {
+                leg.platform = to_new(leg.platform);
+            }
+            other.platform.com = to_new(spec.platform.com);
+            other.platform.inertia = turn(&spec.platform.inertia);
+            if let Some(p) = &mut other.payload {
+                p.com = to_new(p.com);
+                p.inertia = turn(&p.inertia);
+            }
+            if let Some(w) = &mut other.wrench {
+                w.at = to_new(w.at);
+            }
+            let other = other.robot();
+            for _ in 0..3 {
+                let s = random_state(&mut rng, &spec, &robot, false);
+                let r = s.rotation();
+                let rc = r * c;
+                let (w, dw) = (s.angular_velocity, s.angular_acceleration);
+                let s2 = State {
+                    position: s.position + rc,
+                    orientation: rpy_from_matrix(&(r * qp)),
+                    velocity: s.velocity + w.cross(&rc),
+                    acceleration: s.acceleration + dw.cross(&rc) + w.cross(&w.cross(&rc)),
+                    ..s
+                };
+                let (a, b) = (inverse_dynamics(&robot, &s), inverse_dynamics(&other, &s2));
+                assert_eq!(b.status, Status::Ok, "{kind:?}: other platform frame");
+                let what = format!("{kind:?}: platform frame turned by {qp:?} and moved to {c:?}");
+                let qs: Vec<f64> = (0..6).map(|i| dq(b.q[i], a.q[i], kind)).collect();
+                assert_close(
+                    &qs,
+                    &[0.0; 6],
+                    inf_norm(&a.q).max(1.0),
+                    REL,
+                    &format!("{what}: q"),
+                );
+                assert_close(&b.qd, &a.qd, inf_norm(&a.qd), REL, &format!("{what}: qd"));
+                assert_close(
+                    &b.tau,
+                    &a.tau,
+                    inf_norm(&a.tau),
+                    REL,
+                    &format!("{what}: tau"),
+                );
+            }
+        }
+    }
+}
+
+/// Reversing a U-joint's first axis flips the leg frame's x and y axes, so
+/// the same physical leg bodies have the opposite xz and yz products of
+/// inertia in the file: reversing both describes the same robot (UPS and
+/// PUS, whose `u_axis` is free).
+#[test]
+fn reversed_u_axis_with_flipped_products_is_the_same_robot() {
+    use random::LegSpec;
+    let mut rng = ChaCha8Rng::seed_from_u64(903);
+    for kind in [Kind::Ups, Kind::Pus] {
+        for _ in 0..4 {
+            let spec = random_robot(&mut rng, kind, FULL);
+            let robot = spec.robot();
+            let mut other = spec.clone();
+            let mut only_axis = spec.clone();
+            for (leg, bare) in other.legs.iter_mut().zip(only_axis.legs.iter_mut()) {
+                match &mut leg.spec {
+                    LegSpec::Ups {
+                        u_axis,
+                        cylinder,
+                        rod,
+                        ..
+                    } => {
+                        *u_axis *= -0.6;
+                        cylinder.inertia = flip_xz_yz(&cylinder.inertia);
+                        rod.inertia = flip_xz_yz(&rod.inertia);
+                    }
+                    LegSpec::Pus { u_axis, rod, .. } => {
+                        *u_axis *= -0.6;
+                        rod.inertia = flip_xz_yz(&rod.inertia);
+                    }
+                    LegSpec::Rus { .. } => unreachable!(),
+                }
+                if let LegSpec::Ups { u_axis, .. } | LegSpec::Pus { u_axis, .. } = &mut bare.spec {
+                    *u_axis *= -1.0;
+                }
+            }
+            let (other, only_axis) = (other.robot(), only_axis.robot());
+            let mut differs: f64 = 0.0;
+            for _ in 0..3 {
+                let s = random_state(&mut rng, &spec, &robot, false);
+                let (a, b) = (inverse_dynamics(&robot, &s), inverse_dynamics(&other, &s));
+                assert_eq!(b.status, Status::Ok);
+                let what = format!("{kind:?}: reversed u_axis, flipped products");
+                assert_close(&b.q, &a.q, inf_norm(&a.q), REL, &format!("{what}: q"));
+                assert_close(&b.qd, &a.qd, inf_norm(&a.qd), REL, &format!("{what}: qd"));
+                assert_close(
+                    &b.tau,
+                    &a.tau,
+                    inf_norm(&a.tau),
+                    REL,
+                    &format!("{what}: tau"),
+                );
+                let c = inverse_dynamics(&only_axis, &s);
+                let d: Vec<f64> = (0..6).map(|i| c.tau[i] - a.tau[i]).collect();
+                differs = differs.max(inf_norm(&d) / inf_norm(&a.tau));
+            }
+            // The sign is data: reversing the axis alone changes the robot.
+            assert!(
+                differs > 1e-6,
+                "{kind:?}: reversing u_axis alone changed nothing ({differs:.2e})"
+            );
+        }
+    }
+}

@@ -228,7 +228,11 @@ impl Doc {
     /// Renames `key` of section `path` (a typo), keeping its value.
     fn rename(mut self, path: &str, key: &str, to: &str) -> Doc {
         let s = self.find(path);
-        let kv = s.keys.iter_mut().find(|(k, _)| k == key).expect("key present");
+        let kv = s
+            .keys
+            .iter_mut()
+            .find(|(k, _)| k == key)
+            .expect("key present");
         kv.0 = to.to_string();
         self
     }
@@ -357,19 +361,46 @@ fn not_toml() {
         "{message}"
     );
     let message = parse("this is not a robot file at all").unwrap_err();
-    assert!(message.contains("bad.toml") && message.contains("TOML"), "{message}");
+    assert!(
+        message.contains("bad.toml") && message.contains("TOML"),
+        "{message}"
+    );
 }
 
 #[test]
 fn missing_tables() {
     refused(Doc::base().drop_section("platform"), "platform", "missing");
     refused(Doc::base().legs(0), "legs", "missing");
-    refused(Doc::base().drop_section("legs[2].cylinder"), "legs[2].cylinder", "missing");
-    refused(Doc::base().drop_section("legs[6].rod"), "legs[6].rod", "missing");
-    refused(Doc::base().remove("legs[1]", "kind"), "legs[1].kind", "missing");
-    refused(Doc::base().remove("legs[3]", "u_axis"), "legs[3].u_axis", "missing");
-    refused(Doc::base().remove("platform", "inertia"), "platform.inertia", "missing");
-    refused(Doc::base().remove("legs[5].rod", "com"), "legs[5].rod.com", "missing");
+    refused(
+        Doc::base().drop_section("legs[2].cylinder"),
+        "legs[2].cylinder",
+        "missing",
+    );
+    refused(
+        Doc::base().drop_section("legs[6].rod"),
+        "legs[6].rod",
+        "missing",
+    );
+    refused(
+        Doc::base().remove("legs[1]", "kind"),
+        "legs[1].kind",
+        "missing",
+    );
+    refused(
+        Doc::base().remove("legs[3]", "u_axis"),
+        "legs[3].u_axis",
+        "missing",
+    );
+    refused(
+        Doc::base().remove("platform", "inertia"),
+        "platform.inertia",
+        "missing",
+    );
+    refused(
+        Doc::base().remove("legs[5].rod", "com"),
+        "legs[5].rod.com",
+        "missing",
+    );
 }
 
 #[test]
@@ -377,22 +408,56 @@ fn wrong_leg_count() {
     refused(Doc::base().legs(5), "legs", "found 5");
     refused(Doc::base().legs(7), "legs", "found 7");
     refused(Doc::base().legs(1), "legs", "exactly 6");
-    refused(Doc::base().legs(0).set("", "legs", "3"), "legs", "array of tables");
+    refused(
+        Doc::base().legs(0).set("", "legs", "3"),
+        "legs",
+        "array of tables",
+    );
 }
 
 #[test]
 fn unknown_keys() {
     refused(Doc::base().set("", "nmae", "\"x\""), "nmae", "unknown key");
-    refused(Doc::base().set("platform", "masss", "1.0"), "platform.masss", "unknown key");
-    refused(Doc::base().set("payload", "comm", "[0.0, 0.0, 0.0]"), "payload.comm", "unknown key");
-    refused(Doc::base().set("wrench", "forse", "[0.0, 0.0, 1.0]"), "wrench.forse", "unknown key");
-    refused(Doc::base().set("legs[2]", "u_axiss", "[0.0, 0.0, 1.0]"), "legs[2].u_axiss", "unknown key");
-    refused(Doc::base().set("legs[4].cylinder", "masss", "0.1"), "legs[4].cylinder.masss", "unknown key");
-    refused(Doc::base().set("legs[6].rod", "colour", "\"red\""), "legs[6].rod.colour", "unknown key");
-    // A key of another leg kind is unknown to this one.
-    refused(Doc::base().set("legs[3]", "rail", "[0.0, 0.0, 1.0]"), "legs[3].rail", "unknown key");
     refused(
-        Doc::base().replace_leg(5, pus_leg(5)).set("legs[5].slider", "com", "0.1"),
+        Doc::base().set("platform", "masss", "1.0"),
+        "platform.masss",
+        "unknown key",
+    );
+    refused(
+        Doc::base().set("payload", "comm", "[0.0, 0.0, 0.0]"),
+        "payload.comm",
+        "unknown key",
+    );
+    refused(
+        Doc::base().set("wrench", "forse", "[0.0, 0.0, 1.0]"),
+        "wrench.forse",
+        "unknown key",
+    );
+    refused(
+        Doc::base().set("legs[2]", "u_axiss", "[0.0, 0.0, 1.0]"),
+        "legs[2].u_axiss",
+        "unknown key",
+    );
+    refused(
+        Doc::base().set("legs[4].cylinder", "masss", "0.1"),
+        "legs[4].cylinder.masss",
+        "unknown key",
+    );
+    refused(
+        Doc::base().set("legs[6].rod", "colour", "\"red\""),
+        "legs[6].rod.colour",
+        "unknown key",
+    );
+    // A key of another leg kind is unknown to this one.
+    refused(
+        Doc::base().set("legs[3]", "rail", "[0.0, 0.0, 1.0]"),
+        "legs[3].rail",
+        "unknown key",
+    );
+    refused(
+        Doc::base()
+            .replace_leg(5, pus_leg(5))
+            .set("legs[5].slider", "com", "0.1"),
         "legs[5].slider.com",
         "unknown key",
     );
@@ -401,8 +466,16 @@ fn unknown_keys() {
 #[test]
 fn typos_of_required_keys() {
     // A mistyped required key is first of all missing under its right name.
-    refused(Doc::base().rename("platform", "mass", "masss"), "platform.mass", "missing");
-    refused(Doc::base().rename("legs[4].cylinder", "mass", "masss"), "legs[4].cylinder.mass", "missing");
+    refused(
+        Doc::base().rename("platform", "mass", "masss"),
+        "platform.mass",
+        "missing",
+    );
+    refused(
+        Doc::base().rename("legs[4].cylinder", "mass", "masss"),
+        "legs[4].cylinder.mass",
+        "missing",
+    );
 }
 
 #[test]
@@ -415,36 +488,96 @@ fn masses_must_be_positive_and_finite() {
         ("inf", "must be finite"),
         ("-inf", "must be finite"),
     ] {
-        refused(Doc::base().set("platform", "mass", value), "platform.mass", word);
-        refused(Doc::base().set("payload", "mass", value), "payload.mass", word);
-        refused(Doc::base().set("legs[5].rod", "mass", value), "legs[5].rod.mass", word);
-        refused(Doc::base().set("legs[2].cylinder", "mass", value), "legs[2].cylinder.mass", word);
+        refused(
+            Doc::base().set("platform", "mass", value),
+            "platform.mass",
+            word,
+        );
+        refused(
+            Doc::base().set("payload", "mass", value),
+            "payload.mass",
+            word,
+        );
+        refused(
+            Doc::base().set("legs[5].rod", "mass", value),
+            "legs[5].rod.mass",
+            word,
+        );
+        refused(
+            Doc::base().set("legs[2].cylinder", "mass", value),
+            "legs[2].cylinder.mass",
+            word,
+        );
         let pus = Doc::base().replace_leg(3, pus_leg(3));
-        refused(pus.set("legs[3].slider", "mass", value), "legs[3].slider.mass", word);
+        refused(
+            pus.set("legs[3].slider", "mass", value),
+            "legs[3].slider.mass",
+            word,
+        );
     }
 }
 
 #[test]
 fn vectors_must_be_three_finite_numbers() {
-    refused(Doc::base().set("legs[2]", "base", "[0.0, inf, 0.0]"), "legs[2].base[1]", "must be finite");
-    refused(Doc::base().set("legs[6]", "platform", "[nan, 0.1, 0.0]"), "legs[6].platform[0]", "must be finite");
-    refused(Doc::base().set("", "gravity", "[0.0, 0.0, -inf]"), "gravity[2]", "must be finite");
-    refused(Doc::base().set("platform", "com", "[0.0, 0.0]"), "platform.com", "expected 3 numbers, found 2");
-    refused(Doc::base().set("", "gravity", "[0.0, 0.0, -9.81, 0.0]"), "gravity", "expected 3 numbers, found 4");
-    refused(Doc::base().set("wrench", "at", "0.1"), "wrench.at", "expected an array of 3 numbers");
-    refused(Doc::base().set("legs[1]", "stroke", "[0.4]"), "legs[1].stroke", "expected 2 numbers, found 1");
     refused(
-        Doc::base().set("platform", "inertia", "[[0.01, 0.0, 0.0], [0.0, 0.01], [0.0, 0.0, 0.02]]"),
+        Doc::base().set("legs[2]", "base", "[0.0, inf, 0.0]"),
+        "legs[2].base[1]",
+        "must be finite",
+    );
+    refused(
+        Doc::base().set("legs[6]", "platform", "[nan, 0.1, 0.0]"),
+        "legs[6].platform[0]",
+        "must be finite",
+    );
+    refused(
+        Doc::base().set("", "gravity", "[0.0, 0.0, -inf]"),
+        "gravity[2]",
+        "must be finite",
+    );
+    refused(
+        Doc::base().set("platform", "com", "[0.0, 0.0]"),
+        "platform.com",
+        "expected 3 numbers, found 2",
+    );
+    refused(
+        Doc::base().set("", "gravity", "[0.0, 0.0, -9.81, 0.0]"),
+        "gravity",
+        "expected 3 numbers, found 4",
+    );
+    refused(
+        Doc::base().set("wrench", "at", "0.1"),
+        "wrench.at",
+        "expected an array of 3 numbers",
+    );
+    refused(
+        Doc::base().set("legs[1]", "stroke", "[0.4]"),
+        "legs[1].stroke",
+        "expected 2 numbers, found 1",
+    );
+    refused(
+        Doc::base().set(
+            "platform",
+            "inertia",
+            "[[0.01, 0.0, 0.0], [0.0, 0.01], [0.0, 0.0, 0.02]]",
+        ),
         "platform.inertia[1]",
         "expected 3 numbers, found 2",
     );
     refused(
-        Doc::base().set("platform", "inertia", "[[0.01, 0.0, 0.0], [0.0, 0.01, 0.0]]"),
+        Doc::base().set(
+            "platform",
+            "inertia",
+            "[[0.01, 0.0, 0.0], [0.0, 0.01, 0.0]]",
+        ),
         "platform.inertia",
         "3x3 matrix",
     );
     refused(
-        Doc::base().set("legs[4].rod", "inertia", "[[1e-4, 0.0, 0.0], [0.0, 1e-4, 0.0], [nan, 0.0, 0.0]]"),
+        Doc::base().set(
+            "legs[4].rod",
+            "inertia",
+            "[[1e-4, 0.0, 0.0], [0.0, 1e-4, 0.0], [nan, 0.0, 0.0]]",
+        ),
         "legs[4].rod.inertia[2][0]",
         "must be finite",
     );
@@ -453,103 +586,242 @@ fn vectors_must_be_three_finite_numbers() {
 #[test]
 fn inertias_must_be_physical() {
     refused(
-        Doc::base().set("platform", "inertia", "[[0.01, 0.001, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.018]]"),
+        Doc::base().set(
+            "platform",
+            "inertia",
+            "[[0.01, 0.001, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.018]]",
+        ),
         "platform.inertia",
         "not symmetric",
     );
     refused(
-        Doc::base().set("platform", "inertia", "[[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.0]]"),
+        Doc::base().set(
+            "platform",
+            "inertia",
+            "[[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.0]]",
+        ),
         "platform.inertia",
         "not positive definite",
     );
     refused(
-        Doc::base().set("legs[3].rod", "inertia", "[[-1e-4, 0.0, 0.0], [0.0, -1e-4, 0.0], [0.0, 0.0, -1e-6]]"),
+        Doc::base().set(
+            "legs[3].rod",
+            "inertia",
+            "[[-1e-4, 0.0, 0.0], [0.0, -1e-4, 0.0], [0.0, 0.0, -1e-6]]",
+        ),
         "legs[3].rod.inertia",
         "not positive semi-definite",
     );
     refused(
-        Doc::base().set("legs[3].cylinder", "inertia", "[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 3.0]]"),
+        Doc::base().set(
+            "legs[3].cylinder",
+            "inertia",
+            "[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 3.0]]",
+        ),
         "legs[3].cylinder.inertia",
         "triangle inequality",
     );
     refused(
-        Doc::base().set("payload", "inertia", "[[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, -0.01]]"),
+        Doc::base().set(
+            "payload",
+            "inertia",
+            "[[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, -0.01]]",
+        ),
         "payload.inertia",
         "not positive semi-definite",
     );
     let rus = Doc::base().replace_leg(2, rus_leg(2));
     refused(
-        rus.set("legs[2].crank", "inertia", "[[1.0, 0.0, 0.0], [0.0, 3.0, 0.0], [0.0, 0.0, 1.0]]"),
+        rus.set(
+            "legs[2].crank",
+            "inertia",
+            "[[1.0, 0.0, 0.0], [0.0, 3.0, 0.0], [0.0, 0.0, 1.0]]",
+        ),
         "legs[2].crank.inertia",
+        "triangle inequality",
+    );
+}
+
+/// The triangle inequality holds with equality for a flat body and is
+/// checked to 1e-9 relative.
+#[test]
+fn triangle_inequality_boundary() {
+    let at = |zz: &str| {
+        Doc::base().set(
+            "legs[3].cylinder",
+            "inertia",
+            &format!("[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, {zz}]]"),
+        )
+    };
+    parse(&at("2.0").text()).unwrap_or_else(|e| panic!("a flat plate is a rigid body: {e}"));
+    parse(&at("2.0000000001").text()).unwrap_or_else(|e| panic!("within 1e-9: {e}"));
+    refused(
+        at("2.00001"),
+        "legs[3].cylinder.inertia",
         "triangle inequality",
     );
 }
 
 #[test]
 fn directions_must_not_be_zero() {
-    refused(Doc::base().set("legs[6]", "u_axis", "[0.0, 0.0, 0.0]"), "legs[6].u_axis", "zero vector");
-    let pus = Doc::base().replace_leg(4, pus_leg(4));
-    refused(pus.clone().set("legs[4]", "rail", "[0.0, 0.0, 0.0]"), "legs[4].rail", "zero vector");
-    refused(pus.set("legs[4]", "u_axis", "[0.0, 0.0, 0.0]"), "legs[4].u_axis", "zero vector");
-    let rus = Doc::base().replace_leg(1, rus_leg(1));
-    refused(rus.clone().set("legs[1]", "axis", "[0.0, 0.0, 0.0]"), "legs[1].axis", "zero vector");
     refused(
-        rus.clone().set("legs[1]", "crank_zero", "[0.52, 1.94, 0.0]"),
+        Doc::base().set("legs[6]", "u_axis", "[0.0, 0.0, 0.0]"),
+        "legs[6].u_axis",
+        "zero vector",
+    );
+    let pus = Doc::base().replace_leg(4, pus_leg(4));
+    refused(
+        pus.clone().set("legs[4]", "rail", "[0.0, 0.0, 0.0]"),
+        "legs[4].rail",
+        "zero vector",
+    );
+    refused(
+        pus.set("legs[4]", "u_axis", "[0.0, 0.0, 0.0]"),
+        "legs[4].u_axis",
+        "zero vector",
+    );
+    let rus = Doc::base().replace_leg(1, rus_leg(1));
+    refused(
+        rus.clone().set("legs[1]", "axis", "[0.0, 0.0, 0.0]"),
+        "legs[1].axis",
+        "zero vector",
+    );
+    refused(
+        rus.clone()
+            .set("legs[1]", "crank_zero", "[0.52, 1.94, 0.0]"),
         "legs[1].crank_zero",
         "perpendicular",
     );
-    refused(rus.set("legs[1]", "crank_zero", "[0.0, 0.0, 0.0]"), "legs[1].crank_zero", "perpendicular");
+    refused(
+        rus.set("legs[1]", "crank_zero", "[0.0, 0.0, 0.0]"),
+        "legs[1].crank_zero",
+        "perpendicular",
+    );
 }
 
 #[test]
 fn stroke_and_limits() {
-    refused(Doc::base().set("legs[1]", "stroke", "[0.9, 0.4]"), "legs[1].stroke", "min < max");
-    refused(Doc::base().set("legs[1]", "stroke", "[0.5, 0.5]"), "legs[1].stroke", "min < max");
-    refused(Doc::base().set("legs[1]", "force_limit", "0.0"), "legs[1].force_limit", "must be positive");
-    refused(Doc::base().set("legs[1]", "viscous", "-1.0"), "legs[1].viscous", "must not be negative");
-    refused(Doc::base().set("legs[1]", "coulomb", "-0.5"), "legs[1].coulomb", "must not be negative");
+    refused(
+        Doc::base().set("legs[1]", "stroke", "[0.9, 0.4]"),
+        "legs[1].stroke",
+        "min < max",
+    );
+    refused(
+        Doc::base().set("legs[1]", "stroke", "[0.5, 0.5]"),
+        "legs[1].stroke",
+        "min < max",
+    );
+    refused(
+        Doc::base().set("legs[1]", "force_limit", "0.0"),
+        "legs[1].force_limit",
+        "must be positive",
+    );
+    refused(
+        Doc::base().set("legs[1]", "viscous", "-1.0"),
+        "legs[1].viscous",
+        "must not be negative",
+    );
+    refused(
+        Doc::base().set("legs[1]", "coulomb", "-0.5"),
+        "legs[1].coulomb",
+        "must not be negative",
+    );
 }
 
 #[test]
 fn leg_kinds() {
-    refused(Doc::base().set("legs[2]", "kind", "\"UPX\""), "legs[2].kind", "unknown leg kind `UPX`");
-    refused(Doc::base().set("legs[2]", "kind", "\"ups\""), "legs[2].kind", "unknown leg kind");
-    refused(Doc::base().set("legs[2]", "kind", "1"), "legs[2].kind", "expected a string");
+    refused(
+        Doc::base().set("legs[2]", "kind", "\"UPX\""),
+        "legs[2].kind",
+        "unknown leg kind `UPX`",
+    );
+    refused(
+        Doc::base().set("legs[2]", "kind", "\"ups\""),
+        "legs[2].kind",
+        "unknown leg kind",
+    );
+    refused(
+        Doc::base().set("legs[2]", "kind", "1"),
+        "legs[2].kind",
+        "expected a string",
+    );
 }
 
 #[test]
 fn branch_must_be_plus_or_minus_one() {
     for value in ["0", "2", "0.5", "-2"] {
         let rus = Doc::base().replace_leg(3, rus_leg(3));
-        refused(rus.set("legs[3]", "branch", value), "legs[3].branch", "must be 1 or -1");
+        refused(
+            rus.set("legs[3]", "branch", value),
+            "legs[3].branch",
+            "must be 1 or -1",
+        );
         let pus = Doc::base().replace_leg(6, pus_leg(6));
-        refused(pus.set("legs[6]", "branch", value), "legs[6].branch", "must be 1 or -1");
+        refused(
+            pus.set("legs[6]", "branch", value),
+            "legs[6].branch",
+            "must be 1 or -1",
+        );
     }
     let rus = Doc::base().replace_leg(3, rus_leg(3));
     parse(&rus.clone().set("legs[3]", "branch", "-1.0").text()).unwrap();
-    refused(rus.set("legs[3]", "branch", "\"+1\""), "legs[3].branch", "expected a number");
+    refused(
+        rus.set("legs[3]", "branch", "\"+1\""),
+        "legs[3].branch",
+        "expected a number",
+    );
 }
 
 #[test]
 fn lengths_must_be_positive() {
     let rus = Doc::base().replace_leg(2, rus_leg(2));
-    refused(rus.clone().set("legs[2]", "crank_length", "0.0"), "legs[2].crank_length", "must be positive");
-    refused(rus.set("legs[2]", "rod_length", "-0.5"), "legs[2].rod_length", "must be positive");
+    refused(
+        rus.clone().set("legs[2]", "crank_length", "0.0"),
+        "legs[2].crank_length",
+        "must be positive",
+    );
+    refused(
+        rus.set("legs[2]", "rod_length", "-0.5"),
+        "legs[2].rod_length",
+        "must be positive",
+    );
     let pus = Doc::base().replace_leg(2, pus_leg(2));
-    refused(pus.set("legs[2]", "rod_length", "0"), "legs[2].rod_length", "must be positive");
+    refused(
+        pus.set("legs[2]", "rod_length", "0"),
+        "legs[2].rod_length",
+        "must be positive",
+    );
 }
 
 #[test]
 fn wrong_types() {
-    refused(Doc::base().set("platform", "mass", "\"1.5\""), "platform.mass", "expected a number, found a string");
-    refused(Doc::base().set("legs[1].rod", "com", "true"), "legs[1].rod.com", "expected a number, found a boolean");
+    refused(
+        Doc::base().set("platform", "mass", "\"1.5\""),
+        "platform.mass",
+        "expected a number, found a string",
+    );
+    refused(
+        Doc::base().set("legs[1].rod", "com", "true"),
+        "legs[1].rod.com",
+        "expected a number, found a boolean",
+    );
     refused(
         Doc::base().set("legs[1]", "base", "[0.483, \"-0.129\", 0.0]"),
         "legs[1].base[1]",
         "expected a number, found a string",
     );
-    refused(Doc::base().set("", "name", "3"), "name", "expected a string");
-    refused(Doc::base().set("", "platform", "1.5").drop_section("platform"), "platform", "expected a table");
+    refused(
+        Doc::base().set("", "name", "3"),
+        "name",
+        "expected a string",
+    );
+    refused(
+        Doc::base()
+            .set("", "platform", "1.5")
+            .drop_section("platform"),
+        "platform",
+        "expected a table",
+    );
 }
 
 #[test]

@@ -3,6 +3,7 @@
 //! computes dynamics.
 
 mod check;
+mod run;
 mod samples;
 
 use std::io::IsTerminal;
@@ -62,6 +63,8 @@ enum Command {
     Inverse(samples::InverseArgs),
     /// Platform accelerations from actuator efforts (direct dynamics).
     Direct(samples::DirectArgs),
+    /// Run a sizing study from a workload file: envelopes, workspace maps, samples.
+    Run(run::RunArgs),
 }
 
 /// Parses the command line and runs the command.
@@ -71,6 +74,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Command::Check(args) => check::run(args),
         Command::Inverse(args) => samples::inverse(args),
         Command::Direct(args) => samples::direct(args),
+        Command::Run(args) => run::run(args),
     }
 }
 

@@ -67,7 +67,7 @@ pub fn inverse_dynamics_with(robot: &Robot, ws: &mut Workspace, state: &State) -
 /// Eq. (16): `Gamma = H^a + J_p^T [F_p + sum_i J_vi^T J_i^{-T}(:, p_i) H_i^p]`,
 /// less the external wrench, plus joint friction. Returns the efforts and
 /// the actuated joint rates.
-pub(crate) fn actuator_efforts(
+pub fn actuator_efforts(
     robot: &Robot,
     geometry: &RobotGeometry,
     state: &State,

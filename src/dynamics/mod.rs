@@ -2,12 +2,16 @@
 //! (`platform`), each leg (`leg`), their projection onto the actuators
 //! (`inverse`) and the direct model that follows from it (`direct`).
 
+pub mod acceleration_set;
 pub mod direct;
 pub mod inverse;
 pub mod leg;
 pub mod platform;
 
+pub use acceleration_set::worst_case_efforts;
 pub use direct::{actuator_space_model, direct_dynamics, direct_dynamics_with, DirectSample};
-pub use inverse::{inverse_dynamics, inverse_dynamics_with, InverseSample, Workspace};
+pub use inverse::{
+    actuator_efforts, inverse_dynamics, inverse_dynamics_with, InverseSample, Workspace,
+};
 pub use leg::leg_inverse_dynamics;
 pub use platform::{external_wrench, platform_wrench};

@@ -158,6 +158,13 @@ impl RobotGeometry {
         (v, a)
     }
 
+    /// Actuated joint rates `qd_a = J_r^{-1} V_p` (eq. 2, 26) at the twist of `state`.
+    pub fn joint_rates(&self, state: &State) -> [Real; LEGS] {
+        let v = &state.velocity;
+        let w = &state.angular_velocity;
+        (self.jacobian_inv * crate::math::Vec6::new(v.x, v.y, v.z, w.x, w.y, w.z)).into()
+    }
+
     /// `J_vi` of eq. (14) as a 3x6 map of the platform twist.
     pub fn attachment_jacobian(&self, i: usize) -> nalgebra::Matrix3x6<Real> {
         let mut j = nalgebra::Matrix3x6::zeros();

@@ -105,6 +105,45 @@ impl<'a> TableReader<'a> {
             .collect()
     }
 
+    /// An array of tables (`[[key]]`), optional.
+    pub(crate) fn optional_tables(
+        &mut self,
+        key: &'a str,
+    ) -> Result<Option<Vec<TableReader<'a>>>, ModelError> {
+        if self.table.contains_key(key) {
+            self.tables(key).map(Some)
+        } else {
+            self.asked.push(key);
+            Ok(None)
+        }
+    }
+
+    /// A boolean, optional.
+    pub(crate) fn optional_bool(&mut self, key: &'a str) -> Result<Option<bool>, ModelError> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(Value::Boolean(b)) => Ok(Some(*b)),
+            Some(other) => Err(self.error(
+                key,
+                format!("expected true or false, found {}", kind(other)),
+            )),
+        }
+    }
+
+    /// A positive integer count, required.
+    pub(crate) fn count(&mut self, key: &'a str) -> Result<usize, ModelError> {
+        match self.required(key, "a positive integer")? {
+            Value::Integer(n) if *n >= 1 => {
+                usize::try_from(*n).map_err(|_| self.error(key, format!("{n} is too large")))
+            }
+            Value::Integer(n) => Err(self.error(key, format!("must be at least 1, found {n}"))),
+            other => Err(self.error(
+                key,
+                format!("expected a positive integer, found {}", kind(other)),
+            )),
+        }
+    }
+
     /// A string, required.
     pub(crate) fn string(&mut self, key: &'a str) -> Result<&'a str, ModelError> {
         match self.required(key, "a string")? {
@@ -173,6 +212,24 @@ impl<'a> TableReader<'a> {
         }
     }
 
+    /// A finite number, or a finite array of `N` numbers, optional.
+    pub(crate) fn optional_number_or_array<const N: usize>(
+        &mut self,
+        key: &'a str,
+    ) -> Result<Option<Result<f64, [f64; N]>>, ModelError> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(value @ Value::Array(_)) => self.numbers::<N>(key, value).map(|a| Some(Err(a))),
+            Some(value) => self.as_number(key, value).map(|x| Some(Ok(x))),
+        }
+    }
+
+    /// A finite array of `N` numbers, required.
+    pub(crate) fn array<const N: usize>(&mut self, key: &'a str) -> Result<[f64; N], ModelError> {
+        let value = self.required(key, &format!("an array of {N} numbers"))?;
+        self.numbers::<N>(key, value)
+    }
+
     fn numbers<const N: usize>(&self, key: &str, value: &Value) -> Result<[f64; N], ModelError> {
         let items = match value {
             Value::Array(items) if items.len() == N => items,
@@ -218,6 +275,16 @@ impl<'a> TableReader<'a> {
         match self.get(key) {
             None => Ok(None),
             Some(value) => self.numbers::<N>(key, value).map(Some),
+        }
+    }
+
+    /// A finite 3x3 matrix, optional.
+    pub(crate) fn optional_matrix(&mut self, key: &'a str) -> Result<Option<Mat3>, ModelError> {
+        if self.table.contains_key(key) {
+            self.matrix(key).map(Some)
+        } else {
+            self.asked.push(key);
+            Ok(None)
         }
     }
 

@@ -33,8 +33,7 @@ pub fn angular_motion(rpy: &Vec3, rpy_dot: &Vec3, rpy_ddot: &Vec3) -> (Vec3, Vec
     let w = e_r * rd + e_p * pd + e_y * yd;
     let de_p = Vec3::new(-cy, -sy, 0.0) * yd;
     let de_r = (e_y * yd + e_p * pd).cross(&e_r);
-    let dw =
-        e_r * rpy_ddot.x + e_p * rpy_ddot.y + e_y * rpy_ddot.z + de_r * rd + de_p * pd;
+    let dw = e_r * rpy_ddot.x + e_p * rpy_ddot.y + e_y * rpy_ddot.z + de_r * rd + de_p * pd;
     (w, dw)
 }
 
@@ -51,7 +50,11 @@ pub fn rpy_from_rotation(r: &Mat3) -> Vec3 {
     if cp < 1e-12 {
         Vec3::new(0.0, pitch, (-r[(0, 1)]).atan2(r[(1, 1)]))
     } else {
-        Vec3::new(r[(2, 1)].atan2(r[(2, 2)]), pitch, r[(1, 0)].atan2(r[(0, 0)]))
+        Vec3::new(
+            r[(2, 1)].atan2(r[(2, 2)]),
+            pitch,
+            r[(1, 0)].atan2(r[(0, 0)]),
+        )
     }
 }
 

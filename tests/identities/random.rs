@@ -424,7 +424,7 @@ const CONDITION_MAX: f64 = 2000.0;
 /// A random robot of `kind`: well conditioned at its nominal pose by the
 /// engine's own measure, every leg Jacobian far from singular.
 pub fn random_robot(rng: &mut ChaCha8Rng, kind: Kind, options: Options) -> Spec {
-    loop {
+    for _ in 0..10_000 {
         let rp = u(rng, 0.15, 0.35);
         let rb = u(rng, 0.35, 0.6);
         let (beta_p, beta_b) = (u(rng, 0.15, 0.45), u(rng, 0.15, 0.45));
@@ -511,6 +511,7 @@ pub fn random_robot(rng: &mut ChaCha8Rng, kind: Kind, options: Options) -> Spec 
             return spec;
         }
     }
+    panic!("no well-posed {kind:?} robot in 10000 draws: the engine finds every pose singular");
 }
 
 /// The pose of `state` is `ok` for the engine, with every leg Jacobian's
@@ -531,7 +532,7 @@ pub fn well_posed(robot: &Robot, state: &State, margin: f64) -> bool {
 /// moderate rates (m/s, rad/s, m/s^2, rad/s^2) unless `at_rest`, re-drawn
 /// until the engine finds it well posed.
 pub fn random_state(rng: &mut ChaCha8Rng, spec: &Spec, robot: &Robot, at_rest: bool) -> State {
-    loop {
+    for _ in 0..10_000 {
         let mut x = [0.0; 18];
         x[..6].copy_from_slice(&spec.nominal);
         for (i, xi) in x.iter_mut().enumerate().take(6) {
@@ -553,4 +554,8 @@ pub fn random_state(rng: &mut ChaCha8Rng, spec: &Spec, robot: &Robot, at_rest: b
             return s;
         }
     }
+    panic!(
+        "no well-posed state near the nominal pose in 10000 draws\n{}",
+        spec.toml()
+    );
 }

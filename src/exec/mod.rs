@@ -3,7 +3,13 @@
 //! runs. Chunks are reduced in order, so results do not depend on the
 //! number of threads or the chunk size.
 
+mod run;
+
 use rayon::prelude::*;
+
+pub use run::{
+    default_out_dir, load_state, run_workload, ChunkResult, RunError, RunOptions, RunSummary,
+};
 
 use crate::dynamics::{direct_dynamics_with, inverse_dynamics_with, Workspace};
 use crate::math::{Real, LEGS};

@@ -1,0 +1,182 @@
+//! `pardyn run`: a whole sizing study from one workload file.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::Context;
+
+use pardyn::exec::{default_out_dir, run_workload, RunOptions as ExecOptions, RunSummary};
+use pardyn::plan::Source;
+use pardyn::workload::Workload;
+
+use super::{progress_bar, thread_pool, RunOptions};
+
+/// Arguments of `pardyn run`.
+#[derive(clap::Args, Debug)]
+pub struct RunArgs {
+    /// Workload file (TOML). Without it, lists the shipped workloads.
+    workload: Option<PathBuf>,
+    /// Output folder [default: results/<workload name>/].
+    #[arg(long, short)]
+    out: Option<PathBuf>,
+    /// Also write samples.parquet (one row per sample), whatever the workload says.
+    #[arg(long)]
+    samples: bool,
+    #[command(flatten)]
+    run: RunOptions,
+}
+
+const EXPLAIN: &str = "\
+pardyn run WORKLOAD.toml evaluates a sizing study: a robot, payload variants,
+trajectories and workspace sweeps (see docs/workload-format.md). It writes
+into results/<name>/ (or --out):
+  envelopes.parquet  per case and actuator: min/max/peak/RMS effort, peak speed
+                     and power, stroke used, margins, samples by status
+  workspace.parquet  per grid pose of the sweeps: status, condition number and
+                     per load case the largest |tau| and its actuator
+  samples.parquet    per sample (with --samples or [output] samples = true)
+and prints a sizing table.";
+
+/// `pardyn run`.
+pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
+    let Some(path) = args.workload else {
+        println!("{EXPLAIN}\n");
+        list_workloads(Path::new("workloads"));
+        return Ok(ExitCode::SUCCESS);
+    };
+    let workload = Workload::from_file(&path)?;
+    let out_dir = args.out.unwrap_or_else(|| default_out_dir(&workload));
+    let options = ExecOptions {
+        out_dir,
+        chunk: args.run.chunk as usize,
+        samples: args.samples || workload.output.samples,
+    };
+    let pool = thread_pool(args.run.threads)?;
+    let plan_samples = pardyn::plan::Plan::new(&workload).total_samples;
+    let bar = progress_bar(plan_samples, args.run.quiet);
+    let summary = pool
+        .install(|| run_workload(&workload, &options, &|n| bar.inc(n)))
+        .with_context(|| format!("running {}", path.display()))?;
+    bar.finish_and_clear();
+    if !args.run.quiet {
+        print_sizing_table(&workload, &summary);
+        for f in &summary.files {
+            eprintln!("wrote {}", f.display());
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn list_workloads(dir: &Path) {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map(|d| {
+            d.filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+                .collect()
+        })
+        .unwrap_or_default();
+    files.sort();
+    if files.is_empty() {
+        println!(
+            "No workloads found in {}/ (run from the project folder).",
+            dir.display()
+        );
+        return;
+    }
+    println!("Shipped workloads (pardyn run FILE):");
+    for f in files {
+        let about = std::fs::read_to_string(&f)
+            .ok()
+            .and_then(|t| t.parse::<toml::Table>().ok())
+            .and_then(|t| {
+                t.get("description")
+                    .and_then(|d| d.as_str())
+                    .map(str::to_string)
+            })
+            .unwrap_or_default();
+        println!("  {:<36} {}", f.display(), about);
+    }
+}
+
+/// Per actuator, over every case: the peak effort and where, the largest
+/// RMS, peak speed and power, and the smallest force margin.
+fn print_sizing_table(workload: &Workload, summary: &RunSummary) {
+    let robot = &workload.robot;
+    let case_name = |c: usize| {
+        let case = &summary.plan.cases[c];
+        let payload = &workload.payloads[case.payload].name;
+        match (case.source, case.load) {
+            (Source::Trajectory(t), _) => format!("{payload} / {}", workload.trajectories[t].name),
+            (Source::Workspace(w), Some(l)) => format!(
+                "{payload} / {} / {}",
+                workload.workspaces[w].name, workload.workspaces[w].loads[l].name
+            ),
+            (Source::Workspace(w), None) => format!("{payload} / {}", workload.workspaces[w].name),
+        }
+    };
+    println!(
+        "{:<4} {:>12} {:>12} {:>12} {:>12} {:>12}  worst case",
+        "act", "peak |tau|", "RMS", "peak |qd|", "peak power", "margin"
+    );
+    let mut worst: Option<(f64, usize, usize)> = None;
+    for (i, leg) in robot.legs.iter().enumerate() {
+        let a = leg.kind.actuator();
+        let mut peak: Option<(f64, usize)> = None;
+        let (mut rms, mut qd, mut power) = (f64::NAN, f64::NAN, f64::NAN);
+        for (c, env) in summary.envelopes.iter().enumerate() {
+            if env.ok() == 0 {
+                continue;
+            }
+            let e = &env.actuators[i];
+            if peak.is_none_or(|(p, _)| e.peak_abs_tau > p) {
+                peak = Some((e.peak_abs_tau, c));
+            }
+            rms = rms.max(env.rms(i));
+            qd = qd.max(e.peak_abs_qd);
+            power = power.max(e.peak_power);
+        }
+        let Some((p, c)) = peak else {
+            println!("{:<4} no sample computed", i + 1);
+            continue;
+        };
+        if worst.is_none_or(|(w, _, _)| p > w) {
+            worst = Some((p, i, c));
+        }
+        let margin = leg
+            .force_limit
+            .map_or("-".to_string(), |f| format!("{:.4}", f - p));
+        println!(
+            "{:<4} {:>10.4} {:<1} {:>10.4} {:<1} {:>9.4} {:<2} {:>10.4} W {:>12}  {}",
+            i + 1,
+            p,
+            a.effort_unit(),
+            rms,
+            a.effort_unit(),
+            qd,
+            a.speed_unit(),
+            power,
+            margin,
+            case_name(c)
+        );
+    }
+    if let Some((p, i, c)) = worst {
+        let e = &summary.envelopes[c].actuators[i];
+        let when = if e.peak_place.t.is_nan() {
+            format!("pose {:?}", e.peak_place.pose)
+        } else {
+            format!("t = {} s", e.peak_place.t)
+        };
+        println!(
+            "worst: actuator {} needs {:.4} {} in `{}` at {}",
+            i + 1,
+            p,
+            robot.legs[i].kind.actuator().effort_unit(),
+            case_name(c),
+            when
+        );
+    }
+    let failed: u64 = summary.envelopes.iter().map(|e| e.samples() - e.ok()).sum();
+    if failed > 0 {
+        println!("{failed} samples not computed (their reasons are counted in envelopes.parquet)");
+    }
+}

@@ -1,0 +1,164 @@
+//! Actuator-force envelopes: per case and actuator, the extremes, RMS,
+//! speeds, powers and stroke used, reduced sample by sample in sample
+//! order so that the result never depends on threads or chunking.
+
+use crate::math::{Real, LEGS};
+use crate::state::Status;
+
+/// One actuator's demand in one sample. For a set of loads (worst-case
+/// accelerations) the effort is an interval `[tau_lo, tau_hi]`; for one
+/// state both are the effort.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Demand {
+    /// Joint variable, m or rad.
+    pub q: Real,
+    /// Joint rate.
+    pub qd: Real,
+    /// Lowest effort.
+    pub tau_lo: Real,
+    /// Highest effort.
+    pub tau_hi: Real,
+}
+
+impl Demand {
+    /// `max |tau|` over the sample's loads.
+    pub fn peak_abs(&self) -> Real {
+        self.tau_lo.abs().max(self.tau_hi.abs())
+    }
+}
+
+/// Where a sample is: its time (trajectories) and pose.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Place {
+    /// Time, s (NaN for workspace poses).
+    pub t: Real,
+    /// `x y z roll pitch yaw`.
+    pub pose: [Real; 6],
+}
+
+/// Running envelope of one actuator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ActuatorEnvelope {
+    /// Lowest effort.
+    pub min_tau: Real,
+    /// Highest effort.
+    pub max_tau: Real,
+    /// Largest `|tau|`.
+    pub peak_abs_tau: Real,
+    /// Where `peak_abs_tau` first occurs.
+    pub peak_place: Place,
+    /// Sum of `|tau|^2` over ok samples (for the RMS).
+    pub sum_sq_tau: Real,
+    /// Largest `|qd|`.
+    pub peak_abs_qd: Real,
+    /// Largest `|tau qd|`.
+    pub peak_power: Real,
+    /// Lowest `q`.
+    pub q_min: Real,
+    /// Highest `q`.
+    pub q_max: Real,
+}
+
+impl Default for ActuatorEnvelope {
+    fn default() -> Self {
+        Self {
+            min_tau: Real::INFINITY,
+            max_tau: Real::NEG_INFINITY,
+            peak_abs_tau: Real::NEG_INFINITY,
+            peak_place: Place {
+                t: Real::NAN,
+                pose: [Real::NAN; 6],
+            },
+            sum_sq_tau: 0.0,
+            peak_abs_qd: Real::NEG_INFINITY,
+            peak_power: Real::NEG_INFINITY,
+            q_min: Real::INFINITY,
+            q_max: Real::NEG_INFINITY,
+        }
+    }
+}
+
+/// Running envelope of one case: every actuator and the status counts.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CaseEnvelope {
+    /// Per actuator.
+    pub actuators: [ActuatorEnvelope; LEGS],
+    /// Samples per status, in `Status::ALL` order.
+    pub counts: [u64; 7],
+}
+
+impl CaseEnvelope {
+    /// Adds one sample; only `ok` samples enter the force statistics.
+    pub fn add(&mut self, status: Status, demand: &[Demand; LEGS], place: &Place) {
+        self.counts[status as usize] += 1;
+        if status != Status::Ok {
+            return;
+        }
+        for (e, d) in self.actuators.iter_mut().zip(demand) {
+            let peak = d.peak_abs();
+            e.min_tau = e.min_tau.min(d.tau_lo);
+            e.max_tau = e.max_tau.max(d.tau_hi);
+            if peak > e.peak_abs_tau {
+                e.peak_abs_tau = peak;
+                e.peak_place = *place;
+            }
+            e.sum_sq_tau += peak * peak;
+            e.peak_abs_qd = e.peak_abs_qd.max(d.qd.abs());
+            e.peak_power = e.peak_power.max(peak * d.qd.abs());
+            e.q_min = e.q_min.min(d.q);
+            e.q_max = e.q_max.max(d.q);
+        }
+    }
+
+    /// Samples seen.
+    pub fn samples(&self) -> u64 {
+        self.counts.iter().sum()
+    }
+
+    /// Samples that entered the statistics.
+    pub fn ok(&self) -> u64 {
+        self.counts[Status::Ok as usize]
+    }
+
+    /// RMS of `|tau|` over ok samples of actuator `i`; NaN if none.
+    pub fn rms(&self, i: usize) -> Real {
+        if self.ok() == 0 {
+            Real::NAN
+        } else {
+            (self.actuators[i].sum_sq_tau / self.ok() as Real).sqrt()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn demand(tau: Real, qd: Real, q: Real) -> [Demand; LEGS] {
+        [Demand {
+            q,
+            qd,
+            tau_lo: tau,
+            tau_hi: tau,
+        }; LEGS]
+    }
+
+    #[test]
+    fn statistics_follow_their_definitions() {
+        let mut e = CaseEnvelope::default();
+        let at = |t| Place { t, pose: [t; 6] };
+        e.add(Status::Ok, &demand(3.0, -1.0, 0.5), &at(0.0));
+        e.add(Status::Ok, &demand(-4.0, 0.5, 0.7), &at(1.0));
+        e.add(Status::OutOfStroke, &demand(100.0, 9.0, 9.0), &at(2.0));
+        e.add(Status::Ok, &demand(4.0, 2.0, 0.6), &at(3.0));
+        let a = &e.actuators[0];
+        assert_eq!((a.min_tau, a.max_tau, a.peak_abs_tau), (-4.0, 4.0, 4.0));
+        assert_eq!(a.peak_place.t, 1.0, "the first occurrence of the peak wins");
+        assert_eq!((a.q_min, a.q_max), (0.5, 0.7));
+        assert_eq!(a.peak_abs_qd, 2.0);
+        assert_eq!(a.peak_power, 8.0);
+        assert!((e.rms(0) - ((9.0 + 16.0 + 16.0) / 3.0_f64).sqrt()).abs() < 1e-15);
+        assert_eq!(e.samples(), 4);
+        assert_eq!(e.counts[Status::OutOfStroke as usize], 1);
+    }
+}

@@ -1,0 +1,345 @@
+//! `pardyn run`: a workload's plan computed chunk by chunk across rayon's
+//! threads, and reduced and written in sample order by one consumer
+//! thread, so that memory stays flat however many samples there are and
+//! results are identical whatever the threads and chunk size.
+
+use std::path::{Path, PathBuf};
+use std::sync::mpsc::sync_channel;
+
+use crate::dynamics::{actuator_efforts, inverse_dynamics_with, worst_case_efforts, Workspace};
+use crate::envelope::{CaseEnvelope, Demand, Place};
+use crate::io::{IoError, TableWriter};
+use crate::kinematics::robot_geometry_into;
+use crate::math::{Real, Vec3, LEGS};
+use crate::model::Robot;
+use crate::output::{self, OutputError};
+use crate::plan::{Chunk, Plan, Source};
+use crate::state::{State, Status};
+use crate::workload::{LoadKind, Workload};
+use rayon::prelude::*;
+
+use super::Progress;
+
+/// Why a run stopped.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RunError {
+    /// Writing an output failed.
+    #[error(transparent)]
+    Io(#[from] IoError),
+    /// Building an output table failed.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// The output folder could not be made.
+    #[error("{}: cannot create the output folder: {source}", path.display())]
+    OutputDir {
+        /// The folder.
+        path: PathBuf,
+        /// What the system said.
+        source: std::io::Error,
+    },
+}
+
+/// What a chunk of samples gave, before reduction.
+#[derive(Debug)]
+pub struct ChunkResult {
+    /// Which samples.
+    pub chunk: Chunk,
+    /// Time of each sample (NaN for grid poses).
+    pub time: Vec<Real>,
+    /// Each sample's state (for grid poses: the pose at rest).
+    pub states: Vec<[Real; 18]>,
+    /// Jacobian condition number per sample, NaN where not computed.
+    pub condition: Vec<Real>,
+    /// Status per sample and case of the job, sample-major.
+    pub status: Vec<Status>,
+    /// Demands per sample and case of the job, sample-major.
+    pub demand: Vec<[Demand; LEGS]>,
+}
+
+/// What a run computed: the plan and one envelope per case.
+#[derive(Debug)]
+pub struct RunSummary {
+    /// The plan that was run.
+    pub plan: Plan,
+    /// Per case, in case order.
+    pub envelopes: Vec<CaseEnvelope>,
+    /// Files written, in the order written.
+    pub files: Vec<PathBuf>,
+}
+
+/// How to run.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// Output folder.
+    pub out_dir: PathBuf,
+    /// Samples per chunk.
+    pub chunk: usize,
+    /// Write `samples.parquet` (the workload's `output.samples` or the CLI's).
+    pub samples: bool,
+}
+
+fn demand_from(
+    q: &[Real; LEGS],
+    qd: &[Real; LEGS],
+    lo: &[Real; LEGS],
+    hi: &[Real; LEGS],
+) -> [Demand; LEGS] {
+    std::array::from_fn(|i| Demand {
+        q: q[i],
+        qd: qd[i],
+        tau_lo: lo[i],
+        tau_hi: hi[i],
+    })
+}
+
+fn with_motion(pose: &State, twist: &[Real; 6], acceleration: &[Real; 6]) -> State {
+    let mut s = *pose;
+    s.velocity = Vec3::new(twist[0], twist[1], twist[2]);
+    s.angular_velocity = Vec3::new(twist[3], twist[4], twist[5]);
+    s.acceleration = Vec3::new(acceleration[0], acceleration[1], acceleration[2]);
+    s.angular_acceleration = Vec3::new(acceleration[3], acceleration[4], acceleration[5]);
+    s
+}
+
+/// The state a load case puts on a grid pose (worst-case loads: the twist
+/// only).
+pub fn load_state(pose: &State, kind: &LoadKind) -> State {
+    match kind {
+        LoadKind::Static => *pose,
+        LoadKind::Motion {
+            twist,
+            acceleration,
+        } => with_motion(pose, twist, acceleration),
+        LoadKind::WorstAcceleration { twist, .. } => with_motion(pose, twist, &[0.0; 6]),
+    }
+}
+
+/// Computes one chunk: the per-sample kernel on every sample (trajectory
+/// samples through the same `inverse_dynamics_with` as `pardyn inverse`).
+fn compute_chunk(
+    workload: &Workload,
+    robots: &[Robot],
+    plan: &Plan,
+    chunk: Chunk,
+    ws: &mut Workspace,
+) -> ChunkResult {
+    let job = &plan.jobs[chunk.job];
+    let robot = &robots[job.payload];
+    let n = chunk.len;
+    let mut r = ChunkResult {
+        chunk,
+        time: Vec::with_capacity(n),
+        states: Vec::with_capacity(n),
+        condition: Vec::with_capacity(n),
+        status: Vec::with_capacity(n * job.cases),
+        demand: Vec::with_capacity(n * job.cases),
+    };
+    let samples = chunk.start..chunk.start + n as u64;
+    match job.source {
+        Source::Trajectory(i) => {
+            let trajectory = &workload.trajectories[i];
+            for k in samples {
+                let (t, state) = trajectory.sample(k as usize);
+                let out = inverse_dynamics_with(robot, ws, &state);
+                r.time.push(t);
+                r.states.push(state.to_array());
+                r.condition.push(if out.status == Status::Ok {
+                    ws.geometry.condition
+                } else {
+                    Real::NAN
+                });
+                r.status.push(out.status);
+                r.demand
+                    .push(demand_from(&out.q, &out.qd, &out.tau, &out.tau));
+            }
+        }
+        Source::Workspace(i) => {
+            let sweep = &workload.workspaces[i];
+            for k in samples {
+                let pose = sweep.pose(k);
+                r.time.push(Real::NAN);
+                r.states.push(pose.to_array());
+                let mut q = [Real::NAN; LEGS];
+                match robot_geometry_into(robot, &pose, &mut ws.geometry, &mut q) {
+                    Ok(()) => {
+                        r.condition.push(ws.geometry.condition);
+                        for load in &sweep.loads {
+                            let (status, demand) = evaluate_load(robot, ws, &pose, &q, &load.kind);
+                            r.status.push(status);
+                            r.demand.push(demand);
+                        }
+                    }
+                    Err(status) => {
+                        r.condition.push(Real::NAN);
+                        let nan = [Real::NAN; LEGS];
+                        for _ in &sweep.loads {
+                            r.status.push(status);
+                            r.demand.push(demand_from(&q, &nan, &nan, &nan));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    r
+}
+
+/// One load case at a grid pose whose geometry is in `ws`.
+fn evaluate_load(
+    robot: &Robot,
+    ws: &Workspace,
+    pose: &State,
+    q: &[Real; LEGS],
+    kind: &LoadKind,
+) -> (Status, [Demand; LEGS]) {
+    let s = load_state(pose, kind);
+    let (lo, hi, qd) = match kind {
+        LoadKind::WorstAcceleration {
+            linear, angular, ..
+        } => {
+            let (lo, hi) = worst_case_efforts(robot, &ws.geometry, &s, *linear, *angular);
+            (lo, hi, ws.geometry.joint_rates(&s))
+        }
+        LoadKind::Static | LoadKind::Motion { .. } => {
+            let (tau, qd) = actuator_efforts(robot, &ws.geometry, &s);
+            (tau, tau, qd)
+        }
+    };
+    if lo.iter().chain(&hi).chain(&qd).all(|x| x.is_finite()) {
+        (Status::Ok, demand_from(q, &qd, &lo, &hi))
+    } else {
+        let nan = [Real::NAN; LEGS];
+        (Status::NonFinite, demand_from(q, &nan, &nan, &nan))
+    }
+}
+
+/// Runs a workload: computes every chunk of its plan, reduces the
+/// envelopes, and writes `samples.parquet` (if asked), `workspace.parquet`
+/// (if it has sweeps) and `envelopes.parquet` into `options.out_dir`, each
+/// under a temporary name until complete. Call inside the rayon pool that
+/// should do the work.
+pub fn run_workload(
+    workload: &Workload,
+    options: &RunOptions,
+    progress: Progress<'_>,
+) -> Result<RunSummary, RunError> {
+    let plan = Plan::new(workload);
+    let robots: Vec<Robot> = workload
+        .payloads
+        .iter()
+        .map(|p| workload.robot.with_payload(p.body))
+        .collect();
+    let dir = &options.out_dir;
+    std::fs::create_dir_all(dir).map_err(|source| RunError::OutputDir {
+        path: dir.clone(),
+        source,
+    })?;
+    let provenance = output::run_provenance(workload);
+    let samples_path = dir.join("samples.parquet");
+    let workspace_path = dir.join("workspace.parquet");
+    let envelopes_path = dir.join("envelopes.parquet");
+    let mut samples = match options.samples {
+        true => Some(TableWriter::create(
+            &samples_path,
+            output::samples_schema(&workload.robot),
+            &provenance,
+        )?),
+        false => None,
+    };
+    let workspace_columns = output::WorkspaceColumns::new(workload);
+    let mut workspace = match workload.workspaces.is_empty() {
+        false => Some(TableWriter::create(
+            &workspace_path,
+            workspace_columns.schema(),
+            &provenance,
+        )?),
+        true => None,
+    };
+    let mut envelopes = vec![CaseEnvelope::default(); plan.cases.len()];
+    let window = rayon::current_num_threads().max(1) * 4;
+
+    std::thread::scope(|scope| -> Result<(), RunError> {
+        let (tx, rx) = sync_channel::<Vec<ChunkResult>>(1);
+        let plan = &plan;
+        let envelopes = &mut envelopes;
+        let samples = &mut samples;
+        let workspace = &mut workspace;
+        let workspace_columns = &workspace_columns;
+        let consumer = scope.spawn(move || -> Result<(), RunError> {
+            for results in rx {
+                for result in results {
+                    reduce(plan, &result, envelopes);
+                    if let Some(w) = samples.as_mut() {
+                        w.write(&output::samples_batch(workload, plan, &result)?)?;
+                    }
+                    if let (Some(w), Source::Workspace(_)) =
+                        (workspace.as_mut(), plan.jobs[result.chunk.job].source)
+                    {
+                        w.write(&workspace_columns.batch(workload, plan, &result)?)?;
+                    }
+                }
+            }
+            Ok(())
+        });
+        let mut chunks = plan.chunks(options.chunk);
+        loop {
+            let batch: Vec<Chunk> = chunks.by_ref().take(window).collect();
+            if batch.is_empty() {
+                break;
+            }
+            let results: Vec<ChunkResult> = batch
+                .into_par_iter()
+                .map_init(Workspace::default, |ws, chunk| {
+                    let r = compute_chunk(workload, &robots, plan, chunk, ws);
+                    progress(chunk.len as u64);
+                    r
+                })
+                .collect();
+            if tx.send(results).is_err() {
+                break;
+            }
+        }
+        drop(tx);
+        consumer
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+    })?;
+
+    let mut files = Vec::new();
+    if let Some(w) = samples {
+        w.finish()?;
+        files.push(samples_path);
+    }
+    if let Some(w) = workspace {
+        w.finish()?;
+        files.push(workspace_path);
+    }
+    let table = output::envelope_table(workload, &plan, &envelopes)?;
+    crate::io::write_batch(&envelopes_path, &table, &provenance)?;
+    files.push(envelopes_path);
+    Ok(RunSummary {
+        plan,
+        envelopes,
+        files,
+    })
+}
+
+/// Adds a chunk's samples to their cases' envelopes, in sample order.
+fn reduce(plan: &Plan, result: &ChunkResult, envelopes: &mut [CaseEnvelope]) {
+    let job = &plan.jobs[result.chunk.job];
+    for (s, (t, state)) in result.time.iter().zip(&result.states).enumerate() {
+        let mut pose = [0.0; 6];
+        pose.copy_from_slice(&state[..6]);
+        let place = Place { t: *t, pose };
+        for c in 0..job.cases {
+            let k = s * job.cases + c;
+            envelopes[job.first_case + c].add(result.status[k], &result.demand[k], &place);
+        }
+    }
+}
+
+/// The default output folder of a workload: `results/<name>/`.
+pub fn default_out_dir(workload: &Workload) -> PathBuf {
+    Path::new("results").join(&workload.name)
+}

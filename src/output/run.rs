@@ -1,0 +1,545 @@
+//! The tables a workload run writes: `envelopes.parquet` (one row per case
+//! and actuator), `workspace.parquet` (one row per grid pose) and
+//! `samples.parquet` (one row per sample and case).
+
+use std::sync::Arc;
+
+use arrow::array::{ArrayRef, Float64Array, StringArray, UInt32Array, UInt64Array, UInt8Array};
+use arrow::datatypes::{DataType, Schema, SchemaRef};
+use arrow::record_batch::RecordBatch;
+
+use super::tables::{nullable_column, per_leg, robot_provenance, status_column, OutputError};
+use crate::envelope::CaseEnvelope;
+use crate::exec::{load_state, ChunkResult};
+use crate::io::{field_with_unit, sha256_hex, Provenance};
+use crate::math::{Real, LEGS};
+use crate::model::{Actuator, Robot};
+use crate::plan::{Plan, Source};
+use crate::state::{State, Status};
+use crate::workload::{LoadKind, Workload};
+
+/// Provenance of every file of a run: pardyn, the robot and the workload.
+pub fn run_provenance(workload: &Workload) -> Provenance {
+    let mut p = robot_provenance(
+        &workload.robot,
+        &workload.robot_path.display().to_string(),
+        &workload.robot_text,
+    );
+    p.push("pardyn.command", "run");
+    p.push("pardyn.workload", workload.name.clone());
+    p.push("pardyn.workload_file", workload.path.display().to_string());
+    p.push(
+        "pardyn.workload_sha256",
+        sha256_hex(workload.text.as_bytes()),
+    );
+    p.push("pardyn.workload_toml", workload.text.clone());
+    p
+}
+
+/// A unit shared by every actuator, or a pointer to the `unit` column.
+fn effort_unit(robot: &Robot, unit: fn(Actuator) -> &'static str) -> String {
+    let first = unit(robot.legs[0].kind.actuator());
+    if robot.legs.iter().all(|l| unit(l.kind.actuator()) == first) {
+        first.to_string()
+    } else {
+        "per actuator, see the `unit` column".to_string()
+    }
+}
+
+fn floats(values: impl Iterator<Item = Real>) -> ArrayRef {
+    let v: Vec<Real> = values.collect();
+    nullable_column(&v)
+}
+
+fn finite_or_nan(x: Real) -> Real {
+    if x.is_finite() {
+        x
+    } else {
+        Real::NAN
+    }
+}
+
+/// Schema of `samples.parquet`.
+pub fn samples_schema(robot: &Robot) -> SchemaRef {
+    let mut fields = vec![
+        field_with_unit("case_id", DataType::UInt32, false, ""),
+        field_with_unit("t", DataType::Float64, true, "s"),
+    ];
+    for (name, unit) in State::COLUMNS.iter().zip(State::UNITS) {
+        fields.push(field_with_unit(name, DataType::Float64, false, unit));
+    }
+    let kinds: Vec<Actuator> = robot.legs.iter().map(|l| l.kind.actuator()).collect();
+    for (names, unit) in [
+        (
+            per_leg("q"),
+            Actuator::position_unit as fn(Actuator) -> &'static str,
+        ),
+        (per_leg("qd"), Actuator::speed_unit),
+        (per_leg("tau"), Actuator::effort_unit),
+    ] {
+        for (name, kind) in names.iter().zip(&kinds) {
+            fields.push(field_with_unit(name, DataType::Float64, true, unit(*kind)));
+        }
+    }
+    fields.push(field_with_unit("status", DataType::Utf8, false, ""));
+    Arc::new(Schema::new(fields))
+}
+
+/// The rows of one chunk: one per sample and case, except for worst-case
+/// load cases, which stand for a set of states and appear in
+/// `workspace.parquet` only.
+pub fn samples_batch(
+    workload: &Workload,
+    plan: &Plan,
+    result: &ChunkResult,
+) -> Result<RecordBatch, OutputError> {
+    let job = &plan.jobs[result.chunk.job];
+    let mut rows: Vec<(u32, Real, State, usize)> = Vec::with_capacity(result.status.len());
+    for (s, state) in result.states.iter().enumerate() {
+        let state = State::from_array(state);
+        for c in 0..job.cases {
+            let case = &plan.cases[job.first_case + c];
+            let state = match (job.source, case.load) {
+                (Source::Workspace(w), Some(l)) => {
+                    let kind = &workload.workspaces[w].loads[l].kind;
+                    if matches!(kind, LoadKind::WorstAcceleration { .. }) {
+                        continue;
+                    }
+                    load_state(&state, kind)
+                }
+                _ => state,
+            };
+            rows.push((case.id, result.time[s], state, s * job.cases + c));
+        }
+    }
+    let mut columns: Vec<ArrayRef> = vec![
+        Arc::new(rows.iter().map(|r| r.0).collect::<UInt32Array>()),
+        floats(rows.iter().map(|r| r.1)),
+    ];
+    let arrays: Vec<[Real; 18]> = rows.iter().map(|r| r.2.to_array()).collect();
+    for k in 0..18 {
+        columns.push(Arc::new(Float64Array::from_iter_values(
+            arrays.iter().map(|a| a[k]),
+        )));
+    }
+    let status: Vec<Status> = rows.iter().map(|r| result.status[r.3]).collect();
+    let ok = |r: &(u32, Real, State, usize), x: Real| {
+        if result.status[r.3] == Status::Ok {
+            x
+        } else {
+            Real::NAN
+        }
+    };
+    for i in 0..LEGS {
+        columns.push(floats(rows.iter().map(|r| result.demand[r.3][i].q)));
+    }
+    for i in 0..LEGS {
+        columns.push(floats(rows.iter().map(|r| ok(r, result.demand[r.3][i].qd))));
+    }
+    for i in 0..LEGS {
+        columns.push(floats(
+            rows.iter().map(|r| ok(r, result.demand[r.3][i].tau_lo)),
+        ));
+    }
+    columns.push(status_column(&status));
+    Ok(RecordBatch::try_new(
+        samples_schema(&workload.robot),
+        columns,
+    )?)
+}
+
+/// The columns of `workspace.parquet`: the union of every sweep's load
+/// case names, in order of first appearance.
+pub struct WorkspaceColumns {
+    loads: Vec<String>,
+    schema: SchemaRef,
+}
+
+impl WorkspaceColumns {
+    /// For a workload's sweeps.
+    pub fn new(workload: &Workload) -> Self {
+        let mut loads: Vec<String> = Vec::new();
+        for w in &workload.workspaces {
+            for l in &w.loads {
+                if !loads.contains(&l.name) {
+                    loads.push(l.name.clone());
+                }
+            }
+        }
+        let unit = effort_unit(&workload.robot, Actuator::effort_unit);
+        let mut fields = vec![
+            field_with_unit("payload", DataType::Utf8, false, ""),
+            field_with_unit("workspace", DataType::Utf8, false, ""),
+            field_with_unit("pose_index", DataType::UInt64, false, ""),
+        ];
+        for (name, unit) in State::COLUMNS[..6].iter().zip(&State::UNITS[..6]) {
+            fields.push(field_with_unit(name, DataType::Float64, false, unit));
+        }
+        fields.push(field_with_unit("status", DataType::Utf8, false, ""));
+        fields.push(field_with_unit("condition", DataType::Float64, true, ""));
+        for l in &loads {
+            fields.push(field_with_unit(
+                &format!("{l}_max_abs_tau"),
+                DataType::Float64,
+                true,
+                &unit,
+            ));
+            fields.push(field_with_unit(
+                &format!("{l}_actuator"),
+                DataType::UInt8,
+                true,
+                "",
+            ));
+            fields.push(field_with_unit(
+                &format!("{l}_status"),
+                DataType::Utf8,
+                true,
+                "",
+            ));
+        }
+        Self {
+            loads,
+            schema: Arc::new(Schema::new(fields)),
+        }
+    }
+
+    /// The schema.
+    pub fn schema(&self) -> SchemaRef {
+        Arc::clone(&self.schema)
+    }
+
+    /// One row per grid pose of a workspace chunk.
+    pub fn batch(
+        &self,
+        workload: &Workload,
+        plan: &Plan,
+        result: &ChunkResult,
+    ) -> Result<RecordBatch, OutputError> {
+        let job = &plan.jobs[result.chunk.job];
+        let Source::Workspace(w) = job.source else {
+            return Ok(RecordBatch::new_empty(self.schema()));
+        };
+        let sweep = &workload.workspaces[w];
+        let n = result.states.len();
+        let payload = &workload.payloads[job.payload].name;
+        let mut columns: Vec<ArrayRef> = vec![
+            Arc::new(StringArray::from_iter_values(std::iter::repeat_n(
+                payload, n,
+            ))),
+            Arc::new(StringArray::from_iter_values(std::iter::repeat_n(
+                &sweep.name,
+                n,
+            ))),
+            Arc::new(UInt64Array::from_iter_values(
+                (0..n as u64).map(|s| result.chunk.start + s),
+            )),
+        ];
+        for k in 0..6 {
+            columns.push(Arc::new(Float64Array::from_iter_values(
+                result.states.iter().map(|s| s[k]),
+            )));
+        }
+        let geometry: Vec<Status> = (0..n)
+            .map(|s| {
+                if result.condition[s].is_nan() {
+                    result.status[s * job.cases]
+                } else {
+                    Status::Ok
+                }
+            })
+            .collect();
+        columns.push(status_column(&geometry));
+        columns.push(nullable_column(&result.condition));
+        for name in &self.loads {
+            let l = sweep.loads.iter().position(|x| &x.name == name);
+            let mut peak = Vec::with_capacity(n);
+            let mut which = Vec::with_capacity(n);
+            let mut status = Vec::with_capacity(n);
+            for s in 0..n {
+                let Some(l) = l else {
+                    peak.push(Real::NAN);
+                    which.push(None);
+                    status.push(None);
+                    continue;
+                };
+                let k = s * job.cases + l;
+                status.push(Some(result.status[k].as_str()));
+                if result.status[k] == Status::Ok {
+                    let (i, d) = result.demand[k].iter().enumerate().fold(
+                        (0, Real::NEG_INFINITY),
+                        |(bi, bv), (i, d)| {
+                            if d.peak_abs() > bv {
+                                (i, d.peak_abs())
+                            } else {
+                                (bi, bv)
+                            }
+                        },
+                    );
+                    peak.push(d);
+                    which.push(Some(i as u8 + 1));
+                } else {
+                    peak.push(Real::NAN);
+                    which.push(None);
+                }
+            }
+            columns.push(nullable_column(&peak));
+            columns.push(Arc::new(UInt8Array::from(which)));
+            columns.push(Arc::new(StringArray::from(status)));
+        }
+        Ok(RecordBatch::try_new(self.schema(), columns)?)
+    }
+}
+
+/// `envelopes.parquet`: one row per case and actuator.
+pub fn envelope_table(
+    workload: &Workload,
+    plan: &Plan,
+    envelopes: &[CaseEnvelope],
+) -> Result<RecordBatch, OutputError> {
+    let robot = &workload.robot;
+    let tau_unit = effort_unit(robot, Actuator::effort_unit);
+    let q_unit = effort_unit(robot, Actuator::position_unit);
+    let qd_unit = effort_unit(robot, Actuator::speed_unit);
+    // N times m/s and N m times rad/s are both watts.
+    let power_unit = "W";
+    struct Row<'a> {
+        case: &'a crate::plan::Case,
+        env: &'a CaseEnvelope,
+        i: usize,
+    }
+    let rows: Vec<Row> = plan
+        .cases
+        .iter()
+        .zip(envelopes)
+        .flat_map(|(case, env)| (0..LEGS).map(move |i| Row { case, env, i }))
+        .collect();
+    let mut fields = Vec::new();
+    let mut columns: Vec<ArrayRef> = Vec::new();
+    let mut push = |name: &str, dt: DataType, nullable: bool, unit: &str, a: ArrayRef| {
+        fields.push(field_with_unit(name, dt, nullable, unit));
+        columns.push(a);
+    };
+    push(
+        "case_id",
+        DataType::UInt32,
+        false,
+        "",
+        Arc::new(rows.iter().map(|r| r.case.id).collect::<UInt32Array>()),
+    );
+    push(
+        "payload",
+        DataType::Utf8,
+        false,
+        "",
+        Arc::new(StringArray::from_iter_values(
+            rows.iter()
+                .map(|r| workload.payloads[r.case.payload].name.clone()),
+        )),
+    );
+    push(
+        "payload_mass",
+        DataType::Float64,
+        false,
+        "kg",
+        Arc::new(Float64Array::from_iter_values(
+            rows.iter()
+                .map(|r| workload.payloads[r.case.payload].mass()),
+        )),
+    );
+    let (kind, source): (Vec<&str>, Vec<&str>) = rows
+        .iter()
+        .map(|r| match r.case.source {
+            Source::Trajectory(t) => ("trajectory", workload.trajectories[t].name.as_str()),
+            Source::Workspace(w) => ("workspace", workload.workspaces[w].name.as_str()),
+        })
+        .unzip();
+    push(
+        "source_kind",
+        DataType::Utf8,
+        false,
+        "",
+        Arc::new(StringArray::from(kind)),
+    );
+    push(
+        "source",
+        DataType::Utf8,
+        false,
+        "",
+        Arc::new(StringArray::from(source)),
+    );
+    let load: Vec<Option<&str>> = rows
+        .iter()
+        .map(|r| match (r.case.source, r.case.load) {
+            (Source::Workspace(w), Some(l)) => Some(workload.workspaces[w].loads[l].name.as_str()),
+            _ => None,
+        })
+        .collect();
+    push(
+        "load",
+        DataType::Utf8,
+        true,
+        "",
+        Arc::new(StringArray::from(load)),
+    );
+    push(
+        "actuator",
+        DataType::UInt8,
+        false,
+        "",
+        Arc::new(rows.iter().map(|r| r.i as u8 + 1).collect::<UInt8Array>()),
+    );
+    push(
+        "unit",
+        DataType::Utf8,
+        false,
+        "",
+        Arc::new(StringArray::from_iter_values(
+            rows.iter()
+                .map(|r| robot.legs[r.i].kind.actuator().effort_unit()),
+        )),
+    );
+    push(
+        "samples",
+        DataType::UInt64,
+        false,
+        "",
+        Arc::new(UInt64Array::from_iter_values(
+            rows.iter().map(|r| r.env.samples()),
+        )),
+    );
+    for (k, status) in Status::ALL.iter().enumerate() {
+        push(
+            &format!("n_{status}"),
+            DataType::UInt64,
+            false,
+            "",
+            Arc::new(UInt64Array::from_iter_values(
+                rows.iter().map(|r| r.env.counts[k]),
+            )),
+        );
+    }
+    let a = |r: &Row, f: fn(&crate::envelope::ActuatorEnvelope) -> Real| {
+        finite_or_nan(f(&r.env.actuators[r.i]))
+    };
+    let stat =
+        |f: fn(&crate::envelope::ActuatorEnvelope) -> Real| floats(rows.iter().map(|r| a(r, f)));
+    push(
+        "min_tau",
+        DataType::Float64,
+        true,
+        &tau_unit,
+        stat(|e| e.min_tau),
+    );
+    push(
+        "max_tau",
+        DataType::Float64,
+        true,
+        &tau_unit,
+        stat(|e| e.max_tau),
+    );
+    push(
+        "peak_abs_tau",
+        DataType::Float64,
+        true,
+        &tau_unit,
+        stat(|e| e.peak_abs_tau),
+    );
+    push(
+        "peak_t",
+        DataType::Float64,
+        true,
+        "s",
+        stat(|e| e.peak_place.t),
+    );
+    for (k, (name, unit)) in State::COLUMNS[..6]
+        .iter()
+        .zip(&State::UNITS[..6])
+        .enumerate()
+    {
+        push(
+            &format!("peak_{name}"),
+            DataType::Float64,
+            true,
+            unit,
+            floats(rows.iter().map(|r| r.env.actuators[r.i].peak_place.pose[k])),
+        );
+    }
+    push(
+        "rms_tau",
+        DataType::Float64,
+        true,
+        &tau_unit,
+        floats(rows.iter().map(|r| r.env.rms(r.i))),
+    );
+    push(
+        "peak_abs_qd",
+        DataType::Float64,
+        true,
+        &qd_unit,
+        stat(|e| e.peak_abs_qd),
+    );
+    push(
+        "peak_power",
+        DataType::Float64,
+        true,
+        power_unit,
+        stat(|e| e.peak_power),
+    );
+    push("q_min", DataType::Float64, true, &q_unit, stat(|e| e.q_min));
+    push("q_max", DataType::Float64, true, &q_unit, stat(|e| e.q_max));
+    let leg = |r: &Row| &robot.legs[r.i];
+    push(
+        "force_limit",
+        DataType::Float64,
+        true,
+        &tau_unit,
+        floats(rows.iter().map(|r| leg(r).force_limit.unwrap_or(Real::NAN))),
+    );
+    push(
+        "force_margin",
+        DataType::Float64,
+        true,
+        &tau_unit,
+        floats(rows.iter().map(|r| {
+            leg(r).force_limit.map_or(Real::NAN, |f| {
+                finite_or_nan(f - r.env.actuators[r.i].peak_abs_tau)
+            })
+        })),
+    );
+    push(
+        "stroke_min",
+        DataType::Float64,
+        true,
+        &q_unit,
+        floats(
+            rows.iter()
+                .map(|r| leg(r).stroke.map_or(Real::NAN, |s| s[0])),
+        ),
+    );
+    push(
+        "stroke_max",
+        DataType::Float64,
+        true,
+        &q_unit,
+        floats(
+            rows.iter()
+                .map(|r| leg(r).stroke.map_or(Real::NAN, |s| s[1])),
+        ),
+    );
+    push(
+        "stroke_margin",
+        DataType::Float64,
+        true,
+        &q_unit,
+        floats(rows.iter().map(|r| {
+            let e = &r.env.actuators[r.i];
+            leg(r).stroke.map_or(Real::NAN, |[lo, hi]| {
+                finite_or_nan((e.q_min - lo).min(hi - e.q_max))
+            })
+        })),
+    );
+    Ok(RecordBatch::try_new(
+        Arc::new(Schema::new(fields)),
+        columns,
+    )?)
+}

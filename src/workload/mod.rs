@@ -1,0 +1,279 @@
+//! Workloads: one TOML file that describes a sizing study (a robot, its
+//! payload variants, trajectories and workspace sweeps, and what to
+//! write), read and validated with every error naming the file and field.
+//! See `docs/workload-format.md`.
+
+mod sweep;
+
+use std::path::{Path, PathBuf};
+
+pub use sweep::{Axis, LoadCase, LoadKind, WorkspaceSweep};
+
+use crate::math::{Mat3, Real};
+use crate::model::reader::TableReader;
+use crate::model::{ModelError, RigidBody, Robot};
+use crate::trajectory::Trajectory;
+
+/// Why a workload cannot be used.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum WorkloadError {
+    /// The workload file or a field of it.
+    #[error(transparent)]
+    Field(#[from] ModelError),
+    /// The robot file it names.
+    #[error("{workload}: `robot`: {source}")]
+    Robot {
+        /// The workload file.
+        workload: PathBuf,
+        /// What is wrong with the robot file.
+        source: ModelError,
+    },
+}
+
+/// One payload variant of a study.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PayloadVariant {
+    /// Name shown in outputs.
+    pub name: String,
+    /// The payload, or none.
+    pub body: Option<RigidBody>,
+}
+
+impl PayloadVariant {
+    /// Payload mass, kg (0 without payload).
+    pub fn mass(&self) -> Real {
+        self.body.map_or(0.0, |b| b.mass)
+    }
+}
+
+/// What a run writes besides the envelopes.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct OutputOptions {
+    /// Write `samples.parquet`, one row per sample.
+    pub samples: bool,
+}
+
+/// A validated workload.
+#[derive(Clone, Debug)]
+pub struct Workload {
+    /// The file's `name`: names the output folder.
+    pub name: String,
+    /// The workload file.
+    pub path: PathBuf,
+    /// Its text, for provenance.
+    pub text: String,
+    /// The robot file, resolved against the workload's folder.
+    pub robot_path: PathBuf,
+    /// The robot file's text, for provenance.
+    pub robot_text: String,
+    /// The robot as its file describes it.
+    pub robot: Robot,
+    /// Payload variants (at least one).
+    pub payloads: Vec<PayloadVariant>,
+    /// Trajectories, each one case per payload.
+    pub trajectories: Vec<Trajectory>,
+    /// Workspace sweeps, each one case per payload and load case.
+    pub workspaces: Vec<WorkspaceSweep>,
+    /// What to write.
+    pub output: OutputOptions,
+}
+
+impl Workload {
+    /// Reads and validates a workload file and the robot file it names.
+    pub fn from_file(path: &Path) -> Result<Self, WorkloadError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_toml_str(&text, path)
+    }
+
+    /// Validates workload text; `path` names the file and anchors relative paths.
+    pub fn from_toml_str(text: &str, path: &Path) -> Result<Self, WorkloadError> {
+        let table: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| ModelError::Syntax {
+                path: path.to_path_buf(),
+                message: e.to_string().trim_end().to_string(),
+            })?;
+        let base_dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
+        let mut root = TableReader::new(path, String::new(), &table);
+        let name = root.string("name")?.to_string();
+        if name.is_empty()
+            || !name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
+            || name.starts_with('.')
+        {
+            return Err(root
+                .error(
+                    "name",
+                    format!("`{name}` must be a non-empty file name of letters, digits, - _ ."),
+                )
+                .into());
+        }
+        root.optional_string("description")?;
+        let robot_field = root.string("robot")?;
+        let robot_path = base_dir.join(robot_field);
+        let robot_text =
+            std::fs::read_to_string(&robot_path).map_err(|e| WorkloadError::Robot {
+                workload: path.to_path_buf(),
+                source: ModelError::Read {
+                    path: robot_path.clone(),
+                    source: e,
+                },
+            })?;
+        let robot = Robot::from_toml_str(&robot_text, &robot_path).map_err(|source| {
+            WorkloadError::Robot {
+                workload: path.to_path_buf(),
+                source,
+            }
+        })?;
+        let payloads = payloads(&mut root, &robot)?;
+        let start = robot.home;
+        let trajectories = match root.optional_tables("trajectories")? {
+            Some(tables) => tables
+                .into_iter()
+                .map(|t| Trajectory::from_table(t, start, &base_dir))
+                .collect::<Result<Vec<_>, _>>()?,
+            None => Vec::new(),
+        };
+        let workspaces = match root.optional_tables("workspaces")? {
+            Some(tables) => tables
+                .into_iter()
+                .map(|t| WorkspaceSweep::from_table(t, start))
+                .collect::<Result<Vec<_>, _>>()?,
+            None => Vec::new(),
+        };
+        if trajectories.is_empty() && workspaces.is_empty() {
+            return Err(root
+                .error(
+                    "trajectories",
+                    "a workload needs at least one [[trajectories]] or [[workspaces]] table",
+                )
+                .into());
+        }
+        unique_names(
+            &root,
+            "trajectories",
+            trajectories.iter().map(|t| t.name.as_str()),
+        )?;
+        unique_names(
+            &root,
+            "workspaces",
+            workspaces.iter().map(|w| w.name.as_str()),
+        )?;
+        let output = match root.optional_table("output")? {
+            Some(mut t) => {
+                let samples = t.optional_bool("samples")?.unwrap_or(false);
+                t.finish()?;
+                OutputOptions { samples }
+            }
+            None => OutputOptions::default(),
+        };
+        root.finish()?;
+        Ok(Self {
+            name,
+            path: path.to_path_buf(),
+            text: text.to_string(),
+            robot_path,
+            robot_text,
+            robot,
+            payloads,
+            trajectories,
+            workspaces,
+            output,
+        })
+    }
+}
+
+fn unique_names<'a>(
+    root: &TableReader<'_>,
+    key: &str,
+    names: impl Iterator<Item = &'a str>,
+) -> Result<(), ModelError> {
+    let mut seen = std::collections::BTreeSet::new();
+    for name in names {
+        if !seen.insert(name) {
+            return Err(root.error(key, format!("the name `{name}` is used twice")));
+        }
+    }
+    Ok(())
+}
+
+/// `[[payloads]]` (explicit variants) or `[payload_range]` (masses evenly
+/// spaced, inertia from radii of gyration); neither: the robot's own.
+fn payloads(root: &mut TableReader<'_>, robot: &Robot) -> Result<Vec<PayloadVariant>, ModelError> {
+    let list = root.optional_tables("payloads")?;
+    let range = root.optional_table("payload_range")?;
+    match (list, range) {
+        (Some(_), Some(_)) => Err(root.error(
+            "payload_range",
+            "give either [[payloads]] or [payload_range], not both",
+        )),
+        (Some(tables), None) => tables.into_iter().map(payload_variant).collect(),
+        (None, Some(mut r)) => {
+            let [lo, hi] = r.array::<2>("mass")?;
+            if lo < 0.0 || lo > hi {
+                return Err(r.error(
+                    "mass",
+                    format!("expected [min, max] with 0 <= min <= max, found [{lo}, {hi}]"),
+                ));
+            }
+            let steps = r.count("steps")?;
+            let com = r.optional_vector("com")?.unwrap_or_default();
+            let k = r.optional_vector("gyration")?.unwrap_or_default();
+            if k.iter().any(|x| *x < 0.0) {
+                return Err(r.error("gyration", "radii of gyration must not be negative"));
+            }
+            r.finish()?;
+            Ok((0..steps)
+                .map(|s| {
+                    let mass = if steps == 1 {
+                        lo
+                    } else {
+                        lo + (hi - lo) * s as Real / (steps - 1) as Real
+                    };
+                    let inertia = Mat3::from_diagonal(&k.component_mul(&k)) * mass;
+                    PayloadVariant {
+                        name: format!("{mass} kg"),
+                        body: (mass > 0.0).then_some(RigidBody { mass, com, inertia }),
+                    }
+                })
+                .collect())
+        }
+        (None, None) => Ok(vec![PayloadVariant {
+            name: if robot.payload.is_some() {
+                "robot file"
+            } else {
+                "none"
+            }
+            .to_string(),
+            body: robot.payload,
+        }]),
+    }
+}
+
+fn payload_variant(mut t: TableReader<'_>) -> Result<PayloadVariant, ModelError> {
+    let name = t.string("name")?.to_string();
+    let mass = t.number("mass")?;
+    if mass < 0.0 {
+        return Err(t.error("mass", format!("must not be negative, found {mass}")));
+    }
+    let body = if mass == 0.0 {
+        None
+    } else {
+        let com = t.optional_vector("com")?.unwrap_or_default();
+        let inertia = match t.optional_matrix("inertia")? {
+            Some(m) => {
+                crate::model::check_inertia(&t, "inertia", &m, false)?;
+                m
+            }
+            None => Mat3::zeros(),
+        };
+        Some(RigidBody { mass, com, inertia })
+    };
+    t.finish()?;
+    Ok(PayloadVariant { name, body })
+}

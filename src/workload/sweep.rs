@@ -1,0 +1,203 @@
+//! Workspace sweeps: a grid of platform poses, each evaluated under a
+//! set of load cases.
+
+use crate::math::Real;
+use crate::model::reader::TableReader;
+use crate::model::ModelError;
+use crate::state::State;
+
+/// One pose coordinate of a grid: `steps` values evenly spaced on
+/// `[lo, hi]` (a single value when `steps` is 1).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Axis {
+    /// First value.
+    pub lo: Real,
+    /// Last value.
+    pub hi: Real,
+    /// Number of values.
+    pub steps: usize,
+}
+
+impl Axis {
+    /// Value `k` of `0..steps`.
+    pub fn value(&self, k: usize) -> Real {
+        if self.steps == 1 {
+            self.lo
+        } else {
+            self.lo + (self.hi - self.lo) * k as Real / (self.steps - 1) as Real
+        }
+    }
+}
+
+/// How a load case loads the platform at each grid pose.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LoadKind {
+    /// At rest: gravity, payload and external wrench only.
+    Static,
+    /// A given twist `[v; w]` and acceleration `[a; dw]` (base frame).
+    Motion {
+        /// `vx vy vz wx wy wz`.
+        twist: [Real; 6],
+        /// `ax ay az dwx dwy dwz`.
+        acceleration: [Real; 6],
+    },
+    /// Every translational acceleration up to `linear` (m/s^2) in any
+    /// direction together with every angular acceleration up to `angular`
+    /// (rad/s^2) in any direction, at the given twist: the drives must hold
+    /// all of them. Evaluated exactly, not by sampling directions.
+    WorstAcceleration {
+        /// `vx vy vz wx wy wz`.
+        twist: [Real; 6],
+        /// Largest translational acceleration, m/s^2.
+        linear: Real,
+        /// Largest angular acceleration, rad/s^2.
+        angular: Real,
+    },
+}
+
+/// A named load case.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoadCase {
+    /// Name (letters, digits, `_`): a column-name prefix in `workspace.parquet`.
+    pub name: String,
+    /// What it is.
+    pub kind: LoadKind,
+}
+
+/// A grid of poses and the load cases evaluated at each.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WorkspaceSweep {
+    /// Name of the sweep.
+    pub name: String,
+    /// `x y z roll pitch yaw` axes; `x` varies slowest, `yaw` fastest.
+    pub axes: [Axis; 6],
+    /// Load cases (at least one).
+    pub loads: Vec<LoadCase>,
+}
+
+const AXES: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
+
+impl WorkspaceSweep {
+    /// Number of grid poses.
+    pub fn poses(&self) -> u64 {
+        self.axes.iter().map(|a| a.steps as u64).product()
+    }
+
+    /// Pose `index` of the grid, at rest.
+    pub fn pose(&self, index: u64) -> State {
+        let mut rest = index;
+        let mut value = [0.0; 6];
+        for k in (0..6).rev() {
+            let steps = self.axes[k].steps as u64;
+            value[k] = self.axes[k].value((rest % steps) as usize);
+            rest /= steps;
+        }
+        let mut s = [0.0; 18];
+        s[..6].copy_from_slice(&value);
+        State::from_array(&s)
+    }
+
+    /// Reads one `[[workspaces]]` table; axes not given take `home`'s value.
+    pub(crate) fn from_table(
+        mut t: TableReader<'_>,
+        home: Option<[Real; 6]>,
+    ) -> Result<Self, ModelError> {
+        let name = t.string("name")?.to_string();
+        let home = home.unwrap_or_default();
+        let mut axes = [Axis {
+            lo: 0.0,
+            hi: 0.0,
+            steps: 1,
+        }; 6];
+        for (k, key) in AXES.iter().enumerate() {
+            axes[k] = axis(&mut t, key, home[k])?;
+        }
+        let mut loads = Vec::new();
+        for mut l in t.tables("loads")? {
+            let name = l.string("name")?.to_string();
+            if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+                return Err(l.error(
+                    "name",
+                    format!("`{name}` must be letters, digits and _ (it prefixes column names)"),
+                ));
+            }
+            if loads.iter().any(|x: &LoadCase| x.name == name) {
+                return Err(l.error("name", format!("the load case `{name}` is defined twice")));
+            }
+            let kind = match l.string("kind")? {
+                "static" => LoadKind::Static,
+                "motion" => LoadKind::Motion {
+                    twist: l.optional_numbers::<6>("twist")?.unwrap_or_default(),
+                    acceleration: l.optional_numbers::<6>("acceleration")?.unwrap_or_default(),
+                },
+                "worst_acceleration" => {
+                    let twist = l.optional_numbers::<6>("twist")?.unwrap_or_default();
+                    let linear = l.non_negative_or_zero("linear")?;
+                    let angular = l.non_negative_or_zero("angular")?;
+                    LoadKind::WorstAcceleration {
+                        twist,
+                        linear,
+                        angular,
+                    }
+                }
+                other => {
+                    return Err(l.error(
+                        "kind",
+                        format!(
+                            "unknown load kind `{other}` (known: \"static\", \"motion\", \"worst_acceleration\")"
+                        ),
+                    ))
+                }
+            };
+            l.finish()?;
+            loads.push(LoadCase { name, kind });
+        }
+        if loads.is_empty() {
+            return Err(t.error(
+                "loads",
+                "a sweep needs at least one [[workspaces.loads]] table",
+            ));
+        }
+        t.finish()?;
+        Ok(Self { name, axes, loads })
+    }
+}
+
+/// `key = value` (fixed) or `key = [lo, hi, steps]`; absent: `default`.
+fn axis(t: &mut TableReader<'_>, key: &'static str, default: Real) -> Result<Axis, ModelError> {
+    if let Some(v) = t.optional_number_or_array::<3>(key)? {
+        return match v {
+            Ok(x) => Ok(Axis {
+                lo: x,
+                hi: x,
+                steps: 1,
+            }),
+            Err([lo, hi, steps]) => {
+                if steps < 1.0 || steps.fract() != 0.0 || steps > 1e12 {
+                    return Err(t.error(
+                        key,
+                        format!(
+                            "[min, max, steps]: steps must be a positive integer, found {steps}"
+                        ),
+                    ));
+                }
+                if lo > hi {
+                    return Err(t.error(
+                        key,
+                        format!("[min, max, steps]: min {lo} is above max {hi}"),
+                    ));
+                }
+                Ok(Axis {
+                    lo,
+                    hi,
+                    steps: steps as usize,
+                })
+            }
+        };
+    }
+    Ok(Axis {
+        lo: default,
+        hi: default,
+        steps: 1,
+    })
+}
