@@ -3,3 +3,4 @@
 mod oracle;
 mod identities;
 mod validation;
+mod run;

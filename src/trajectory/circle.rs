@@ -76,8 +76,8 @@ impl Circle {
         let centre = t.vector("centre")?;
         let radius = t.positive("radius")?;
         let axis = t.optional_vector("axis")?.unwrap_or(Vec3::z());
-        if !(axis.norm() > 0.0) {
-            return Err(t.error("axis", "must not be zero"));
+        if !axis.norm().is_normal() {
+            return Err(t.error("axis", "must be a non-zero direction"));
         }
         let period = t.optional_number("period")?;
         let speed = t.optional_number("speed")?;

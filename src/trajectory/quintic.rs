@@ -12,7 +12,7 @@
 
 use super::angular::angular_motion;
 use super::{boundary_index, near, required6, vec3_pair, Start};
-use crate::math::{Real, Vec3};
+use crate::math::Real;
 use crate::model::reader::TableReader;
 use crate::model::ModelError;
 use crate::state::State;
@@ -128,6 +128,7 @@ impl Quintic {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::Vec3;
     use crate::trajectory::tests::check_derivatives;
 
     fn example() -> Quintic {

@@ -18,14 +18,17 @@
 //! Magnus expansion and some of its applications", Phys. Rep. 470 (2009),
 //! the order-6 scheme in terms of the moments `alpha_1 = delta a`,
 //! `alpha_2 = delta^2 b`, `alpha_3 = 0`; `[X, Y]` of so(3) is the cross
-//! product). At construction each segment is cut into `N` equal steps with
-//! `|w|max delta <= 0.01` and `|dw| delta^2 <= 0.01` (`N >= 1`), and the
+//! product). At construction each segment is cut into `N >= 1` equal steps
+//! with `u = |w|max delta <= 0.01` and `v = |dw| delta^2 <= 5e-4`, and the
 //! orientation is stored (as a unit quaternion, renormalised) at those knots;
 //! `state_at(t)` takes one Magnus step of length `t - knot` from the knot at
-//! or before `t`. The error is below 1e-14 rad per knot (the tests measure
-//! order 6 and about 1e-15 for a step of `|w| delta = |dw| delta^2 = 0.01`),
-//! and zero up to rounding when `w` and `dw` are parallel (every commutator
-//! vanishes: rotation about a fixed axis is exact) or both zero (the start
+//! or before `t`. The truncation error per step, measured against a fine
+//! RK4 reference, is about `1.5e-4 u v^3` (plus smaller `u^3 v^2`, `u^5 v`
+//! terms): at most about 2e-16 rad at those bounds, so the orientation error
+//! after `N` steps is below `N * 1e-15` rad (the tests measure order 6, and
+//! below 1e-12 rad for a general 1.5 s segment). It is zero up to rounding
+//! when `w` and `dw` are parallel (every commutator vanishes: rotation about
+//! a fixed axis is exact) or both zero (the start
 //! orientation is kept bit for bit).
 
 use nalgebra::UnitQuaternion;
@@ -37,9 +40,10 @@ use crate::model::reader::TableReader;
 use crate::model::ModelError;
 use crate::state::State;
 
-/// Largest rotation-scale quantity per integration step, `|w| delta` and
-/// `|dw| delta^2`, rad.
-const STEP_ANGLE: Real = 0.01;
+/// Largest `|w| delta` of an integration step, rad.
+const STEP_RATE: Real = 0.01;
+/// Largest `|dw| delta^2` of an integration step, rad.
+const STEP_ACCELERATION: Real = 5e-4;
 
 /// One segment, with its start state.
 #[derive(Clone, Debug)]
@@ -98,11 +102,12 @@ fn advance(knot: &Knot, phi: &Vec3) -> Knot {
     Knot { q, rpy }
 }
 
-/// Number of integration steps for a segment (see [`STEP_ANGLE`]).
+/// Number of integration steps for a segment (see [`STEP_RATE`],
+/// [`STEP_ACCELERATION`]).
 fn step_count(w0: &Vec3, dw: &Vec3, duration: Real) -> usize {
     let w_max = w0.norm().max((w0 + dw * duration).norm());
-    let by_rate = w_max * duration / STEP_ANGLE;
-    let by_acceleration = duration * (dw.norm() / STEP_ANGLE).sqrt();
+    let by_rate = w_max * duration / STEP_RATE;
+    let by_acceleration = duration * (dw.norm() / STEP_ACCELERATION).sqrt();
     (by_rate.max(by_acceleration).ceil() as usize).max(1)
 }
 
@@ -372,7 +377,7 @@ mod tests {
     }
 
     /// Reference orientation by classical RK4 on the quaternion, many steps.
-    pub(super) fn reference(
+    fn reference(
         q0: UnitQuaternion<Real>,
         w0: Vec3,
         dw: Vec3,
@@ -425,13 +430,18 @@ mod tests {
 
     #[test]
     fn one_step_error_at_the_step_bound_is_tiny() {
-        // |w| delta = |dw| delta^2 = STEP_ANGLE, w and dw perpendicular.
+        // |w| delta and |dw| delta^2 at their bounds, w and dw perpendicular.
         let delta = 0.1;
-        let w0 = Vec3::new(STEP_ANGLE / delta, 0.0, 0.0);
-        let dw = Vec3::new(0.0, STEP_ANGLE / (delta * delta), 0.0);
+        let w0 = Vec3::new(STEP_RATE / delta, 0.0, 0.0);
+        let dw = Vec3::new(0.0, STEP_ACCELERATION / (delta * delta), 0.0);
         let exact = reference(UnitQuaternion::identity(), w0, dw, delta);
         let q = UnitQuaternion::from_scaled_axis(magnus(&w0, &dw, delta));
-        assert!(q.angle_to(&exact) < 1e-14, "{}", q.angle_to(&exact));
+        assert!(q.angle_to(&exact) < 1e-15, "{}", q.angle_to(&exact));
+        // Ten times the acceleration bound: the v^3 term, 1000 times larger.
+        let exact = reference(UnitQuaternion::identity(), w0, dw * 10.0, delta);
+        let q = UnitQuaternion::from_scaled_axis(magnus(&w0, &(dw * 10.0), delta));
+        let error = q.angle_to(&exact);
+        assert!(error > 1e-14 && error < 1e-12, "{error}");
     }
 
     #[test]
@@ -446,33 +456,6 @@ mod tests {
         );
         for &t in &[0.05, 0.2, 0.37, 0.55, 0.9] {
             check_derivatives(|t| m.state_at(t), t);
-        }
-    }
-}
-#[cfg(test)]
-mod explore {
-    use super::*;
-    #[test]
-    fn explore_errors() {
-        let delta = 0.1;
-        for &(u, v) in &[
-            (0.01, 0.01),
-            (0.01, 0.005),
-            (0.01, 0.0025),
-            (0.005, 0.01),
-            (0.0025, 0.01),
-            (0.02, 0.001),
-            (0.04, 0.001),
-            (0.0, 0.01),
-            (0.0, 0.005),
-            (0.001, 0.01),
-            (0.1, 0.001),
-        ] {
-            let w0 = Vec3::new(u / delta, 0.0, 0.0);
-            let dw = Vec3::new(0.0, v / (delta * delta), 0.0);
-            let exact = super::tests::reference(UnitQuaternion::identity(), w0, dw, delta);
-            let q = UnitQuaternion::from_scaled_axis(magnus(&w0, &dw, delta));
-            println!("u {u} v {v}: {:e}", q.angle_to(&exact));
         }
     }
 }

@@ -1,0 +1,202 @@
+//! Workload runs: results independent of threads and chunking, the same
+//! kernel as `pardyn inverse`, envelopes that follow from the samples.
+
+use std::path::{Path, PathBuf};
+
+use arrow::array::{Array, Float64Array, StringArray, UInt32Array};
+use arrow::record_batch::RecordBatch;
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+
+use pardyn::exec::{run_workload, RunOptions};
+use pardyn::workload::Workload;
+use pardyn::{inverse_dynamics, State, Status};
+
+fn workload(name: &str) -> Workload {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("workloads")
+        .join(name);
+    Workload::from_file(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn run(w: &Workload, dir: &Path, threads: usize, chunk: usize) -> Vec<PathBuf> {
+    let options = RunOptions {
+        out_dir: dir.to_path_buf(),
+        chunk,
+        samples: true,
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("pool");
+    pool.install(|| run_workload(w, &options, &|_| {}))
+        .expect("run")
+        .files
+}
+
+fn read(path: &Path) -> RecordBatch {
+    let file = std::fs::File::open(path).expect("open");
+    let reader = ParquetRecordBatchReaderBuilder::try_new(file)
+        .expect("parquet")
+        .build()
+        .expect("reader");
+    let batches: Vec<RecordBatch> = reader.map(|b| b.expect("batch")).collect();
+    arrow::compute::concat_batches(&batches[0].schema(), &batches).expect("concat")
+}
+
+fn f64s<'a>(b: &'a RecordBatch, name: &str) -> &'a Float64Array {
+    b.column_by_name(name)
+        .unwrap_or_else(|| panic!("column {name}"))
+        .as_any()
+        .downcast_ref::<Float64Array>()
+        .expect("f64 column")
+}
+
+#[test]
+fn outputs_are_identical_whatever_threads_and_chunk_size() {
+    let w = workload("workspace-map.toml");
+    let mut w_small = w.clone();
+    // A smaller grid keeps the test quick; chunk sizes below still split it unevenly.
+    w_small.workspaces[0].axes[2].steps = 2;
+    w_small.workspaces[0].axes[5].steps = 1;
+    let seed = workload("seed-paper.toml");
+    for w in [&w_small, &seed] {
+        let base = tempfile::tempdir().expect("tempdir");
+        let reference = run(w, base.path(), 1, 4096);
+        for (threads, chunk) in [(2, 1), (2, 7), (1, 333), (2, 4096)] {
+            let dir = tempfile::tempdir().expect("tempdir");
+            let files = run(w, dir.path(), threads, chunk);
+            assert_eq!(files.len(), reference.len());
+            for (a, b) in reference.iter().zip(&files) {
+                let (x, y) = (
+                    std::fs::read(a).expect("read"),
+                    std::fs::read(b).expect("read"),
+                );
+                assert!(
+                    x == y,
+                    "{} differs with {threads} threads, chunk {chunk}",
+                    b.display()
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn trajectory_samples_equal_inverse_dynamics_of_their_states() {
+    let w = workload("seed-paper.toml");
+    let dir = tempfile::tempdir().expect("tempdir");
+    run(&w, dir.path(), 2, 64);
+    let b = read(&dir.path().join("samples.parquet"));
+    let case = b
+        .column_by_name("case_id")
+        .and_then(|c| c.as_any().downcast_ref::<UInt32Array>())
+        .expect("case_id");
+    let status = b
+        .column_by_name("status")
+        .and_then(|c| c.as_any().downcast_ref::<StringArray>())
+        .expect("status");
+    let mut checked = 0;
+    for r in 0..b.num_rows() {
+        if case.value(r) != 0 {
+            continue;
+        }
+        let x: [f64; 18] = std::array::from_fn(|k| f64s(&b, State::COLUMNS[k]).value(r));
+        let expected = inverse_dynamics(&w.robot, &State::from_array(&x));
+        assert_eq!(status.value(r), expected.status.as_str());
+        for i in 0..6 {
+            let tau = f64s(&b, &format!("tau_{}", i + 1));
+            assert_eq!(tau.value(r).to_bits(), expected.tau[i].to_bits(), "row {r}");
+        }
+        checked += 1;
+    }
+    assert_eq!(checked, 401, "the paper's trajectory at 100 Hz over 4 s");
+}
+
+#[test]
+fn envelopes_follow_from_the_samples() {
+    let w = workload("seed-paper.toml");
+    let dir = tempfile::tempdir().expect("tempdir");
+    run(&w, dir.path(), 2, 50);
+    let s = read(&dir.path().join("samples.parquet"));
+    let e = read(&dir.path().join("envelopes.parquet"));
+    let case = s
+        .column_by_name("case_id")
+        .and_then(|c| c.as_any().downcast_ref::<UInt32Array>())
+        .expect("case_id");
+    let e_case = e
+        .column_by_name("case_id")
+        .and_then(|c| c.as_any().downcast_ref::<UInt32Array>())
+        .expect("case_id");
+    let actuator = e.column_by_name("actuator").expect("actuator");
+    let actuator =
+        arrow::compute::cast(actuator, &arrow::datatypes::DataType::UInt32).expect("cast");
+    let actuator = actuator
+        .as_any()
+        .downcast_ref::<UInt32Array>()
+        .expect("u32");
+    for row in 0..e.num_rows() {
+        let (c, i) = (e_case.value(row), actuator.value(row) as usize);
+        let tau = f64s(&s, &format!("tau_{i}"));
+        let qd = f64s(&s, &format!("qd_{i}"));
+        let rows: Vec<usize> = (0..s.num_rows())
+            .filter(|&r| case.value(r) == c && tau.is_valid(r))
+            .collect();
+        assert!(!rows.is_empty());
+        let max = rows
+            .iter()
+            .map(|&r| tau.value(r))
+            .fold(f64::NEG_INFINITY, f64::max);
+        let min = rows
+            .iter()
+            .map(|&r| tau.value(r))
+            .fold(f64::INFINITY, f64::min);
+        let peak = rows.iter().map(|&r| tau.value(r).abs()).fold(0.0, f64::max);
+        let rms =
+            (rows.iter().map(|&r| tau.value(r).powi(2)).sum::<f64>() / rows.len() as f64).sqrt();
+        let power = rows
+            .iter()
+            .map(|&r| (tau.value(r) * qd.value(r)).abs())
+            .fold(0.0, f64::max);
+        assert_eq!(f64s(&e, "max_tau").value(row), max);
+        assert_eq!(f64s(&e, "min_tau").value(row), min);
+        assert_eq!(f64s(&e, "peak_abs_tau").value(row), peak);
+        assert!((f64s(&e, "rms_tau").value(row) - rms).abs() <= 1e-12 * rms);
+        assert!((f64s(&e, "peak_power").value(row) - power).abs() <= 1e-12 * power);
+    }
+}
+
+#[test]
+fn the_paper_static_case_gives_six_times_1_65_newton() {
+    let w = workload("seed-paper.toml");
+    let dir = tempfile::tempdir().expect("tempdir");
+    run(&w, dir.path(), 1, 4096);
+    let e = read(&dir.path().join("envelopes.parquet"));
+    let source = e
+        .column_by_name("source")
+        .and_then(|c| c.as_any().downcast_ref::<StringArray>())
+        .expect("source");
+    let rows: Vec<usize> = (0..e.num_rows())
+        .filter(|&r| source.value(r) == "home")
+        .collect();
+    assert_eq!(rows.len(), 6);
+    for r in rows {
+        let peak = f64s(&e, "peak_abs_tau").value(r);
+        assert!((peak - 1.65).abs() < 1e-9 * 1.65, "{peak}");
+    }
+}
+
+#[test]
+fn the_paper_trajectory_ends_at_4_cm_and_40_cm() {
+    let w = workload("seed-paper.toml");
+    let t = &w.trajectories[0];
+    let (time, s) = t.sample(t.sample_count() - 1);
+    assert_eq!(time, 4.0);
+    assert!((s.position.x - 0.04).abs() < 1e-12 && (s.position.y - 0.40).abs() < 1e-12);
+    assert!(s.velocity.x.abs() < 1e-12 && (s.velocity.y - 0.2).abs() < 1e-12);
+    let out = inverse_dynamics(&w.robot, &s);
+    assert_eq!(
+        out.status,
+        Status::Ok,
+        "the seed robot keeps the paper's path in stroke"
+    );
+}
