@@ -1,6 +1,7 @@
 //! One integration-test binary; its modules mirror what they prove.
 
-mod oracle;
+mod cli;
 mod identities;
-mod validation;
+mod oracle;
 mod run;
+mod validation;

@@ -62,8 +62,9 @@ pub struct LegMotion {
 
 /// Solves the kind's inverse geometric model for the S-joint centre
 /// `b_o` (base frame). Returns the actuated variable alongside the joint
-/// positions, or why there are none.
-pub fn inverse_geometry(leg: &Leg, b_o: &Vec3) -> Result<(Real, JointPositions), Status> {
+/// positions, or why there are none with the actuated variable where it
+/// is known (a U-joint singularity still has one; NaN if unreachable).
+pub fn inverse_geometry(leg: &Leg, b_o: &Vec3) -> Result<(Real, JointPositions), (Status, Real)> {
     let chain = &leg.chain;
     let x0 = chain.rotation.column(0).into_owned();
     let y0 = chain.rotation.column(1).into_owned();
@@ -82,11 +83,11 @@ pub fn inverse_geometry(leg: &Leg, b_o: &Vec3) -> Result<(Real, JointPositions),
     // cos/sin of the rotation about `axis` taking unit `from` to unit `to`
     // (both perpendicular to `axis`).
     let angle = |from: &Vec3, to: &Vec3, axis: &Vec3| (from.dot(to), from.cross(to).dot(axis));
-    let second_axis = |s1: &Vec3, z: &Vec3| {
+    let second_axis = |s1: &Vec3, z: &Vec3, q: Real| {
         let c = s1.cross(z);
         let n = c.norm();
         if n < UJOINT_THRESHOLD {
-            Err(Status::SingularUjoint)
+            Err((Status::SingularUjoint, q))
         } else {
             Ok(c / n)
         }
@@ -96,7 +97,7 @@ pub fn inverse_geometry(leg: &Leg, b_o: &Vec3) -> Result<(Real, JointPositions),
             let l = b_o - base;
             let q = l.norm();
             let u = l / q;
-            let s2 = second_axis(&u_axis, &u)?;
+            let s2 = second_axis(&u_axis, &u, q)?;
             let x1 = s2.cross(&u_axis);
             let x2 = u.cross(&s2);
             (jp.cos_theta[0], jp.sin_theta[0]) = (x0.dot(&x1), y0.dot(&x1));
@@ -117,7 +118,7 @@ pub fn inverse_geometry(leg: &Leg, b_o: &Vec3) -> Result<(Real, JointPositions),
             let k = (d.norm_squared() + r * r - l * l) / (2.0 * r);
             let rho = p.hypot(q);
             if k.is_nan() || k.abs() > rho || rho == 0.0 {
-                return Err(Status::Unreachable);
+                return Err((Status::Unreachable, Real::NAN));
             }
             let mut theta = q.atan2(p) + branch * (k / rho).acos();
             if theta > std::f64::consts::PI {
@@ -129,7 +130,7 @@ pub fn inverse_geometry(leg: &Leg, b_o: &Vec3) -> Result<(Real, JointPositions),
             let crank = x0 * c + y0 * s;
             let rod = b_o - (base + crank * r);
             let w = rod / rod.norm();
-            let s2 = second_axis(&axis, &w)?;
+            let s2 = second_axis(&axis, &w, theta)?;
             let x2 = s2.cross(&axis);
             (jp.cos_theta[0], jp.sin_theta[0]) = (c, s);
             (jp.cos_theta[1], jp.sin_theta[1]) = angle(&crank, &x2, &axis);
@@ -147,12 +148,12 @@ pub fn inverse_geometry(leg: &Leg, b_o: &Vec3) -> Result<(Real, JointPositions),
             let de = d.dot(&rail);
             let disc = de * de - d.norm_squared() + l * l;
             if disc.is_nan() || disc < 0.0 {
-                return Err(Status::Unreachable);
+                return Err((Status::Unreachable, Real::NAN));
             }
             let q = de + branch * disc.sqrt();
             let rod = b_o - (base + rail * q);
             let w = rod / rod.norm();
-            let s2 = second_axis(&u_axis, &w)?;
+            let s2 = second_axis(&u_axis, &w, q)?;
             let x2 = s2.cross(&u_axis);
             jp.r[0] = q;
             (jp.cos_theta[1], jp.sin_theta[1]) = angle(&x0, &x2, &u_axis);

@@ -89,7 +89,8 @@ pub fn robot_geometry_into(
         let b_o = state.position + g.arm[i];
         let (qa, jp) = match inverse_geometry(leg, &b_o) {
             Ok(x) => x,
-            Err(s) => {
+            Err((s, qa)) => {
+                q[i] = qa;
                 status = status.worst(s);
                 continue;
             }

@@ -51,8 +51,16 @@ impl<'a> TableReader<'a> {
     }
 
     fn required(&mut self, key: &'a str, what: &str) -> Result<&'a Value, ModelError> {
-        self.get(key)
-            .ok_or_else(|| self.error(key, format!("missing; expected {what}")))
+        self.get(key).ok_or_else(|| {
+            let hint = self
+                .table
+                .keys()
+                .find(|k| edit_distance(k, key) <= 2)
+                .map_or(String::new(), |k| {
+                    format!(" (is `{k}` a typo for `{key}`?)")
+                });
+            self.error(key, format!("missing; expected {what}{hint}"))
+        })
     }
 
     /// A sub-table, required.
@@ -328,6 +336,24 @@ impl<'a> TableReader<'a> {
             )),
         }
     }
+}
+
+/// Levenshtein distance, for typo hints.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let next = (row[j + 1] + 1)
+                .min(row[j] + 1)
+                .min(prev + usize::from(ca != *cb));
+            prev = row[j + 1];
+            row[j + 1] = next;
+        }
+    }
+    row[b.len()]
 }
 
 fn kind(value: &Value) -> &'static str {

@@ -16,9 +16,22 @@
 //! | `sinusoid` | `centre` (pose, optional), `amplitude`, `frequency` (Hz, >= 0), `phase` (rad, default 0), each 6 numbers, `duration` (s) |
 //! | `file` | `path` (relative to the workload file's folder), `rate` (only used, and then required, if the file has no `t` column) |
 //!
-//! The formulas are in each kind's module: [`segments`] (exact translation,
-//! sixth-order Magnus rotation), [`quintic`], [`circle`], [`sinusoid`]. The
-//! rpy-rate to `(w, dw)` conversion is [`angular_motion`].
+//! Formulas (each kind's module has the details):
+//!
+//! - `segments`: on segment `i` from `t_i`, `tau = t - t_i`:
+//!   `p = p_i + v_i tau + a_i tau^2 / 2`, `v = v_i + a_i tau`, `w = w_i + dw_i tau`
+//!   (exact); the orientation solves `dR/dt = skew(w) R` by the sixth-order
+//!   Magnus expansion on steps with `|w| delta <= 0.01`, `|dw| delta^2 <= 5e-4`
+//!   (about 2e-16 rad per step; exact when `w` and `dw` are parallel).
+//! - `quintic`: `q = (1 - s) P_i + s P_{i+1}`, `s = 10 tau^3 - 15 tau^4 + 6 tau^5`,
+//!   `tau = (t - t_i) / T_i`, in each of the six pose coordinates.
+//! - `circle`: `p = centre + radius (u cos theta + e sin theta) + rise theta / (2 pi) n`,
+//!   `theta = Omega t`, or with a ramp `r` quartic blends
+//!   `theta = Omega r (tau^3 - tau^4 / 2)`, `tau = t / r`, at both ends
+//!   (duration `2 pi turns / Omega + r`).
+//! - `sinusoid`: `q_k = centre_k + amplitude_k sin(2 pi frequency_k t + phase_k)`.
+//! - `quintic` and `sinusoid` get `w`, `dw` from the angle rates by
+//!   [`angular_motion`]: `w = r' e_r + p' e_p + y' z` and its exact derivative.
 //!
 //! The main API is [`Trajectory::sample`]: the `k`-th sample's time and
 //! state, for `k < sample_count()`, the same for every kind.

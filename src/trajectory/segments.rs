@@ -40,6 +40,8 @@ use crate::model::reader::TableReader;
 use crate::model::ModelError;
 use crate::state::State;
 
+/// Most integration steps of one trajectory (56 bytes each).
+const MAX_STEPS: usize = 1 << 22;
 /// Largest `|w| delta` of an integration step, rad.
 const STEP_RATE: Real = 0.01;
 /// Largest `|dw| delta^2` of an integration step, rad.
@@ -108,6 +110,7 @@ fn step_count(w0: &Vec3, dw: &Vec3, duration: Real) -> usize {
     let w_max = w0.norm().max((w0 + dw * duration).norm());
     let by_rate = w_max * duration / STEP_RATE;
     let by_acceleration = duration * (dw.norm() / STEP_ACCELERATION).sqrt();
+    // Saturates for absurd inputs; the reader rejects more than MAX_STEPS.
     (by_rate.max(by_acceleration).ceil() as usize).max(1)
 }
 
@@ -135,7 +138,9 @@ impl Segments {
         if tables.is_empty() {
             return Err(t.error("segments", "needs at least one [[segments]] table"));
         }
-        let mut pieces = Vec::with_capacity(tables.len());
+        let mut pieces: Vec<(Real, [Real; 6])> = Vec::with_capacity(tables.len());
+        let mut steps = 0;
+        let mut w = vec3_pair(&velocity).1;
         for mut s in tables {
             let duration = s.positive("duration")?;
             let acceleration = s.optional_numbers::<6>("acceleration")?.ok_or_else(|| {
@@ -144,8 +149,19 @@ impl Segments {
                     "missing; expected [ax, ay, az, dwx, dwy, dwz] (m/s^2, rad/s^2, base frame)",
                 )
             })?;
-            s.finish()?;
             pieces.push((duration, acceleration));
+            let dw = vec3_pair(&acceleration).1;
+            steps += step_count(&w, &dw, duration);
+            w += dw * duration;
+            if steps > MAX_STEPS {
+                return Err(s.error(
+                    "acceleration",
+                    format!(
+                        "the rotation is too fast to integrate: it needs more than {MAX_STEPS} steps of |w| delta <= {STEP_RATE} rad, |dw| delta^2 <= {STEP_ACCELERATION} rad"
+                    ),
+                ));
+            }
+            s.finish()?;
         }
         Ok(Self::new(pose, velocity, &pieces))
     }
@@ -442,6 +458,32 @@ mod tests {
         let q = UnitQuaternion::from_scaled_axis(magnus(&w0, &(dw * 10.0), delta));
         let error = q.angle_to(&exact);
         assert!(error > 1e-14 && error < 1e-12, "{error}");
+    }
+
+    #[test]
+    fn step_counts_follow_the_bounds() {
+        assert_eq!(step_count(&Vec3::zeros(), &Vec3::zeros(), 3.0), 1);
+        assert_eq!(
+            step_count(&Vec3::new(0.0, 2.0, 0.0), &Vec3::zeros(), 1.0),
+            200
+        );
+        // |dw| = 0.05: sqrt(0.05 / 5e-4) = 10 steps per second; w reaches 0.1.
+        let n = step_count(&Vec3::zeros(), &Vec3::new(0.0, 0.0, 0.05), 2.0);
+        assert_eq!(n, 20);
+    }
+
+    #[test]
+    fn too_fast_a_rotation_is_refused() {
+        let text = "start = [0, 0, 0.5, 0, 0, 0]\n[[segments]]\nduration = 1\nacceleration = [0, 0, 0, 0, 0, 0]\n[[segments]]\nduration = 1000\nacceleration = [0, 0, 0, 0, 0, 10]";
+        let table: toml::Table = text.parse().unwrap();
+        let file = std::path::Path::new("w.toml");
+        let mut t = TableReader::new(file, "trajectories[2]".into(), &table);
+        match Segments::from_table(&mut t, None) {
+            Err(ModelError::Field { field, .. }) => {
+                assert_eq!(field, "trajectories[2].segments[2].acceleration")
+            }
+            other => panic!("{other:?}"),
+        }
     }
 
     #[test]

@@ -276,7 +276,9 @@ impl OracleRobot {
         let t: Table = toml::from_str(text).map_err(|e| e.to_string())?;
         check_keys(
             &t,
-            &["name", "gravity", "home", "platform", "payload", "wrench", "legs"],
+            &[
+                "name", "gravity", "home", "platform", "payload", "wrench", "legs",
+            ],
             "robot",
         )?;
         let gravity = match t.get("gravity") {

@@ -1,0 +1,182 @@
+//! The Parquet outputs read back by the Python tools users reach for:
+//! pyarrow, polars and DuckDB (`tests/python/test_outputs.py`), and the
+//! notebook-style example `examples/notebook.py` (which also needs
+//! matplotlib).
+//!
+//! Runs `pardyn run` on the `seed-paper` and `workspace-map` workloads into a
+//! temporary folder, then both scripts on the results. Without Python 3.11+
+//! or its packages the test says `skipped: ...` on stderr and passes, unless
+//! `PARDYN_REQUIRE_PYTHON=1` (as in CI), where a missing tool is a failure.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const PYTHON: &str = "python3";
+const REQUIRE_VAR: &str = "PARDYN_REQUIRE_PYTHON";
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn python_required() -> bool {
+    std::env::var(REQUIRE_VAR).is_ok_and(|v| matches!(v.trim(), "1" | "true" | "yes"))
+}
+
+/// Says why a part is not run: visible on stderr even though the test
+/// harness captures `eprintln!`, and a failure when Python is required.
+fn skip(what: &str, why: &str) {
+    assert!(
+        !python_required(),
+        "{REQUIRE_VAR} is set but {what} cannot run: {why}"
+    );
+    let _ = writeln!(
+        std::io::stderr().lock(),
+        "python_tools: skipped: {what}: {why} (set {REQUIRE_VAR}=1 to make this a failure)"
+    );
+}
+
+/// `Ok(())` if `python3 -c "import <modules>"` succeeds, else why not.
+fn python_has(modules: &str) -> Result<(), String> {
+    let output = Command::new(PYTHON)
+        .args(["-c", &format!("import {modules}")])
+        .output()
+        .map_err(|e| format!("cannot start `{PYTHON}`: {e}"))?;
+    if output.status.success() {
+        Ok(())
+    } else {
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        let last = stderr.lines().last().unwrap_or("").trim();
+        Err(format!("`{PYTHON} -c \"import {modules}\"` failed: {last}"))
+    }
+}
+
+fn describe(what: &str, output: &Output) -> String {
+    format!(
+        "{what}: {}\n--- stdout ---\n{}\n--- stderr ---\n{}",
+        output.status,
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    )
+}
+
+fn pardyn_run(workload: &str, out: &Path) {
+    let output = Command::new(env!("CARGO_BIN_EXE_pardyn"))
+        .current_dir(root())
+        .arg("run")
+        .arg(root().join("workloads").join(format!("{workload}.toml")))
+        .arg("--out")
+        .arg(out)
+        .arg("--quiet")
+        .output()
+        .expect("start pardyn");
+    assert!(
+        output.status.success(),
+        "{}",
+        describe(&format!("pardyn run {workload}"), &output)
+    );
+}
+
+fn python(script: &Path, args: &[&Path], scratch: &Path) -> Output {
+    Command::new(PYTHON)
+        .current_dir(root())
+        .arg(script)
+        .args(args)
+        .env("PYTHONDONTWRITEBYTECODE", "1")
+        // matplotlib caches fonts in its config folder; keep it out of $HOME.
+        .env("MPLCONFIGDIR", scratch.join("mplconfig"))
+        .env("MPLBACKEND", "Agg")
+        .output()
+        .unwrap_or_else(|e| panic!("start {PYTHON} {}: {e}", script.display()))
+}
+
+#[test]
+fn python_tools_read_the_run_outputs() {
+    // Python first: without it there is nothing to check the outputs with.
+    // tomllib is the standard library's TOML reader (Python 3.11+).
+    if let Err(why) = python_has("tomllib, pyarrow, polars, duckdb") {
+        skip(
+            "tests/python/test_outputs.py and examples/notebook.py",
+            &format!("{why} (needs Python 3.11+ with pyarrow, polars, duckdb)"),
+        );
+        return;
+    }
+
+    let tmp = tempfile::Builder::new()
+        .prefix("pardyn-python-tools-")
+        .tempdir()
+        .expect("temporary folder");
+    let results = tmp.path().join("results");
+    let seed = results.join("seed-paper");
+    let map = results.join("workspace-map");
+    pardyn_run("seed-paper", &seed);
+    pardyn_run("workspace-map", &map);
+    for file in ["envelopes.parquet", "workspace.parquet", "samples.parquet"] {
+        assert!(seed.join(file).is_file(), "seed-paper did not write {file}");
+    }
+    for file in ["envelopes.parquet", "workspace.parquet"] {
+        assert!(
+            map.join(file).is_file(),
+            "workspace-map did not write {file}"
+        );
+    }
+
+    // The checks: three readers, units, provenance, envelopes from samples, grid.
+    let checks = python(
+        &root().join("tests/python/test_outputs.py"),
+        &[&seed, &map],
+        tmp.path(),
+    );
+    let report = describe("tests/python/test_outputs.py", &checks);
+    assert!(checks.status.success(), "{report}");
+    let stdout = String::from_utf8_lossy(&checks.stdout);
+    let summary = stdout.lines().last().unwrap_or("");
+    assert!(
+        summary.ends_with(" passed, 0 failed")
+            && summary
+                .split(' ')
+                .next()
+                .is_some_and(|n| n.parse::<u32>().is_ok_and(|n| n > 0)),
+        "unexpected closing line {summary:?}\n{report}"
+    );
+    println!("{stdout}");
+
+    // The example a user would run next.
+    if let Err(why) = python_has("matplotlib") {
+        skip(
+            "examples/notebook.py",
+            &format!("{why} (pip install matplotlib)"),
+        );
+        return;
+    }
+    let notebook = python(
+        &root().join("examples/notebook.py"),
+        &[&results],
+        tmp.path(),
+    );
+    let report = describe("examples/notebook.py", &notebook);
+    assert!(notebook.status.success(), "{report}");
+    let png = seed.join("worst-actuator.png");
+    let size = std::fs::metadata(&png)
+        .unwrap_or_else(|e| panic!("{}: {e}\n{report}", png.display()))
+        .len();
+    assert!(size > 0, "{} is empty\n{report}", png.display());
+    let bytes = std::fs::read(&png).expect("read the PNG");
+    assert!(
+        bytes.starts_with(b"\x89PNG\r\n\x1a\n"),
+        "{} is not a PNG",
+        png.display()
+    );
+    println!("{}", String::from_utf8_lossy(&notebook.stdout));
+
+    // And it fails loudly, not with a traceback, when the results are missing.
+    let empty = tmp.path().join("no-results");
+    let missing = python(&root().join("examples/notebook.py"), &[&empty], tmp.path());
+    let report = describe("examples/notebook.py on a missing folder", &missing);
+    assert!(!missing.status.success(), "{report}");
+    let stderr = String::from_utf8_lossy(&missing.stderr);
+    assert!(
+        stderr.contains("missing") && !stderr.contains("Traceback"),
+        "{report}"
+    );
+}
