@@ -77,5 +77,52 @@ fn batch(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, kernel, batch);
+/// The paper's "m processors": the six legs of one sample split across
+/// threads, against the same legs one after the other.
+fn per_leg_split(c: &mut Criterion) {
+    use pardyn::dynamics::{leg_contribution, project_onto_actuators, LegContribution};
+    use pardyn::kinematics::{robot_geometry_into, RobotGeometry};
+    use rayon::prelude::*;
+    let robot = seed_robot();
+    let n = 2000;
+    let columns = random_states(n);
+    let states: Vec<State> = (0..n)
+        .map(|r| State::from_array(&std::array::from_fn(|k| columns[k][r])))
+        .collect();
+    let pool = rayon::ThreadPoolBuilder::new().build().expect("thread pool");
+    let mut group = c.benchmark_group("per_leg");
+    group.throughput(Throughput::Elements(n as u64));
+    group.sample_size(10);
+    for split in [false, true] {
+        let name = if split { "legs_across_threads" } else { "legs_in_sequence" };
+        group.bench_function(name, |b| {
+            let mut g = RobotGeometry::default();
+            let mut q = [0.0; 6];
+            b.iter(|| {
+                pool.install(|| {
+                    let mut sum = 0.0;
+                    for s in &states {
+                        if robot_geometry_into(&robot, s, &mut g, &mut q).is_err() {
+                            continue;
+                        }
+                        let legs: [LegContribution; 6] = if split {
+                            let v: Vec<LegContribution> = (0..6)
+                                .into_par_iter()
+                                .map(|i| leg_contribution(&robot, &g, s, i))
+                                .collect();
+                            std::array::from_fn(|i| v[i])
+                        } else {
+                            std::array::from_fn(|i| leg_contribution(&robot, &g, s, i))
+                        };
+                        sum += project_onto_actuators(&robot, &g, s, &legs).0[0];
+                    }
+                    sum
+                })
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, kernel, batch, per_leg_split);
 criterion_main!(benches);

@@ -105,6 +105,8 @@ if not tau_columns:
     fail(f"{MAP_WORKSPACE} has no *_max_abs_tau column")
 maxima = workspace.select(pl.col(tau_columns).max()).collect().row(0, named=True)
 worst_col = max(tau_columns, key=lambda c: float("-inf") if maxima[c] is None else maxima[c])
+if maxima[worst_col] is None:
+    fail(f"{MAP_WORKSPACE}: no pose was computed for any load (all *_max_abs_tau null)")
 load = worst_col.removesuffix("_max_abs_tau")
 print(f"(a) workspace map: {len(tau_columns)} load case(s) {sorted(c.removesuffix('_max_abs_tau') for c in tau_columns)};")
 print(f"    the worst is `{load}` (max {maxima[worst_col]:.4f} {map_units[worst_col]})")
@@ -141,6 +143,8 @@ trajectory = envelopes.filter(pl.col("source_kind") == "trajectory")
 if trajectory.is_empty():
     fail(f"{SEED_ENVELOPES} has no trajectory case")
 worst = trajectory.sort("peak_abs_tau", descending=True, nulls_last=True).row(0, named=True)
+if worst["peak_abs_tau"] is None:
+    fail(f"{SEED_ENVELOPES}: no trajectory sample was computed (peak_abs_tau null)")
 case_id, actuator = worst["case_id"], worst["actuator"]
 env_units = units(SEED_ENVELOPES)
 print(

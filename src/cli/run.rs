@@ -116,7 +116,7 @@ fn print_sizing_table(workload: &Workload, summary: &RunSummary) {
     };
     println!(
         "{:<4} {:>12} {:>12} {:>12} {:>12} {:>12}  worst case",
-        "act", "peak |tau|", "RMS", "peak |qd|", "peak power", "margin"
+        "act", "peak |tau|", "RMS (traj)", "peak |qd|", "peak power", "margin"
     );
     let mut worst: Option<(f64, usize, usize)> = None;
     for (i, leg) in robot.legs.iter().enumerate() {
@@ -131,7 +131,10 @@ fn print_sizing_table(workload: &Workload, summary: &RunSummary) {
             if peak.is_none_or(|(p, _)| e.peak_abs_tau > p) {
                 peak = Some((e.peak_abs_tau, c));
             }
-            rms = rms.max(env.rms(i));
+            // An RMS over time means something for a trajectory, not over grid poses.
+            if matches!(summary.plan.cases[c].source, Source::Trajectory(_)) {
+                rms = rms.max(env.rms(i));
+            }
             qd = qd.max(e.peak_abs_qd);
             power = power.max(e.peak_power);
         }

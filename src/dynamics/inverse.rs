@@ -64,41 +64,83 @@ pub fn inverse_dynamics_with(robot: &Robot, ws: &mut Workspace, state: &State) -
     out
 }
 
-/// Eq. (16): `Gamma = H^a + J_p^T [F_p + sum_i J_vi^T J_i^{-T}(:, p_i) H_i^p]`,
-/// less the external wrench, plus joint friction. Returns the efforts and
-/// the actuated joint rates.
+/// What one leg contributes to eq. (16): its actuated joint's own effort
+/// `H_i^a`, its actuated joint rate, and the wrench on the platform (about
+/// its origin) of its passive joints' efforts,
+/// `J_vi^T J_i^{-T}(:, p_i) H_i^p`. Legs are independent of each other
+/// (the paper's m processors).
+#[derive(Clone, Copy, Debug)]
+pub struct LegContribution {
+    /// `H_i^a`.
+    pub actuated_effort: Real,
+    /// `qd_a,i`.
+    pub actuated_rate: Real,
+    /// `J_vi^T J_i^{-T}(:, p_i) H_i^p`.
+    pub platform_wrench: Vec6,
+}
+
+/// Leg `i`'s contribution at the motion of `state`.
+pub fn leg_contribution(
+    robot: &Robot,
+    geometry: &RobotGeometry,
+    state: &State,
+    i: usize,
+) -> LegContribution {
+    let leg = &robot.legs[i];
+    let g = &geometry.legs[i];
+    let (v_b, a_b) = geometry.attachment_motion(state, i);
+    let motion = g.joint_motion(&leg.chain, &v_b, &a_b);
+    let h = leg_inverse_dynamics(&leg.chain, g, &motion, &robot.gravity);
+    let a = leg.chain.actuated;
+    // The passive joints' efforts carried to B_i as a force on the platform
+    // through J_i^{-T}(:, p_i), then to its origin by J_vi^T.
+    let mut force = Vec3::zeros();
+    for (j, h_j) in h.iter().enumerate() {
+        if j != a {
+            force += g.jacobian_inv.row(j).transpose() * *h_j;
+        }
+    }
+    let moment = geometry.arm[i].cross(&force);
+    LegContribution {
+        actuated_effort: h[a],
+        actuated_rate: motion.qd[a],
+        platform_wrench: Vec6::new(force.x, force.y, force.z, moment.x, moment.y, moment.z),
+    }
+}
+
+/// Eq. (16) from the legs' contributions:
+/// `Gamma = H^a + J_p^T [F_p + sum_i J_vi^T J_i^{-T}(:, p_i) H_i^p]`, less
+/// the external wrench, plus joint friction. Returns the efforts and the
+/// actuated joint rates.
+pub fn project_onto_actuators(
+    robot: &Robot,
+    geometry: &RobotGeometry,
+    state: &State,
+    legs: &[LegContribution; LEGS],
+) -> ([Real; LEGS], [Real; LEGS]) {
+    let mut wrench = platform_wrench(&robot.carried, &geometry.rotation, state, &robot.gravity)
+        - external_wrench(&robot.wrench, &geometry.rotation);
+    for c in legs {
+        wrench += c.platform_wrench;
+    }
+    let projected = geometry.jacobian.transpose() * wrench;
+    let mut tau = [0.0; LEGS];
+    let mut qd = [0.0; LEGS];
+    for (i, (leg, c)) in robot.legs.iter().zip(legs).enumerate() {
+        qd[i] = c.actuated_rate;
+        tau[i] =
+            c.actuated_effort + projected[i] + leg.viscous * qd[i] + leg.coulomb * sign0(qd[i]);
+    }
+    (tau, qd)
+}
+
+/// Eq. (16) at the motion of `state`: every leg's contribution, projected.
+/// Returns the efforts and the actuated joint rates.
 pub fn actuator_efforts(
     robot: &Robot,
     geometry: &RobotGeometry,
     state: &State,
 ) -> ([Real; LEGS], [Real; LEGS]) {
-    let mut wrench = platform_wrench(&robot.carried, &geometry.rotation, state, &robot.gravity)
-        - external_wrench(&robot.wrench, &geometry.rotation);
-    let mut direct = [0.0; LEGS];
-    let mut qd_a = [0.0; LEGS];
-    for (i, leg) in robot.legs.iter().enumerate() {
-        let g = &geometry.legs[i];
-        let (v_b, a_b) = geometry.attachment_motion(state, i);
-        let motion = g.joint_motion(&leg.chain, &v_b, &a_b);
-        let h = leg_inverse_dynamics(&leg.chain, g, &motion, &robot.gravity);
-        let a = leg.chain.actuated;
-        direct[i] = h[a];
-        qd_a[i] = motion.qd[a];
-        // The passive joints' efforts, carried to B_i as a force on the
-        // platform through J_i^{-T}(:, p_i), then to its origin by J_vi^T.
-        let mut force = Vec3::zeros();
-        for (j, h_j) in h.iter().enumerate() {
-            if j != a {
-                force += g.jacobian_inv.row(j).transpose() * *h_j;
-            }
-        }
-        let moment = geometry.arm[i].cross(&force);
-        wrench += Vec6::new(force.x, force.y, force.z, moment.x, moment.y, moment.z);
-    }
-    let projected = geometry.jacobian.transpose() * wrench;
-    let mut tau = [0.0; LEGS];
-    for (i, leg) in robot.legs.iter().enumerate() {
-        tau[i] = direct[i] + projected[i] + leg.viscous * qd_a[i] + leg.coulomb * sign0(qd_a[i]);
-    }
-    (tau, qd_a)
+    let legs = std::array::from_fn(|i| leg_contribution(robot, geometry, state, i));
+    project_onto_actuators(robot, geometry, state, &legs)
 }

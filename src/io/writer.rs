@@ -4,6 +4,7 @@ use std::collections::HashMap;
 use std::ffi::OsString;
 use std::fs::File;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use arrow::array::new_empty_array;
 use arrow::datatypes::{DataType, Field, SchemaRef};
@@ -251,6 +252,11 @@ impl TableWriter {
                     .set_created_by(created_by)
                     .set_key_value_metadata((!key_values.is_empty()).then_some(key_values))
                     .build();
+                // Provenance also goes into the embedded Arrow schema, where
+                // pyarrow's `schema.metadata` looks for it.
+                let schema = Arc::new(schema.as_ref().clone().with_metadata(
+                    provenance.entries.iter().cloned().collect::<HashMap<_, _>>(),
+                ));
                 let arrow_writer = ArrowWriter::try_new(file, schema, Some(props))
                     .map_err(|e| writer.parquet_error(e))?;
                 Sink::Parquet(Box::new(arrow_writer))
