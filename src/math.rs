@@ -55,9 +55,67 @@ pub fn sign0(x: Real) -> Real {
     }
 }
 
+/// Inverse of a 6x6 matrix by Gauss-Jordan elimination with partial
+/// pivoting, on the stack; `None` if a pivot is zero or not finite.
+/// (nalgebra's general LU inverse costs about three times as much here.)
+pub fn invert6(m: &Mat6) -> Option<Mat6> {
+    // Row-major working copy: a = [m | inverse so far], built in place.
+    let mut a = [[0.0; 6]; 6];
+    let mut inv = [[0.0; 6]; 6];
+    for r in 0..6 {
+        for c in 0..6 {
+            a[r][c] = m[(r, c)];
+        }
+        inv[r][r] = 1.0;
+    }
+    for col in 0..6 {
+        let mut pivot = col;
+        for r in col + 1..6 {
+            if a[r][col].abs() > a[pivot][col].abs() {
+                pivot = r;
+            }
+        }
+        a.swap(col, pivot);
+        inv.swap(col, pivot);
+        let p = a[col][col];
+        if p == 0.0 || !p.is_finite() {
+            return None;
+        }
+        let scale = 1.0 / p;
+        for c in 0..6 {
+            a[col][c] *= scale;
+            inv[col][c] *= scale;
+        }
+        let (pa, pi) = (a[col], inv[col]);
+        for r in 0..6 {
+            if r != col {
+                let f = a[r][col];
+                for c in 0..6 {
+                    a[r][c] -= f * pa[c];
+                    inv[r][c] -= f * pi[c];
+                }
+            }
+        }
+    }
+    Some(Mat6::from_fn(|r, c| inv[r][c]))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn invert6_inverts_and_refuses_singular_matrices() {
+        let m = Mat6::from_fn(|r, c| ((r * 7 + c * 3) % 11) as Real - 4.0 + if r == c { 9.0 } else { 0.0 });
+        let inv = invert6(&m).expect("invertible");
+        assert!((m * inv - Mat6::identity()).amax() < 1e-14);
+        let reference = m.try_inverse().expect("invertible");
+        assert!((inv - reference).amax() < 1e-14 * reference.amax());
+        let mut singular = m;
+        let row = singular.row(0).into_owned();
+        singular.set_row(3, &(row * 2.0));
+        assert!(invert6(&singular).is_none_or(|i| i.amax() > 1e12));
+    }
 
     #[test]
     fn rotation_rpy_is_the_product_of_axis_rotations() {

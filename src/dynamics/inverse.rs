@@ -4,9 +4,10 @@
 
 use super::leg::leg_inverse_dynamics;
 use super::platform::{external_wrench, platform_wrench};
+use super::ups::ups_leg_contribution;
 use crate::kinematics::{robot_geometry_into, RobotGeometry};
 use crate::math::{sign0, Real, Vec3, Vec6, LEGS};
-use crate::model::Robot;
+use crate::model::{LegKind, Robot};
 use crate::state::{State, Status};
 
 /// One sample's inverse dynamics.
@@ -89,6 +90,9 @@ pub fn leg_contribution(
     let leg = &robot.legs[i];
     let g = &geometry.legs[i];
     let (v_b, a_b) = geometry.attachment_motion(state, i);
+    if let (true, LegKind::Ups { cylinder, rod, .. }) = (g.closed, &leg.kind) {
+        return ups_leg_contribution(cylinder, rod, g, &geometry.arm[i], &v_b, &a_b, &robot.gravity);
+    }
     let motion = g.joint_motion(&leg.chain, &v_b, &a_b);
     let h = leg_inverse_dynamics(&leg.chain, g, &motion, &robot.gravity);
     let a = leg.chain.actuated;

@@ -7,11 +7,13 @@ pub mod direct;
 pub mod inverse;
 pub mod leg;
 pub mod platform;
+pub mod ups;
 
 pub use acceleration_set::worst_case_efforts;
 pub use direct::{actuator_space_model, direct_dynamics, direct_dynamics_with, DirectSample};
 pub use inverse::{
-    actuator_efforts, inverse_dynamics, inverse_dynamics_with, InverseSample, Workspace,
+    actuator_efforts, inverse_dynamics, inverse_dynamics_with, leg_contribution,
+    project_onto_actuators, InverseSample, LegContribution, Workspace,
 };
 pub use leg::leg_inverse_dynamics;
 pub use platform::{external_wrench, platform_wrench};

@@ -4,9 +4,11 @@
 //! and the legs' joint rates and accelerations from the platform motion.
 
 pub mod leg;
+pub mod ups;
 
-use crate::math::{skew, Mat3, Mat6, Real, Vec3, LEGS};
-use crate::model::Robot;
+use crate::math::{invert6, skew, Mat3, Mat6, Real, Vec3, LEGS};
+use crate::model::{Leg, LegKind, Robot};
+use ups::ups_geometry;
 use crate::state::{State, Status};
 pub use leg::{
     acceleration_recursion, inverse_geometry, leg_geometry, velocity_recursion, JointPositions,
@@ -33,6 +35,9 @@ pub struct RobotGeometry {
     pub jacobian: Mat6,
     /// 1-norm condition number of the scaled `J_r^{-1}`.
     pub condition: Real,
+    /// Compute every leg through its MDH chain even where a closed form
+    /// exists (UPS): for tools and tests that compare the two.
+    pub chain_only: bool,
 }
 
 /// What the inverse geometric model gives for a pose: every leg's
@@ -54,15 +59,20 @@ impl Default for RobotGeometry {
             jacobian_inv: Mat6::identity(),
             jacobian: Mat6::identity(),
             condition: 1.0,
+            chain_only: false,
         }
     }
 }
 
 /// Inverse geometric model of the robot and its Jacobians at the pose of
-/// `state` (its velocities are not used), as a value: for tools and
-/// tests. The per-sample path uses [`robot_geometry_into`].
+/// `state` (its velocities are not used), as a value, every leg through
+/// its MDH chain: for tools and tests. The per-sample path uses
+/// [`robot_geometry_into`].
 pub fn robot_geometry(robot: &Robot, state: &State) -> GeometryOutcome {
-    let mut g = RobotGeometry::default();
+    let mut g = RobotGeometry {
+        chain_only: true,
+        ..RobotGeometry::default()
+    };
     let mut q = [Real::NAN; LEGS];
     let geometry = robot_geometry_into(robot, state, &mut g, &mut q).map(|()| g);
     GeometryOutcome { q, geometry }
@@ -87,20 +97,29 @@ pub fn robot_geometry_into(
     for (i, leg) in robot.legs.iter().enumerate() {
         g.arm[i] = g.rotation * leg.platform_point;
         let b_o = state.position + g.arm[i];
+        if let (LegKind::Ups { base, u_axis, .. }, false) = (&leg.kind, g.chain_only) {
+            match ups_geometry(base, u_axis, &b_o, &mut g.legs[i]) {
+                Ok(()) => {
+                    q[i] = g.legs[i].q;
+                    status = status.worst(stroke_status(leg, q[i]));
+                }
+                Err((s, qa)) => {
+                    q[i] = qa;
+                    status = status.worst(s).worst(stroke_status(leg, qa));
+                }
+            }
+            continue;
+        }
         let (qa, jp) = match inverse_geometry(leg, &b_o) {
             Ok(x) => x,
             Err((s, qa)) => {
                 q[i] = qa;
-                status = status.worst(s);
+                status = status.worst(s).worst(stroke_status(leg, qa));
                 continue;
             }
         };
         q[i] = qa;
-        if let Some([lo, hi]) = leg.stroke {
-            if qa.is_nan() || qa < lo || qa > hi {
-                status = status.worst(Status::OutOfStroke);
-            }
-        }
+        status = status.worst(stroke_status(leg, qa));
         if let Err(s) = leg_geometry(&leg.chain, qa, &jp, &mut g.legs[i]) {
             status = status.worst(s);
         }
@@ -109,6 +128,14 @@ pub fn robot_geometry_into(
         return Err(status);
     }
     robot_jacobian(robot, g)
+}
+
+/// `out_of_stroke` if `q` is outside the leg's stroke, else `ok`.
+fn stroke_status(leg: &Leg, q: Real) -> Status {
+    match leg.stroke {
+        Some([lo, hi]) if q.is_nan() || q < lo || q > hi => Status::OutOfStroke,
+        _ => Status::Ok,
+    }
 }
 
 /// Eq. (26): row i of `J_r^{-1}` is `L_i J_vi = [L_i, (R b_i x L_i^T)^T]`,
@@ -124,29 +151,24 @@ fn robot_jacobian(robot: &Robot, g: &mut RobotGeometry) -> Result<(), Status> {
             g.jacobian_inv[(i, 3 + k)] = angular[k];
         }
     }
-    g.jacobian = g
-        .jacobian_inv
-        .try_inverse()
-        .ok_or(Status::SingularJacobian)?;
+    g.jacobian = invert6(&g.jacobian_inv).ok_or(Status::SingularJacobian)?;
+    // 1-norms of J_r^{-1} D and of its inverse D^{-1} J_r, with
+    // D = diag(1, 1, 1, 1/rho, 1/rho, 1/rho), without forming them.
     let rho = robot.platform_radius;
-    let mut scaled = g.jacobian_inv;
-    let mut scaled_inv = g.jacobian;
-    for k in 3..6 {
-        scaled.column_mut(k).scale_mut(1.0 / rho);
-        scaled_inv.row_mut(k).scale_mut(rho);
+    let scale = |k: usize| if k < 3 { 1.0 } else { rho };
+    let mut norm = 0.0;
+    let mut norm_inv = 0.0;
+    for k in 0..6 {
+        let column: Real = (0..6).map(|r| g.jacobian_inv[(r, k)].abs()).sum();
+        norm = Real::max(norm, column / scale(k));
+        let column_inv: Real = (0..6).map(|r| g.jacobian[(r, k)].abs() * scale(r)).sum();
+        norm_inv = Real::max(norm_inv, column_inv);
     }
-    g.condition = norm1(&scaled) * norm1(&scaled_inv);
+    g.condition = norm * norm_inv;
     if g.condition.is_nan() || g.condition > JACOBIAN_CONDITION_LIMIT {
         return Err(Status::SingularJacobian);
     }
     Ok(())
-}
-
-/// Matrix 1-norm: the largest column sum of absolute values.
-fn norm1(m: &Mat6) -> Real {
-    m.column_iter()
-        .map(|c| c.iter().map(|x| x.abs()).sum::<Real>())
-        .fold(0.0, Real::max)
 }
 
 impl RobotGeometry {

@@ -19,6 +19,10 @@ pub enum LegKind {
         base: Vec3,
         /// Unit first U-joint axis `s1_i`, base frame.
         u_axis: Vec3,
+        /// The cylinder: `com` is its distance from `A_i` along `u_i`.
+        cylinder: LegBody,
+        /// The rod: `com` is its distance from `B_i` back towards `A_i`.
+        rod: LegBody,
     },
     /// Motor at `base` turning a crank, U-joint at the crank end, rod, S-joint.
     Rus {
@@ -141,15 +145,20 @@ fn branch(t: &mut TableReader<'_>) -> Result<Real, ModelError> {
     }
 }
 
-/// A leg body: `mass`, and `com` (a distance along the leg) and `inertia`
-/// unless `mass_only`.
-struct Body {
-    mass: Real,
-    com: Real,
-    inertia: Mat3,
+/// A leg body as the file gives it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LegBody {
+    /// kg.
+    pub mass: Real,
+    /// Position of its centre of mass along the leg, m (see the kind).
+    pub com: Real,
+    /// Inertia about its centre of mass, in its body frame, kg m^2.
+    pub inertia: Mat3,
 }
 
-fn body(t: &mut TableReader<'_>, key: &'static str, mass_only: bool) -> Result<Body, ModelError> {
+/// A leg body: `mass`, and `com` (a distance along the leg) and `inertia`
+/// unless `mass_only`.
+fn body(t: &mut TableReader<'_>, key: &'static str, mass_only: bool) -> Result<LegBody, ModelError> {
     let mut b = t.table(key)?;
     let mass = b.positive("mass")?;
     let (com, inertia) = if mass_only {
@@ -161,7 +170,7 @@ fn body(t: &mut TableReader<'_>, key: &'static str, mass_only: bool) -> Result<B
         (com, inertia)
     };
     b.finish()?;
-    Ok(Body { mass, com, inertia })
+    Ok(LegBody { mass, com, inertia })
 }
 
 /// One `[[legs]]` table.
@@ -245,11 +254,14 @@ fn ups(t: &mut TableReader<'_>, base: Vec3) -> Result<(LegKind, Chain, Real), Mo
         end: Vec3::zeros(),
         actuated: 2,
     };
-    Ok((
-        LegKind::Ups { base, u_axis },
-        chain,
-        cylinder.mass + rod.mass,
-    ))
+    let mass = cylinder.mass + rod.mass;
+    let kind = LegKind::Ups {
+        base,
+        u_axis,
+        cylinder,
+        rod,
+    };
+    Ok((kind, chain, mass))
 }
 
 /// RUS: frame 0 at `A_i`, z0 = motor axis, x0 = crank at angle 0. Joints:

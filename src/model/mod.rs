@@ -14,7 +14,7 @@ use nalgebra::SymmetricEigen;
 
 pub use chain::{Chain, Joint, JointType, LinkInertia};
 pub use error::ModelError;
-pub use legs::{Actuator, LegKind};
+pub use legs::{Actuator, LegBody, LegKind};
 
 use crate::math::{Mat3, Real, Vec3, LEGS};
 use reader::TableReader;
