@@ -89,12 +89,18 @@ fn per_leg_split(c: &mut Criterion) {
     let states: Vec<State> = (0..n)
         .map(|r| State::from_array(&std::array::from_fn(|k| columns[k][r])))
         .collect();
-    let pool = rayon::ThreadPoolBuilder::new().build().expect("thread pool");
+    let pool = rayon::ThreadPoolBuilder::new()
+        .build()
+        .expect("thread pool");
     let mut group = c.benchmark_group("per_leg");
     group.throughput(Throughput::Elements(n as u64));
     group.sample_size(10);
     for split in [false, true] {
-        let name = if split { "legs_across_threads" } else { "legs_in_sequence" };
+        let name = if split {
+            "legs_across_threads"
+        } else {
+            "legs_in_sequence"
+        };
         group.bench_function(name, |b| {
             let mut g = RobotGeometry::default();
             let mut q = [0.0; 6];

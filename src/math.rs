@@ -106,7 +106,9 @@ mod tests {
 
     #[test]
     fn invert6_inverts_and_refuses_singular_matrices() {
-        let m = Mat6::from_fn(|r, c| ((r * 7 + c * 3) % 11) as Real - 4.0 + if r == c { 9.0 } else { 0.0 });
+        let m = Mat6::from_fn(|r, c| {
+            ((r * 7 + c * 3) % 11) as Real - 4.0 + if r == c { 9.0 } else { 0.0 }
+        });
         let inv = invert6(&m).expect("invertible");
         assert!((m * inv - Mat6::identity()).amax() < 1e-14);
         let reference = m.try_inverse().expect("invertible");

@@ -4,4 +4,5 @@ mod cli;
 mod identities;
 mod oracle;
 mod run;
+mod ups;
 mod validation;

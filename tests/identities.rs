@@ -6,7 +6,7 @@
 //! `tau = A(X) dV + h(X, V)` (affine in `dV`, quadratic in `V`, a symmetric
 //! Cartesian mass matrix and the power identity `V . C = V^T dM/dt V / 2`).
 
-mod random;
+pub(crate) mod random;
 
 use std::path::Path;
 

@@ -91,7 +91,15 @@ pub fn leg_contribution(
     let g = &geometry.legs[i];
     let (v_b, a_b) = geometry.attachment_motion(state, i);
     if let (true, LegKind::Ups { cylinder, rod, .. }) = (g.closed, &leg.kind) {
-        return ups_leg_contribution(cylinder, rod, g, &geometry.arm[i], &v_b, &a_b, &robot.gravity);
+        return ups_leg_contribution(
+            cylinder,
+            rod,
+            g,
+            &geometry.arm[i],
+            &v_b,
+            &a_b,
+            &robot.gravity,
+        );
     }
     let motion = g.joint_motion(&leg.chain, &v_b, &a_b);
     let h = leg_inverse_dynamics(&leg.chain, g, &motion, &robot.gravity);

@@ -56,8 +56,7 @@ pub fn ups_leg_contribution(
     let spin = rotation * (inertia * rotation.tr_mul(&dw) + w_leg.cross(&(inertia * w_leg)));
     let cylinder_force = (turning * cylinder.com - gravity) * cylinder.mass;
     let d_rod = q - rod.com;
-    let rod_force =
-        (turning * d_rod + u * qdd + w_x_u * (2.0 * qd) - gravity) * rod.mass;
+    let rod_force = (turning * d_rod + u * qdd + w_x_u * (2.0 * qd) - gravity) * rod.mass;
     let moment_a = u.cross(&(cylinder_force * cylinder.com + rod_force * d_rod)) + spin;
     let h = [s1.dot(&moment_a), s2.dot(&moment_a)];
     let force = g.jacobian_inv.row(0).transpose() * h[0] + g.jacobian_inv.row(1).transpose() * h[1];

@@ -254,9 +254,15 @@ impl TableWriter {
                     .build();
                 // Provenance also goes into the embedded Arrow schema, where
                 // pyarrow's `schema.metadata` looks for it.
-                let schema = Arc::new(schema.as_ref().clone().with_metadata(
-                    provenance.entries.iter().cloned().collect::<HashMap<_, _>>(),
-                ));
+                let schema = Arc::new(
+                    schema.as_ref().clone().with_metadata(
+                        provenance
+                            .entries
+                            .iter()
+                            .cloned()
+                            .collect::<HashMap<_, _>>(),
+                    ),
+                );
                 let arrow_writer = ArrowWriter::try_new(file, schema, Some(props))
                     .map_err(|e| writer.parquet_error(e))?;
                 Sink::Parquet(Box::new(arrow_writer))

@@ -8,12 +8,12 @@ pub mod ups;
 
 use crate::math::{invert6, skew, Mat3, Mat6, Real, Vec3, LEGS};
 use crate::model::{Leg, LegKind, Robot};
-use ups::ups_geometry;
 use crate::state::{State, Status};
 pub use leg::{
     acceleration_recursion, inverse_geometry, leg_geometry, velocity_recursion, JointPositions,
     LegGeometry, LegMotion, LinkMotion, LEG_JACOBIAN_THRESHOLD, UJOINT_THRESHOLD,
 };
+use ups::ups_geometry;
 
 /// Largest 1-norm condition number of the scaled `J_r^{-1}` (angular
 /// columns times the platform radius, so that the matrix is unit-free)

@@ -158,7 +158,11 @@ pub struct LegBody {
 
 /// A leg body: `mass`, and `com` (a distance along the leg) and `inertia`
 /// unless `mass_only`.
-fn body(t: &mut TableReader<'_>, key: &'static str, mass_only: bool) -> Result<LegBody, ModelError> {
+fn body(
+    t: &mut TableReader<'_>,
+    key: &'static str,
+    mass_only: bool,
+) -> Result<LegBody, ModelError> {
     let mut b = t.table(key)?;
     let mass = b.positive("mass")?;
     let (com, inertia) = if mass_only {
