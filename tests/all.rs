@@ -1,5 +1,6 @@
 //! One integration-test binary; its modules mirror what they prove.
 
+mod alloc;
 mod cli;
 mod identities;
 mod oracle;

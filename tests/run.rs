@@ -23,6 +23,7 @@ fn run(w: &Workload, dir: &Path, threads: usize, chunk: usize) -> Vec<PathBuf> {
         out_dir: dir.to_path_buf(),
         chunk,
         samples: true,
+        workspace: true,
     };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)

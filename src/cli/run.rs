@@ -22,6 +22,9 @@ pub struct RunArgs {
     /// Also write samples.parquet (one row per sample), whatever the workload says.
     #[arg(long)]
     samples: bool,
+    /// Write envelopes.parquet only: no workspace.parquet, no samples.parquet.
+    #[arg(long, conflicts_with = "samples")]
+    envelopes_only: bool,
     #[command(flatten)]
     run: RunOptions,
 }
@@ -49,7 +52,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
     let options = ExecOptions {
         out_dir,
         chunk: args.run.chunk as usize,
-        samples: args.samples || workload.output.samples,
+        samples: !args.envelopes_only && (args.samples || workload.output.samples),
+        workspace: !args.envelopes_only && workload.output.workspace,
     };
     let pool = thread_pool(args.run.threads)?;
     let plan_samples = pardyn::plan::Plan::new(&workload).total_samples;

@@ -10,6 +10,8 @@ use crate::dynamics::{actuator_efforts, inverse_dynamics_with, worst_case_effort
 use crate::envelope::{CaseEnvelope, Demand, Place};
 use crate::io::{IoError, TableWriter};
 use crate::kinematics::robot_geometry_into;
+use arrow::record_batch::RecordBatch;
+
 use crate::math::{Real, Vec3, LEGS};
 use crate::model::Robot;
 use crate::output::{self, OutputError};
@@ -55,6 +57,11 @@ pub struct ChunkResult {
     pub status: Vec<Status>,
     /// Demands per sample and case of the job, sample-major.
     pub demand: Vec<[Demand; LEGS]>,
+    /// The chunk's rows of `samples.parquet`, if written (built by the
+    /// worker, so that the writer thread only encodes).
+    pub samples_rows: Option<RecordBatch>,
+    /// The chunk's rows of `workspace.parquet`, if written.
+    pub workspace_rows: Option<RecordBatch>,
 }
 
 /// What a run computed: the plan and one envelope per case.
@@ -77,6 +84,8 @@ pub struct RunOptions {
     pub chunk: usize,
     /// Write `samples.parquet` (the workload's `output.samples` or the CLI's).
     pub samples: bool,
+    /// Write `workspace.parquet` when the workload has sweeps.
+    pub workspace: bool,
 }
 
 fn demand_from(
@@ -134,6 +143,8 @@ fn compute_chunk(
         condition: Vec::with_capacity(n),
         status: Vec::with_capacity(n * job.cases),
         demand: Vec::with_capacity(n * job.cases),
+        samples_rows: None,
+        workspace_rows: None,
     };
     let samples = chunk.start..chunk.start + n as u64;
     match job.source {
@@ -248,7 +259,7 @@ pub fn run_workload(
         false => None,
     };
     let workspace_columns = output::WorkspaceColumns::new(workload);
-    let mut workspace = match workload.workspaces.is_empty() {
+    let mut workspace = match workload.workspaces.is_empty() || !options.workspace {
         false => Some(TableWriter::create(
             &workspace_path,
             workspace_columns.schema(),
@@ -256,6 +267,8 @@ pub fn run_workload(
         )?),
         true => None,
     };
+    let samples_wanted = samples.is_some();
+    let workspace_wanted = workspace.is_some();
     let mut envelopes = vec![CaseEnvelope::default(); plan.cases.len()];
     let window = rayon::current_num_threads().max(1) * 4;
 
@@ -270,32 +283,48 @@ pub fn run_workload(
             for results in rx {
                 for result in results {
                     reduce(plan, &result, envelopes);
-                    if let Some(w) = samples.as_mut() {
-                        w.write(&output::samples_batch(workload, plan, &result)?)?;
+                    if let (Some(w), Some(rows)) = (samples.as_mut(), &result.samples_rows) {
+                        w.write(rows)?;
                     }
-                    if let (Some(w), Source::Workspace(_)) =
-                        (workspace.as_mut(), plan.jobs[result.chunk.job].source)
-                    {
-                        w.write(&workspace_columns.batch(workload, plan, &result)?)?;
+                    if let (Some(w), Some(rows)) = (workspace.as_mut(), &result.workspace_rows) {
+                        w.write(rows)?;
                     }
                 }
             }
             Ok(())
         });
         let mut chunks = plan.chunks(options.chunk);
+        let mut failure: Option<OutputError> = None;
         loop {
             let batch: Vec<Chunk> = chunks.by_ref().take(window).collect();
             if batch.is_empty() {
                 break;
             }
-            let results: Vec<ChunkResult> = batch
+            let write_samples = samples_wanted;
+            let write_workspace = workspace_wanted;
+            let results: Result<Vec<ChunkResult>, OutputError> = batch
                 .into_par_iter()
                 .map_init(Workspace::default, |ws, chunk| {
-                    let r = compute_chunk(workload, &robots, plan, chunk, ws);
+                    let mut r = compute_chunk(workload, &robots, plan, chunk, ws);
+                    if write_samples {
+                        r.samples_rows = Some(output::samples_batch(workload, plan, &r)?);
+                    }
+                    if write_workspace
+                        && matches!(plan.jobs[chunk.job].source, Source::Workspace(_))
+                    {
+                        r.workspace_rows = Some(workspace_columns.batch(workload, plan, &r)?);
+                    }
                     progress(chunk.len as u64);
-                    r
+                    Ok(r)
                 })
                 .collect();
+            let results = match results {
+                Ok(r) => r,
+                Err(e) => {
+                    failure = Some(e);
+                    break;
+                }
+            };
             if tx.send(results).is_err() {
                 break;
             }
@@ -303,7 +332,8 @@ pub fn run_workload(
         drop(tx);
         consumer
             .join()
-            .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic))?;
+        failure.map_or(Ok(()), |e| Err(e.into()))
     })?;
 
     let mut files = Vec::new();

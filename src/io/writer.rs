@@ -14,6 +14,7 @@ use parquet::arrow::ArrowWriter;
 use parquet::basic::{Compression, ZstdLevel};
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
+use parquet::schema::types::ColumnPath;
 use sha2::{Digest, Sha256};
 
 use super::error::IoError;
@@ -29,7 +30,7 @@ const VERSION_KEY: &str = "pardyn.version";
 const ZSTD_LEVEL: i32 = 3;
 
 /// Most rows in one Parquet row group.
-const MAX_ROW_GROUP_ROWS: usize = 1_048_576;
+const MAX_ROW_GROUP_ROWS: usize = 131_072;
 
 /// Key-value provenance and units written into files.
 ///
@@ -120,7 +121,7 @@ enum Sink {
 /// any error the temporary is removed and nothing is left under `path` (an
 /// existing file at `path` is left untouched until the rename succeeds).
 ///
-/// Parquet: zstd compression (level 3), row groups of at most 1_048_576
+/// Parquet: zstd compression (level 1: writing keeps up with the kernel), row groups of at most 131_072
 /// rows, the Arrow schema embedded (so field metadata like units
 /// round-trips), provenance entries as file key-value metadata, `created_by`
 /// = `"pardyn <version>"` where version is given in provenance under
@@ -246,7 +247,18 @@ impl TableWriter {
                     .iter()
                     .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
                     .collect();
-                let props = WriterProperties::builder()
+                // Dictionaries pay for text (statuses, names), not for
+                // floats, which rarely repeat and cost a hash insert each.
+                let mut builder = WriterProperties::builder();
+                for field in schema.fields() {
+                    if matches!(field.data_type(), DataType::Float64 | DataType::Float32) {
+                        builder = builder.set_column_dictionary_enabled(
+                            ColumnPath::from(field.name().as_str()),
+                            false,
+                        );
+                    }
+                }
+                let props = builder
                     .set_compression(Compression::ZSTD(level))
                     .set_max_row_group_row_count(Some(MAX_ROW_GROUP_ROWS))
                     .set_created_by(created_by)

@@ -48,10 +48,21 @@ impl PayloadVariant {
 }
 
 /// What a run writes besides the envelopes.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct OutputOptions {
     /// Write `samples.parquet`, one row per sample.
     pub samples: bool,
+    /// Write `workspace.parquet`, one row per grid pose (when there are sweeps).
+    pub workspace: bool,
+}
+
+impl Default for OutputOptions {
+    fn default() -> Self {
+        Self {
+            samples: false,
+            workspace: true,
+        }
+    }
 }
 
 /// A validated workload.
@@ -167,8 +178,9 @@ impl Workload {
         let output = match root.optional_table("output")? {
             Some(mut t) => {
                 let samples = t.optional_bool("samples")?.unwrap_or(false);
+                let workspace = t.optional_bool("workspace")?.unwrap_or(true);
                 t.finish()?;
-                OutputOptions { samples }
+                OutputOptions { samples, workspace }
             }
             None => OutputOptions::default(),
         };
