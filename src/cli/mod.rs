@@ -112,9 +112,15 @@ pub(crate) fn progress_bar(total: u64, quiet: bool) -> ProgressBar {
     }
     let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
     let style = ProgressStyle::with_template(
-        "{spinner} [{elapsed_precise}] {wide_bar} {human_pos}/{human_len} samples ({per_sec}, ETA {eta})",
+        "{spinner} [{elapsed_precise}] {wide_bar} {human_pos}/{human_len} samples ({rate}, ETA {eta})",
     )
-    .unwrap_or_else(|_| ProgressStyle::default_bar());
+    .unwrap_or_else(|_| ProgressStyle::default_bar())
+    .with_key(
+        "rate",
+        |state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+            let _ = write!(w, "{:.2} M samples/s", state.per_sec() / 1e6);
+        },
+    );
     bar.set_style(style);
     bar
 }

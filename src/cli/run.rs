@@ -152,8 +152,13 @@ fn print_sizing_table(workload: &Workload, summary: &RunSummary) {
         let margin = leg
             .force_limit
             .map_or("-".to_string(), |f| format!("{:.4}", f - p));
+        let rms = if rms.is_nan() {
+            "-".to_string()
+        } else {
+            format!("{rms:.4}")
+        };
         println!(
-            "{:<4} {:>10.4} {:<1} {:>10.4} {:<1} {:>9.4} {:<2} {:>10.4} W {:>12}  {}",
+            "{:<4} {:>10.4} {:<1} {:>10} {:<1} {:>9.4} {:<2} {:>10.4} W {:>12}  {}",
             i + 1,
             p,
             a.effort_unit(),
