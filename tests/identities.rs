@@ -14,7 +14,7 @@ use nalgebra::{Matrix6, Vector6};
 use pardyn::dynamics::actuator_space_model;
 use pardyn::kinematics::{robot_geometry, RobotGeometry};
 use pardyn::math::rotation_rpy;
-use pardyn::{direct_dynamics, inverse_dynamics, Robot, State, Status};
+use pardyn::{direct_dynamics, inverse_dynamics, InverseSample, Robot, State, Status};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -1223,25 +1223,31 @@ fn base_frame_invariance() {
                 );
                 assert_eq!(b.status, Status::Ok, "{kind:?}: moved base");
                 let what = format!("{kind:?}: base frame moved by Q = {q:?}, t = {t:?}");
-                let qs: Vec<f64> = (0..6).map(|i| dq(b.q[i], a.q[i], kind)).collect();
-                assert_close(
-                    &qs,
-                    &[0.0; 6],
-                    inf_norm(&a.q).max(1.0),
-                    REL,
-                    &format!("{what}: q"),
-                );
-                assert_close(&b.qd, &a.qd, inf_norm(&a.qd), REL, &format!("{what}: qd"));
-                assert_close(
-                    &b.tau,
-                    &a.tau,
-                    inf_norm(&a.tau),
-                    REL,
-                    &format!("{what}: tau"),
-                );
+                assert_same_sample(&a, &b, kind, &what);
             }
         }
     }
+}
+
+/// `a` and `b` describe the same motion of the same robot: equal q
+/// (RUS angles modulo 2 pi), qd and tau.
+fn assert_same_sample(a: &InverseSample, b: &InverseSample, kind: Kind, what: &str) {
+    let qs: Vec<f64> = (0..6).map(|i| dq(b.q[i], a.q[i], kind)).collect();
+    assert_close(
+        &qs,
+        &[0.0; 6],
+        inf_norm(&a.q).max(1.0),
+        REL,
+        &format!("{what}: q"),
+    );
+    assert_close(&b.qd, &a.qd, inf_norm(&a.qd), REL, &format!("{what}: qd"));
+    assert_close(
+        &b.tau,
+        &a.tau,
+        inf_norm(&a.tau),
+        REL,
+        &format!("{what}: tau"),
+    );
 }
 
 /// The engine's answer does not depend on the choice of the platform frame:
@@ -1291,22 +1297,7 @@ fn platform_frame_invariance() {
                 let (a, b) = (inverse_dynamics(&robot, &s), inverse_dynamics(&other, &s2));
                 assert_eq!(b.status, Status::Ok, "{kind:?}: other platform frame");
                 let what = format!("{kind:?}: platform frame turned by {qp:?} and moved to {c:?}");
-                let qs: Vec<f64> = (0..6).map(|i| dq(b.q[i], a.q[i], kind)).collect();
-                assert_close(
-                    &qs,
-                    &[0.0; 6],
-                    inf_norm(&a.q).max(1.0),
-                    REL,
-                    &format!("{what}: q"),
-                );
-                assert_close(&b.qd, &a.qd, inf_norm(&a.qd), REL, &format!("{what}: qd"));
-                assert_close(
-                    &b.tau,
-                    &a.tau,
-                    inf_norm(&a.tau),
-                    REL,
-                    &format!("{what}: tau"),
-                );
+                assert_same_sample(&a, &b, kind, &what);
             }
         }
     }

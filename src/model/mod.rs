@@ -115,12 +115,7 @@ impl Robot {
 
     /// Validates robot-file text; `path` names the file in messages.
     pub fn from_toml_str(text: &str, path: &Path) -> Result<Self, ModelError> {
-        let table: toml::Table = text
-            .parse()
-            .map_err(|e: toml::de::Error| ModelError::Syntax {
-                path: path.to_path_buf(),
-                message: e.to_string().trim_end().to_string(),
-            })?;
+        let table = reader::parse_toml(text, path)?;
         let mut root = TableReader::new(path, String::new(), &table);
         let name = root.optional_string("name")?.unwrap_or("robot").to_string();
         let home = root.optional_numbers::<6>("home")?;

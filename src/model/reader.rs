@@ -9,6 +9,15 @@ use toml::{Table, Value};
 use super::error::ModelError;
 use crate::math::{Mat3, Vec3};
 
+/// Parses TOML text; a syntax error names the file, line and column.
+pub(crate) fn parse_toml(text: &str, path: &Path) -> Result<Table, ModelError> {
+    text.parse()
+        .map_err(|e: toml::de::Error| ModelError::Syntax {
+            path: path.to_path_buf(),
+            message: e.to_string().trim_end().to_string(),
+        })
+}
+
 /// One TOML table being read, with its dotted path in the file.
 pub(crate) struct TableReader<'a> {
     file: &'a Path,

@@ -258,6 +258,23 @@ fn vec3_pair(x: &[Real; 6]) -> (Vec3, Vec3) {
     (Vec3::new(x[0], x[1], x[2]), Vec3::new(x[3], x[4], x[5]))
 }
 
+/// The state of a pose `[x, y, z, roll, pitch, yaw]` given with its first
+/// and second time derivatives: `w` and `dw` from the angle rates exactly.
+fn state_from_pose_derivatives(q: &[Real; 6], dq: &[Real; 6], ddq: &[Real; 6]) -> State {
+    let (p, rpy) = vec3_pair(q);
+    let (v, rpy_dot) = vec3_pair(dq);
+    let (acc, rpy_ddot) = vec3_pair(ddq);
+    let (w, dw) = angular_motion(&rpy, &rpy_dot, &rpy_ddot);
+    State {
+        position: p,
+        orientation: rpy,
+        velocity: v,
+        angular_velocity: w,
+        acceleration: acc,
+        angular_acceleration: dw,
+    }
+}
+
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;

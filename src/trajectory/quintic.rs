@@ -10,8 +10,7 @@
 //! Orientation is interpolated in roll/pitch/yaw; `w`, `dw` follow exactly
 //! from the angle rates ([`angular_motion`]).
 
-use super::angular::angular_motion;
-use super::{boundary_index, near, required6, vec3_pair, Start};
+use super::{boundary_index, near, required6, state_from_pose_derivatives, Start};
 use crate::math::Real;
 use crate::model::reader::TableReader;
 use crate::model::ModelError;
@@ -110,18 +109,7 @@ impl Quintic {
         let q: [Real; 6] = std::array::from_fn(|k| (1.0 - s) * a[k] + s * b[k]);
         let dq: [Real; 6] = std::array::from_fn(|k| (b[k] - a[k]) * ds);
         let ddq: [Real; 6] = std::array::from_fn(|k| (b[k] - a[k]) * dds);
-        let (p, rpy) = vec3_pair(&q);
-        let (v, rpy_dot) = vec3_pair(&dq);
-        let (acc, rpy_ddot) = vec3_pair(&ddq);
-        let (w, dw) = angular_motion(&rpy, &rpy_dot, &rpy_ddot);
-        State {
-            position: p,
-            orientation: rpy,
-            velocity: v,
-            angular_velocity: w,
-            acceleration: acc,
-            angular_acceleration: dw,
-        }
+        state_from_pose_derivatives(&q, &dq, &ddq)
     }
 }
 
@@ -150,7 +138,7 @@ mod tests {
         for (k, &t) in [0.0, 0.7, 2.0, m.duration()].iter().enumerate() {
             let s = m.state_at(t);
             let pose = m.poses[k];
-            let (p, rpy) = vec3_pair(&pose);
+            let (p, rpy) = crate::trajectory::vec3_pair(&pose);
             assert_eq!(s.position, p, "pose {k}");
             assert_eq!(s.orientation, rpy, "pose {k}");
             for v in [

@@ -6,8 +6,7 @@
 //! `q_k'' = -A_k (2 pi f_k)^2 sin(2 pi f_k t + phi_k)`;
 //! `w`, `dw` follow exactly from the angle rates ([`angular_motion`]).
 
-use super::angular::angular_motion;
-use super::{required6, vec3_pair, Start};
+use super::{required6, state_from_pose_derivatives, Start};
 use crate::math::Real;
 use crate::model::reader::TableReader;
 use crate::model::ModelError;
@@ -88,18 +87,7 @@ impl Sinusoid {
             dq[k] = a * w * c;
             ddq[k] = -a * w * w * s;
         }
-        let (p, rpy) = vec3_pair(&q);
-        let (v, rpy_dot) = vec3_pair(&dq);
-        let (acc, rpy_ddot) = vec3_pair(&ddq);
-        let (w, dw) = angular_motion(&rpy, &rpy_dot, &rpy_ddot);
-        State {
-            position: p,
-            orientation: rpy,
-            velocity: v,
-            angular_velocity: w,
-            acceleration: acc,
-            angular_acceleration: dw,
-        }
+        state_from_pose_derivatives(&q, &dq, &ddq)
     }
 }
 

@@ -102,12 +102,7 @@ impl Workload {
 
     /// Validates workload text; `path` names the file and anchors relative paths.
     pub fn from_toml_str(text: &str, path: &Path) -> Result<Self, WorkloadError> {
-        let table: toml::Table = text
-            .parse()
-            .map_err(|e: toml::de::Error| ModelError::Syntax {
-                path: path.to_path_buf(),
-                message: e.to_string().trim_end().to_string(),
-            })?;
+        let table = crate::model::reader::parse_toml(text, path)?;
         let base_dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
         let mut root = TableReader::new(path, String::new(), &table);
         let name = root.string("name")?.to_string();
