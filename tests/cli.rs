@@ -143,6 +143,27 @@ fn samples_that_cannot_be_computed_are_null_with_a_reason_and_exit_code_3() {
         "null efforts: {}",
         rows[2]
     );
+    // The failed rows' empty efforts fed back to `direct` are non-finite samples.
+    let accel = dir.path().join("mixed.accel.csv");
+    let o = pardyn(&[
+        "direct",
+        "-r",
+        SEED,
+        "-s",
+        &states,
+        "--tau",
+        out.to_str().expect("utf8"),
+        "-o",
+        accel.to_str().expect("utf8"),
+    ]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&accel).expect("output");
+    let status: Vec<&str> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.rsplit(',').next().unwrap_or(""))
+        .collect();
+    assert_eq!(status, ["ok", "non_finite", "non_finite"]);
 }
 
 #[test]

@@ -24,6 +24,7 @@ fn run(w: &Workload, dir: &Path, threads: usize, chunk: usize) -> Vec<PathBuf> {
         chunk,
         samples: true,
         workspace: true,
+        stop: None,
     };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -80,6 +81,25 @@ fn outputs_are_identical_whatever_threads_and_chunk_size() {
             }
         }
     }
+}
+
+#[test]
+fn an_interrupted_run_leaves_no_file_behind() {
+    use std::sync::atomic::AtomicBool;
+    use std::sync::Arc;
+    let w = workload("seed-paper.toml");
+    let dir = tempfile::tempdir().expect("tempdir");
+    let options = RunOptions {
+        out_dir: dir.path().to_path_buf(),
+        chunk: 16,
+        samples: true,
+        workspace: true,
+        stop: Some(Arc::new(AtomicBool::new(true))),
+    };
+    let result = run_workload(&w, &options, &|_| {});
+    assert!(matches!(result, Err(pardyn::exec::RunError::Interrupted)));
+    let left: Vec<_> = std::fs::read_dir(dir.path()).expect("dir").collect();
+    assert!(left.is_empty(), "nothing left: {left:?}");
 }
 
 #[test]

@@ -2,6 +2,8 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 use anyhow::Context;
 
@@ -54,6 +56,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         chunk: args.run.chunk as usize,
         samples: !args.envelopes_only && (args.samples || workload.output.samples),
         workspace: !args.envelopes_only && workload.output.workspace,
+        stop: Some(stop_on_ctrl_c()),
     };
     let pool = thread_pool(args.run.threads)?;
     let plan_samples = pardyn::plan::Plan::new(&workload).total_samples;
@@ -69,6 +72,22 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// A flag that Ctrl-C sets, so that a run stops between windows and
+/// removes its temporary files instead of dying mid-write. A second Ctrl-C
+/// is left to the default handler.
+fn stop_on_ctrl_c() -> Arc<AtomicBool> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = Arc::clone(&stop);
+    // Without a handler (one is already set) Ctrl-C still ends the run;
+    // only the tidy-up is lost, and the outputs keep their temporary names.
+    let _ = ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::Relaxed) {
+            std::process::exit(130);
+        }
+    });
+    stop
 }
 
 fn list_workloads(dir: &Path) {

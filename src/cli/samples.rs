@@ -42,7 +42,8 @@ pub struct DirectArgs {
     #[arg(long, short)]
     states: PathBuf,
     /// Effort file (.csv or .parquet) with columns tau_1 .. tau_6, row-aligned
-    /// with the states (it may be the output of `pardyn inverse`).
+    /// with the states (it may be the output of `pardyn inverse`; empty
+    /// efforts give the row status non_finite).
     #[arg(long, short)]
     tau: PathBuf,
     /// Output file (.csv or .parquet): the states' columns, then ax ay az dwx
@@ -127,7 +128,7 @@ pub fn direct(args: DirectArgs) -> anyhow::Result<ExitCode> {
         .collect();
     let efforts = io::read_numeric(
         &args.tau,
-        &NumericLayout::new(&names, &units, names.len(), "an effort file"),
+        &NumericLayout::new(&names, &units, names.len(), "an effort file").missing_as_nan(),
     )?;
     if efforts.rows != table.rows {
         anyhow::bail!(

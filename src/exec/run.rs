@@ -4,7 +4,9 @@
 //! results are identical whatever the threads and chunk size.
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::sync_channel;
+use std::sync::Arc;
 
 use crate::dynamics::{actuator_efforts, inverse_dynamics_with, worst_case_efforts, Workspace};
 use crate::envelope::{CaseEnvelope, Demand, Place};
@@ -32,6 +34,10 @@ pub enum RunError {
     /// Building an output table failed.
     #[error(transparent)]
     Output(#[from] OutputError),
+    /// The run was asked to stop (Ctrl-C) before it finished; nothing was
+    /// left under a final name.
+    #[error("interrupted: no output was written (partial files were removed)")]
+    Interrupted,
     /// The output folder could not be made.
     #[error("{}: cannot create the output folder: {source}", path.display())]
     OutputDir {
@@ -86,6 +92,9 @@ pub struct RunOptions {
     pub samples: bool,
     /// Write `workspace.parquet` when the workload has sweeps.
     pub workspace: bool,
+    /// Checked between windows of chunks: once set, the run stops with
+    /// [`RunError::Interrupted`] and removes its temporary files.
+    pub stop: Option<Arc<AtomicBool>>,
 }
 
 fn demand_from(
@@ -295,7 +304,12 @@ pub fn run_workload(
         });
         let mut chunks = plan.chunks(options.chunk);
         let mut failure: Option<OutputError> = None;
+        let mut interrupted = false;
         loop {
+            if stopped(options) {
+                interrupted = true;
+                break;
+            }
             let batch: Vec<Chunk> = chunks.by_ref().take(window).collect();
             if batch.is_empty() {
                 break;
@@ -333,6 +347,9 @@ pub fn run_workload(
         consumer
             .join()
             .unwrap_or_else(|panic| std::panic::resume_unwind(panic))?;
+        if interrupted {
+            return Err(RunError::Interrupted);
+        }
         failure.map_or(Ok(()), |e| Err(e.into()))
     })?;
 
@@ -353,6 +370,13 @@ pub fn run_workload(
         envelopes,
         files,
     })
+}
+
+fn stopped(options: &RunOptions) -> bool {
+    options
+        .stop
+        .as_ref()
+        .is_some_and(|s| s.load(Ordering::Relaxed))
 }
 
 /// Adds a chunk's samples to their cases' envelopes, in sample order.

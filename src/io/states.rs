@@ -41,6 +41,10 @@ pub struct NumericLayout {
     pub required: usize,
     /// What such a file is, for messages ("a state file").
     pub what: &'static str,
+    /// Read empty cells and nulls of the layout's columns as NaN (an
+    /// effort file written by `pardyn inverse` has null efforts where a
+    /// sample failed) instead of refusing them.
+    pub missing_as_nan: bool,
 }
 
 impl NumericLayout {
@@ -67,7 +71,14 @@ impl NumericLayout {
             units: units.iter().map(|s| s.to_string()).collect(),
             required,
             what,
+            missing_as_nan: false,
         }
+    }
+
+    /// The same layout with empty cells and nulls read as NaN.
+    pub fn missing_as_nan(mut self) -> Self {
+        self.missing_as_nan = true;
+        self
     }
 }
 
@@ -350,7 +361,11 @@ fn read_csv(path: &Path, layout: &NumericLayout) -> Result<NumericTable, IoError
                     continue;
                 }
             };
-            let value = parse_number(cell).map_err(|value| IoError::NotANumber {
+            let value = match parse_number(cell) {
+                Err(empty) if empty.is_empty() && layout.missing_as_nan => Ok(f64::NAN),
+                other => other,
+            }
+            .map_err(|value| IoError::NotANumber {
                 path: path.to_path_buf(),
                 row,
                 line,
@@ -409,8 +424,13 @@ fn is_numeric(data_type: &DataType) -> bool {
 }
 
 /// Converts a numeric column to `f64` values; nulls are an error.
-fn to_f64(path: &Path, name: &str, array: &ArrayRef) -> Result<Vec<f64>, IoError> {
-    if array.null_count() > 0 {
+fn to_f64(
+    path: &Path,
+    name: &str,
+    array: &ArrayRef,
+    missing_as_nan: bool,
+) -> Result<Vec<f64>, IoError> {
+    if array.null_count() > 0 && !missing_as_nan {
         let first_null = (0..array.len())
             .find(|&i| array.is_null(i))
             .unwrap_or_default();
@@ -428,7 +448,7 @@ fn to_f64(path: &Path, name: &str, array: &ArrayRef) -> Result<Vec<f64>, IoError
             path: path.to_path_buf(),
             error: ArrowError::CastError(format!("column `{name}` did not convert to Float64")),
         })?;
-    Ok(values.values().to_vec())
+    Ok(values.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
 }
 
 fn read_parquet(path: &Path, layout: &NumericLayout) -> Result<NumericTable, IoError> {
@@ -469,11 +489,11 @@ fn read_parquet(path: &Path, layout: &NumericLayout) -> Result<NumericTable, IoE
     for ((field, role), array) in schema.fields().iter().zip(&roles).zip(batch.columns()) {
         let unit = match *role {
             Role::State(k) => {
-                columns[k] = to_f64(path, field.name(), array)?;
+                columns[k] = to_f64(path, field.name(), array, layout.missing_as_nan)?;
                 Some(layout.units[k].as_str())
             }
             Role::Time => {
-                time = Some(to_f64(path, field.name(), array)?);
+                time = Some(to_f64(path, field.name(), array, false)?);
                 Some(TIME_UNIT)
             }
             Role::Other => None,
