@@ -35,16 +35,17 @@ pub fn ups_leg_contribution(
     let [s1, s2, u] = g.axes;
     let q = g.q;
     let n = s1.cross(&s2);
-    let un = u.dot(&n);
+    let inv_un = 1.0 / u.dot(&n);
+    let inv_q = 1.0 / q;
     let qd = u.dot(v_b);
-    let w_x_u = (v_b - u * qd) / q;
+    let w_x_u = (v_b - u * qd) * inv_q;
     let w_perp = u.cross(&w_x_u);
-    let w = w_perp - u * (w_perp.dot(&n) / un);
+    let w = w_perp - u * (w_perp.dot(&n) * inv_un);
     let qdd = u.dot(a_b) + q * w_x_u.norm_squared();
     let centripetal = w.cross(&w_x_u);
-    let dw_x_u = (a_b - u * qdd - w_x_u * (2.0 * qd)) / q - centripetal;
+    let dw_x_u = (a_b - u * qdd - w_x_u * (2.0 * qd)) * inv_q - centripetal;
     let dw_perp = u.cross(&dw_x_u);
-    let dw = dw_perp + u * ((w.dot(&s1) * w.dot(&s2) - dw_perp.dot(&n)) / un);
+    let dw = dw_perp + u * ((w.dot(&s1) * w.dot(&s2) - dw_perp.dot(&n)) * inv_un);
     // Acceleration of a point at distance d from A along the leg, less
     // the sliding terms of the rod.
     let turning = dw_x_u + centripetal;

@@ -2,7 +2,7 @@
 //! The same quantities as the chain path (`leg`), which a test holds equal.
 
 use super::leg::{LegGeometry, LEG_JACOBIAN_THRESHOLD, UJOINT_THRESHOLD};
-use crate::math::{Real, Vec3};
+use crate::math::{Mat3, Real, Vec3};
 use crate::state::Status;
 
 /// Fills `g` for a UPS leg with U-joint centre `base` and unit first axis
@@ -19,26 +19,29 @@ pub fn ups_geometry(
 ) -> Result<(), (Status, Real)> {
     let l = b_o - base;
     let q = l.norm();
-    let u = l / q;
+    let u = l * (1.0 / q);
     let c = s1.cross(&u);
     let n = c.norm();
     if n < UJOINT_THRESHOLD {
         return Err((Status::SingularUjoint, q));
     }
-    let s2 = c / n;
+    let s2 = c * (1.0 / n);
     let columns = [s1.cross(&l), s2.cross(&l), u];
     let det = columns[0].dot(&columns[1].cross(&columns[2]));
-    let scale = columns[0].norm() * columns[1].norm();
-    if det.is_nan() || det.abs() <= LEG_JACOBIAN_THRESHOLD * scale {
+    // |det| <= threshold * |c0| |c1| |u|, squared to spare two roots.
+    let scale_sq = columns[0].norm_squared() * columns[1].norm_squared();
+    if det.is_nan() || det * det <= LEG_JACOBIAN_THRESHOLD * LEG_JACOBIAN_THRESHOLD * scale_sq {
         return Err((Status::SingularLeg, q));
     }
     g.q = q;
     g.closed = true;
     g.axes = [*s1, s2, u];
-    for (j, column) in columns.iter().enumerate() {
-        g.jacobian.set_column(j, column);
-        let row = columns[(j + 1) % 3].cross(&columns[(j + 2) % 3]) / det;
-        g.jacobian_inv.set_row(j, &row.transpose());
-    }
+    let inv_det = 1.0 / det;
+    g.jacobian = Mat3::from_columns(&columns);
+    g.jacobian_inv = Mat3::from_rows(&[
+        (columns[1].cross(&columns[2]) * inv_det).transpose(),
+        (columns[2].cross(&columns[0]) * inv_det).transpose(),
+        (columns[0].cross(&columns[1]) * inv_det).transpose(),
+    ]);
     Ok(())
 }
