@@ -6,7 +6,7 @@
 pub mod leg;
 pub mod ups;
 
-use crate::math::{invert6, skew, Mat3, Mat6, Real, Vec3, LEGS};
+use crate::math::{invert6, Mat3, Mat6, Real, Vec3, LEGS};
 use crate::model::{Leg, LegKind, Robot};
 use crate::state::{State, Status};
 pub use leg::{
@@ -186,14 +186,5 @@ impl RobotGeometry {
         let v = &state.velocity;
         let w = &state.angular_velocity;
         (self.jacobian_inv * crate::math::Vec6::new(v.x, v.y, v.z, w.x, w.y, w.z)).into()
-    }
-
-    /// `J_vi` of eq. (14) as a 3x6 map of the platform twist.
-    pub fn attachment_jacobian(&self, i: usize) -> nalgebra::Matrix3x6<Real> {
-        let mut j = nalgebra::Matrix3x6::zeros();
-        j.fixed_view_mut::<3, 3>(0, 0).copy_from(&Mat3::identity());
-        j.fixed_view_mut::<3, 3>(0, 3)
-            .copy_from(&(-skew(&self.arm[i])));
-        j
     }
 }
