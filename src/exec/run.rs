@@ -259,22 +259,18 @@ pub fn run_workload(
     let samples_path = dir.join("samples.parquet");
     let workspace_path = dir.join("workspace.parquet");
     let envelopes_path = dir.join("envelopes.parquet");
-    let mut samples = match options.samples {
-        true => Some(TableWriter::create(
-            &samples_path,
-            output::samples_schema(&workload.robot),
-            &provenance,
-        )?),
-        false => None,
+    let mut samples = if options.samples {
+        let schema = output::samples_schema(&workload.robot);
+        Some(TableWriter::create(&samples_path, schema, &provenance)?)
+    } else {
+        None
     };
     let workspace_columns = output::WorkspaceColumns::new(workload);
-    let mut workspace = match workload.workspaces.is_empty() || !options.workspace {
-        false => Some(TableWriter::create(
-            &workspace_path,
-            workspace_columns.schema(),
-            &provenance,
-        )?),
-        true => None,
+    let mut workspace = if options.workspace && !workload.workspaces.is_empty() {
+        let schema = workspace_columns.schema();
+        Some(TableWriter::create(&workspace_path, schema, &provenance)?)
+    } else {
+        None
     };
     let samples_wanted = samples.is_some();
     let workspace_wanted = workspace.is_some();
@@ -314,16 +310,14 @@ pub fn run_workload(
             if batch.is_empty() {
                 break;
             }
-            let write_samples = samples_wanted;
-            let write_workspace = workspace_wanted;
             let results: Result<Vec<ChunkResult>, OutputError> = batch
                 .into_par_iter()
                 .map_init(Workspace::default, |ws, chunk| {
                     let mut r = compute_chunk(workload, &robots, plan, chunk, ws);
-                    if write_samples {
+                    if samples_wanted {
                         r.samples_rows = Some(output::samples_batch(workload, plan, &r)?);
                     }
-                    if write_workspace
+                    if workspace_wanted
                         && matches!(plan.jobs[chunk.job].source, Source::Workspace(_))
                     {
                         r.workspace_rows = Some(workspace_columns.batch(workload, plan, &r)?);
