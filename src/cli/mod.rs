@@ -2,6 +2,7 @@
 //! error context, progress bars and terminal summaries. Nothing here
 //! computes dynamics.
 
+mod bench;
 mod check;
 mod run;
 mod samples;
@@ -65,6 +66,10 @@ enum Command {
     Direct(samples::DirectArgs),
     /// Run a sizing study from a workload file: envelopes, workspace maps, samples.
     Run(run::RunArgs),
+    /// Throughput in ns per sample: the scalar kernel on one thread, the
+    /// batched path across threads (today the chunked scalar kernel; a SIMD
+    /// kernel will replace it), and a workspace sweep end to end.
+    Bench(bench::BenchArgs),
 }
 
 /// Parses the command line and runs the command.
@@ -75,6 +80,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Command::Inverse(args) => samples::inverse(args),
         Command::Direct(args) => samples::direct(args),
         Command::Run(args) => run::run(args),
+        Command::Bench(args) => bench::run(args),
     }
 }
 

@@ -1,0 +1,293 @@
+//! `pardyn bench`: throughput of the inverse-dynamics kernel on one robot,
+//! in nanoseconds per sample, three ways:
+//!
+//! - `scalar`: one thread, a plain loop of `inverse_dynamics_with` over the
+//!   samples;
+//! - `batched`: `exec::inverse_columns` (what `pardyn inverse` runs) across
+//!   the thread pool. Today that is the chunked scalar kernel on every
+//!   thread; a batched SIMD kernel over lanes of samples will replace it
+//!   (docs/performance.md, "Not done yet"), and this figure will show it;
+//! - `sweep`: an envelope-only workspace sweep end to end through
+//!   `exec::run_workload` (what `pardyn run` runs), `envelopes.parquet`
+//!   written to a temporary folder that is removed afterwards.
+//!
+//! The samples are random states around the robot's `home`, generated
+//! before any timing into 18 columns, so that the loops stream distinct
+//! samples from memory.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+
+use pardyn::dynamics::{inverse_dynamics_with, Workspace};
+use pardyn::exec::{self, StateColumns};
+use pardyn::state::Status;
+use pardyn::workload::Workload;
+use pardyn::Robot;
+
+use super::{load_robot, thread_pool};
+
+/// Arguments of `pardyn bench`.
+#[derive(clap::Args, Debug)]
+pub struct BenchArgs {
+    /// Robot file (TOML); it must have a `home` pose.
+    #[arg(long, short)]
+    robot: PathBuf,
+    /// Random states to time (and about as many grid poses for the sweep).
+    #[arg(long, short = 'n', default_value_t = 1_000_000, value_parser = clap::value_parser!(u64).range(1..))]
+    samples: u64,
+    /// Worker threads of the batched and sweep measurements (0: one per
+    /// core); the scalar one always runs on one thread.
+    #[arg(long, short = 'j', default_value_t = 0)]
+    threads: usize,
+    /// Print one JSON object on stdout instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Half-width of the random poses around home: position (m).
+const POSITION: f64 = 0.02;
+/// Half-width of the random poses around home: angles (rad), 2 degrees.
+const ANGLE: f64 = 2.0 * std::f64::consts::PI / 180.0;
+/// Largest velocity component (m/s) and angular velocity component (rad/s).
+const VELOCITY: [f64; 2] = [0.1, 0.2];
+/// Largest acceleration component (m/s^2) and angular one (rad/s^2).
+const ACCELERATION: [f64; 2] = [1.0, 2.0];
+/// Half-width in x and y of the sweep's grid around home (m).
+const SWEEP_HALF_WIDTH: f64 = 0.01;
+
+/// SplitMix64 (Steele, Lea & Flood 2014): a tiny deterministic generator,
+/// so that the command needs no random-number dependency.
+struct SplitMix64(u64);
+
+impl SplitMix64 {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform on `[-1, 1)`.
+    fn symmetric(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (2.0 / (1u64 << 53) as f64) - 1.0
+    }
+}
+
+/// `n` random states around `home`, as the 18 state columns: pose within
+/// ±2 cm and ±2° of home, each velocity component up to 0.1 m/s or
+/// 0.2 rad/s, each acceleration component up to 1 m/s^2 or 2 rad/s^2.
+fn random_states(home: &[f64; 6], n: usize) -> [Vec<f64>; 18] {
+    let mut rng = SplitMix64(1);
+    let mut columns: [Vec<f64>; 18] = std::array::from_fn(|_| Vec::with_capacity(n));
+    for _ in 0..n {
+        for (k, column) in columns.iter_mut().enumerate() {
+            let angular = (k / 3) % 2;
+            let value = match k / 6 {
+                0 => home[k] + rng.symmetric() * [POSITION, ANGLE][angular],
+                1 => rng.symmetric() * VELOCITY[angular],
+                _ => rng.symmetric() * ACCELERATION[angular],
+            };
+            column.push(value);
+        }
+    }
+    columns
+}
+
+/// One thread, one sample after the other: time and samples not `ok`.
+fn time_scalar(robot: &Robot, states: StateColumns<'_>) -> (Duration, usize) {
+    let mut ws = Workspace::default();
+    let mut sum = 0.0;
+    let mut failed = 0;
+    let start = Instant::now();
+    for row in 0..states.len() {
+        let out = inverse_dynamics_with(robot, &mut ws, &states.state(row));
+        if out.status == Status::Ok {
+            sum += out.tau.iter().sum::<f64>();
+        } else {
+            failed += 1;
+        }
+    }
+    let elapsed = start.elapsed();
+    std::hint::black_box(sum);
+    (elapsed, failed)
+}
+
+/// A folder under the system's temporary folder, removed when dropped.
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new() -> anyhow::Result<Self> {
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.subsec_nanos());
+        let path =
+            std::env::temp_dir().join(format!("pardyn-bench-{}-{nanos}", std::process::id()));
+        std::fs::create_dir_all(&path)
+            .with_context(|| format!("cannot create the temporary folder {}", path.display()))?;
+        Ok(Self(path))
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// `text` as a TOML basic string.
+fn toml_string(text: &str) -> String {
+    format!("\"{}\"", text.replace('\\', "\\\\").replace('"', "\\\""))
+}
+
+/// Grid steps in x and y whose product is close to `n` (at least `n`).
+fn grid_steps(n: u64) -> (u64, u64) {
+    let nx = (n as f64).sqrt().ceil().max(1.0) as u64;
+    (nx, n.div_ceil(nx))
+}
+
+/// The text of an envelope-only workload: one sweep of about `n` poses in
+/// x and y around home, one `motion` load.
+fn sweep_workload(robot_path: &Path, home: &[f64; 6], n: u64) -> String {
+    let (nx, ny) = grid_steps(n);
+    let axis = |centre: f64, steps: u64| {
+        if steps == 1 {
+            format!("{centre:?}")
+        } else {
+            format!(
+                "[{:?}, {:?}, {steps}]",
+                centre - SWEEP_HALF_WIDTH,
+                centre + SWEEP_HALF_WIDTH
+            )
+        }
+    };
+    format!(
+        "name = \"bench\"\n\
+         robot = {robot}\n\
+         \n\
+         [[workspaces]]\n\
+         name = \"around-home\"\n\
+         x = {x}\n\
+         y = {y}\n\
+         \n\
+         [[workspaces.loads]]\n\
+         name = \"motion\"\n\
+         kind = \"motion\"\n\
+         twist = [0.05, 0.05, 0.0, 0.0, 0.0, 0.1]\n\
+         acceleration = [0.5, 0.5, 0.0, 0.0, 0.0, 1.0]\n",
+        robot = toml_string(&robot_path.display().to_string()),
+        x = axis(home[0], nx),
+        y = axis(home[1], ny),
+    )
+}
+
+/// Times the sweep end to end inside `pool`: time and grid poses.
+fn time_sweep(
+    pool: &rayon::ThreadPool,
+    robot_path: &Path,
+    home: &[f64; 6],
+    n: u64,
+) -> anyhow::Result<(Duration, u64)> {
+    let absolute = std::fs::canonicalize(robot_path)
+        .with_context(|| format!("cannot resolve the robot file {}", robot_path.display()))?;
+    let dir = TempDir::new()?;
+    let path = dir.0.join("bench.toml");
+    let text = sweep_workload(&absolute, home, n);
+    std::fs::write(&path, &text)
+        .with_context(|| format!("cannot write the sweep's workload {}", path.display()))?;
+    let workload = Workload::from_toml_str(&text, &path)
+        .context("building the sweep's workload (a pardyn bug)")?;
+    let poses = pardyn::plan::Plan::new(&workload).total_samples;
+    let options = exec::RunOptions {
+        out_dir: dir.0.join("out"),
+        chunk: exec::DEFAULT_CHUNK,
+        samples: false,
+        workspace: false,
+        stop: None,
+    };
+    let start = Instant::now();
+    let summary = pool
+        .install(|| exec::run_workload(&workload, &options, &|_| {}))
+        .context("running the workspace sweep")?;
+    let elapsed = start.elapsed();
+    std::hint::black_box(&summary.envelopes);
+    Ok((elapsed, poses))
+}
+
+fn ns_per_sample(elapsed: Duration, samples: u64) -> f64 {
+    elapsed.as_secs_f64() * 1e9 / samples as f64
+}
+
+/// `pardyn bench`.
+pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
+    let loaded = load_robot(&args.robot)?;
+    let robot = &loaded.robot;
+    let Some(home) = robot.home else {
+        anyhow::bail!(
+            "{}: the robot file has no `home` pose; pardyn bench samples states around it \
+             (add home = [x, y, z, roll, pitch, yaw] at the top level)",
+            args.robot.display()
+        );
+    };
+    let n = usize::try_from(args.samples).context("--samples is too large for this machine")?;
+    let columns = random_states(&home, n);
+    let states = StateColumns::new(columns.each_ref().map(Vec::as_slice))
+        .context("state columns of unequal length")?;
+    let pool = thread_pool(args.threads)?;
+    let threads = pool.current_num_threads();
+    let threads_text = match threads {
+        1 => "1 thread".to_string(),
+        t => format!("{t} threads"),
+    };
+
+    let (scalar, failed) = time_scalar(robot, states);
+
+    let start = Instant::now();
+    let results =
+        pool.install(|| exec::inverse_columns(robot, states, exec::DEFAULT_CHUNK, &|_| {}));
+    let batched = start.elapsed();
+    std::hint::black_box(&results);
+    drop(results);
+
+    let (sweep, poses) = time_sweep(&pool, &args.robot, &home, args.samples)?;
+
+    let figures = [
+        ns_per_sample(scalar, args.samples),
+        ns_per_sample(batched, args.samples),
+        ns_per_sample(sweep, poses),
+    ];
+    if failed > 0 {
+        eprintln!(
+            "warning: {failed} of {n} random states around home were not computed (not ok); \
+             the figures include them"
+        );
+    }
+    if args.json {
+        println!(
+            "{{\"samples\": {}, \"threads\": {threads}, \"scalar_ns_per_sample\": {:.3}, \
+             \"batched_ns_per_sample\": {:.3}, \"sweep_ns_per_sample\": {:.3}}}",
+            args.samples, figures[0], figures[1], figures[2]
+        );
+    } else {
+        println!(
+            "pardyn bench: {} ({}), {} random states around home, {threads_text}",
+            robot.name,
+            args.robot.display(),
+            args.samples
+        );
+        let rows = [
+            "scalar  (1 thread, inverse_dynamics_with)".to_string(),
+            format!("batched ({threads_text}, exec::inverse_columns)"),
+            format!("sweep   ({threads_text}, run_workload, {poses} grid poses)"),
+        ];
+        let width = rows.iter().map(String::len).max().unwrap_or(0);
+        println!("{:width$}  {:>10}  {:>12}", "", "ns/sample", "samples/s");
+        for (row, ns) in rows.iter().zip(figures) {
+            println!("{row:width$}  {ns:>10.1}  {:>10.3} M", 1e3 / ns);
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
