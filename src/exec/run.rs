@@ -39,12 +39,12 @@ pub enum RunError {
     #[error("interrupted: no output was written (partial files were removed)")]
     Interrupted,
     /// The output folder could not be made.
-    #[error("{}: cannot create the output folder: {source}", path.display())]
+    #[error("{}: cannot create the output folder: {error}", path.display())]
     OutputDir {
         /// The folder.
         path: PathBuf,
         /// What the system said.
-        source: std::io::Error,
+        error: std::io::Error,
     },
 }
 
@@ -251,9 +251,9 @@ pub fn run_workload(
         .map(|p| workload.robot.with_payload(p.body))
         .collect();
     let dir = &options.out_dir;
-    std::fs::create_dir_all(dir).map_err(|source| RunError::OutputDir {
+    std::fs::create_dir_all(dir).map_err(|error| RunError::OutputDir {
         path: dir.clone(),
-        source,
+        error,
     })?;
     let provenance = output::run_provenance(workload);
     let samples_path = dir.join("samples.parquet");

@@ -7,12 +7,12 @@ use std::path::PathBuf;
 #[non_exhaustive]
 pub enum ModelError {
     /// The file could not be read at all.
-    #[error("{path}: cannot read the robot file: {source}")]
+    #[error("{path}: cannot read the robot file: {error}")]
     Read {
         /// The robot file.
         path: PathBuf,
         /// What the operating system said.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// The file is not TOML.
     #[error("{path}: not a valid TOML file: {message}")]

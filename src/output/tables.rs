@@ -22,7 +22,7 @@ pub enum OutputError {
     #[error("the input has a column `{0}`, which is also an output column; rename it")]
     ColumnClash(String),
     /// Arrow refused the columns (lengths or types).
-    #[error("cannot build the output table: {0}")]
+    #[error("cannot build the output table")]
     Arrow(#[from] ArrowError),
 }
 

@@ -22,12 +22,12 @@ pub enum WorkloadError {
     #[error(transparent)]
     Field(#[from] ModelError),
     /// The robot file it names.
-    #[error("{workload}: `robot`: {source}")]
+    #[error("{workload}: `robot`: {error}")]
     Robot {
         /// The workload file.
         workload: PathBuf,
         /// What is wrong with the robot file.
-        source: ModelError,
+        error: ModelError,
     },
 }
 
@@ -93,9 +93,9 @@ pub struct Workload {
 impl Workload {
     /// Reads and validates a workload file and the robot file it names.
     pub fn from_file(path: &Path) -> Result<Self, WorkloadError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Read {
+        let text = std::fs::read_to_string(path).map_err(|error| ModelError::Read {
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
         Self::from_toml_str(&text, path)
     }
@@ -125,15 +125,15 @@ impl Workload {
         let robot_text =
             std::fs::read_to_string(&robot_path).map_err(|e| WorkloadError::Robot {
                 workload: path.to_path_buf(),
-                source: ModelError::Read {
+                error: ModelError::Read {
                     path: robot_path.clone(),
-                    source: e,
+                    error: e,
                 },
             })?;
-        let robot = Robot::from_toml_str(&robot_text, &robot_path).map_err(|source| {
+        let robot = Robot::from_toml_str(&robot_text, &robot_path).map_err(|error| {
             WorkloadError::Robot {
                 workload: path.to_path_buf(),
-                source,
+                error,
             }
         })?;
         let payloads = payloads(&mut root, &robot)?;
