@@ -18,7 +18,7 @@ use crate::state::{State, Status};
 
 /// Samples per chunk unless told otherwise: large enough to amortise
 /// scheduling, small enough to balance two threads on short inputs.
-pub const DEFAULT_CHUNK: usize = 4096;
+pub const DEFAULT_CHUNK: usize = 1024;
 
 /// A progress hook: called with the number of samples just finished.
 pub type Progress<'a> = &'a (dyn Fn(u64) + Sync);

@@ -176,8 +176,10 @@ fn compute_chunk(
         }
         Source::Workspace(i) => {
             let sweep = &workload.workspaces[i];
-            for k in samples {
-                let pose = sweep.pose(k);
+            let mut digits = sweep.grid_index(chunk.start);
+            for _ in samples {
+                let pose = sweep.pose_at(&digits);
+                sweep.advance(&mut digits);
                 r.time.push(Real::NAN);
                 r.states.push(pose.to_array());
                 let mut q = [Real::NAN; LEGS];
@@ -275,7 +277,7 @@ pub fn run_workload(
     let samples_wanted = samples.is_some();
     let workspace_wanted = workspace.is_some();
     let mut envelopes = vec![CaseEnvelope::default(); plan.cases.len()];
-    let window = rayon::current_num_threads().max(1) * 4;
+    let window = rayon::current_num_threads().max(1) * 16;
 
     std::thread::scope(|scope| -> Result<(), RunError> {
         let (tx, rx) = sync_channel::<Vec<ChunkResult>>(1);

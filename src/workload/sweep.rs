@@ -85,15 +85,39 @@ impl WorkspaceSweep {
 
     /// Pose `index` of the grid, at rest.
     pub fn pose(&self, index: u64) -> State {
+        self.pose_at(&self.grid_index(index))
+    }
+
+    /// The per-axis step numbers of pose `index` (`yaw` fastest).
+    pub fn grid_index(&self, index: u64) -> [usize; 6] {
         let mut rest = index;
-        let mut value = [0.0; 6];
+        let mut digits = [0; 6];
         for k in (0..6).rev() {
             let steps = self.axes[k].steps as u64;
-            value[k] = self.axes[k].value((rest % steps) as usize);
+            digits[k] = (rest % steps) as usize;
             rest /= steps;
         }
+        digits
+    }
+
+    /// Moves `digits` to the next pose, as an odometer (no divisions: the
+    /// kernel walks the grid in order).
+    pub fn advance(&self, digits: &mut [usize; 6]) {
+        for k in (0..6).rev() {
+            digits[k] += 1;
+            if digits[k] < self.axes[k].steps {
+                return;
+            }
+            digits[k] = 0;
+        }
+    }
+
+    /// The pose at per-axis step numbers `digits`, at rest.
+    pub fn pose_at(&self, digits: &[usize; 6]) -> State {
         let mut s = [0.0; 18];
-        s[..6].copy_from_slice(&value);
+        for k in 0..6 {
+            s[k] = self.axes[k].value(digits[k]);
+        }
         State::from_array(&s)
     }
 
@@ -200,4 +224,36 @@ fn axis(t: &mut TableReader<'_>, key: &'static str, default: Real) -> Result<Axi
         hi: default,
         steps: 1,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn walking_the_grid_visits_the_poses_that_indexing_gives() {
+        let axis = |lo, hi, steps| Axis { lo, hi, steps };
+        let sweep = WorkspaceSweep {
+            name: "g".into(),
+            axes: [
+                axis(-1.0, 1.0, 3),
+                axis(0.0, 0.0, 1),
+                axis(0.5, 0.7, 2),
+                axis(0.0, 0.0, 1),
+                axis(-0.1, 0.1, 5),
+                axis(0.3, 0.3, 1),
+            ],
+            loads: vec![],
+        };
+        assert_eq!(sweep.poses(), 30);
+        let mut digits = sweep.grid_index(7);
+        for index in 7..30 {
+            assert_eq!(sweep.pose_at(&digits), sweep.pose(index), "pose {index}");
+            sweep.advance(&mut digits);
+        }
+        let last = sweep.pose(29);
+        assert_eq!(last.position.x, 1.0);
+        assert_eq!(last.orientation.y, 0.1);
+        assert_eq!(sweep.pose(0).position.z, 0.5);
+    }
 }
