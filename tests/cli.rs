@@ -21,6 +21,19 @@ fn stderr(o: &Output) -> String {
 }
 
 const SEED: &str = "workloads/robots/seed.toml";
+
+/// `pardyn inverse` of the seed robot on `states`, into `out`.
+fn inverse(states: &str, out: &Path) -> Output {
+    pardyn(&[
+        "inverse",
+        "-r",
+        SEED,
+        "-s",
+        states,
+        "-o",
+        out.to_str().expect("utf8"),
+    ])
+}
 const HEADER: &str = "x,y,z,roll,pitch,yaw,vx,vy,vz,wx,wy,wz,ax,ay,az,dwx,dwy,dwz";
 
 fn write(dir: &Path, name: &str, text: &str) -> String {
@@ -89,15 +102,7 @@ fn a_bad_state_file_is_an_error_naming_row_and_column_and_writes_nothing() {
     ] {
         let states = write(dir.path(), name, &text);
         let out = dir.path().join(format!("{name}.out.parquet"));
-        let o = pardyn(&[
-            "inverse",
-            "-r",
-            SEED,
-            "-s",
-            &states,
-            "-o",
-            out.to_str().expect("utf8"),
-        ]);
+        let o = inverse(&states, &out);
         assert_eq!(o.status.code(), Some(1), "{name}: {}", stderr(&o));
         assert!(stderr(&o).contains(expected), "{name}: {}", stderr(&o));
         assert!(stderr(&o).contains(name), "the message names the file");
@@ -119,15 +124,7 @@ fn samples_that_cannot_be_computed_are_null_with_a_reason_and_exit_code_3() {
     );
     let states = write(dir.path(), "mixed.csv", &text);
     let out = dir.path().join("mixed.out.csv");
-    let o = pardyn(&[
-        "inverse",
-        "-r",
-        SEED,
-        "-s",
-        &states,
-        "-o",
-        out.to_str().expect("utf8"),
-    ]);
+    let o = inverse(&states, &out);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     assert!(stderr(&o).contains("1 non_finite") && stderr(&o).contains("1 out_of_stroke"));
     let text = std::fs::read_to_string(&out).expect("output");
