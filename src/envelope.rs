@@ -110,6 +110,28 @@ impl CaseEnvelope {
         }
     }
 
+    /// Adds the envelope of the samples that follow this one's: the same
+    /// result as adding them one by one, but for the order of the sums of
+    /// squares (which merging in a fixed block order keeps reproducible).
+    pub fn merge(&mut self, later: &CaseEnvelope) {
+        for (c, n) in self.counts.iter_mut().zip(later.counts) {
+            *c += n;
+        }
+        for (e, l) in self.actuators.iter_mut().zip(&later.actuators) {
+            e.min_tau = e.min_tau.min(l.min_tau);
+            e.max_tau = e.max_tau.max(l.max_tau);
+            if l.peak_abs_tau > e.peak_abs_tau {
+                e.peak_abs_tau = l.peak_abs_tau;
+                e.peak_place = l.peak_place;
+            }
+            e.sum_sq_tau += l.sum_sq_tau;
+            e.peak_abs_qd = e.peak_abs_qd.max(l.peak_abs_qd);
+            e.peak_power = e.peak_power.max(l.peak_power);
+            e.q_min = e.q_min.min(l.q_min);
+            e.q_max = e.q_max.max(l.q_max);
+        }
+    }
+
     /// Samples seen.
     pub fn samples(&self) -> u64 {
         self.counts.iter().sum()
@@ -160,5 +182,38 @@ mod tests {
         assert!((e.rms(0) - ((9.0 + 16.0 + 16.0) / 3.0_f64).sqrt()).abs() < 1e-15);
         assert_eq!(e.samples(), 4);
         assert_eq!(e.counts[Status::OutOfStroke as usize], 1);
+    }
+
+    #[test]
+    fn merging_in_order_equals_adding_one_by_one() {
+        let taus = [3.0, -4.0, 4.0, 0.5, -4.0, 2.0];
+        let at = |t| Place { t, pose: [t; 6] };
+        let mut whole = CaseEnvelope::default();
+        let (mut first, mut second) = (CaseEnvelope::default(), CaseEnvelope::default());
+        for (k, tau) in taus.iter().enumerate() {
+            let d = demand(*tau, tau * 0.1, 0.5 + k as Real * 0.01);
+            let status = if k == 3 {
+                Status::SingularLeg
+            } else {
+                Status::Ok
+            };
+            whole.add(status, &d, &at(k as Real));
+            let part = if k < 2 { &mut first } else { &mut second };
+            part.add(status, &d, &at(k as Real));
+        }
+        first.merge(&second);
+        assert_eq!(first.counts, whole.counts);
+        let (a, b) = (&first.actuators[2], &whole.actuators[2]);
+        assert_eq!(
+            (a.min_tau, a.max_tau, a.peak_abs_tau),
+            (b.min_tau, b.max_tau, b.peak_abs_tau)
+        );
+        assert_eq!(a.peak_place.t, 1.0, "the earlier of two equal peaks wins");
+        assert_eq!(a.peak_place, b.peak_place);
+        assert_eq!(
+            (a.q_min, a.q_max, a.peak_power),
+            (b.q_min, b.q_max, b.peak_power)
+        );
+        assert!((a.sum_sq_tau - b.sum_sq_tau).abs() < 1e-15 * b.sum_sq_tau);
     }
 }

@@ -9,6 +9,7 @@ use rayon::prelude::*;
 
 pub use run::{
     default_out_dir, load_state, run_workload, ChunkResult, RunError, RunOptions, RunSummary,
+    REDUCTION_BLOCK,
 };
 
 use crate::dynamics::{direct_dynamics_with, inverse_dynamics_with, Workspace};

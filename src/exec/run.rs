@@ -63,6 +63,9 @@ pub struct ChunkResult {
     pub status: Vec<Status>,
     /// Demands per sample and case of the job, sample-major.
     pub demand: Vec<[Demand; LEGS]>,
+    /// Partial envelopes of the chunk's blocks of [`REDUCTION_BLOCK`]
+    /// samples, in order, one per case of the job in each.
+    pub blocks: Vec<Vec<CaseEnvelope>>,
     /// The chunk's rows of `samples.parquet`, if written (built by the
     /// worker, so that the writer thread only encodes).
     pub samples_rows: Option<RecordBatch>,
@@ -152,6 +155,7 @@ fn compute_chunk(
         condition: Vec::with_capacity(n),
         status: Vec::with_capacity(n * job.cases),
         demand: Vec::with_capacity(n * job.cases),
+        blocks: Vec::new(),
         samples_rows: None,
         workspace_rows: None,
     };
@@ -289,7 +293,12 @@ pub fn run_workload(
         let consumer = scope.spawn(move || -> Result<(), RunError> {
             for results in rx {
                 for result in results {
-                    reduce(plan, &result, envelopes);
+                    let job = &plan.jobs[result.chunk.job];
+                    for block in &result.blocks {
+                        for (e, partial) in envelopes[job.first_case..].iter_mut().zip(block) {
+                            e.merge(partial);
+                        }
+                    }
                     if let (Some(w), Some(rows)) = (samples.as_mut(), &result.samples_rows) {
                         w.write(rows)?;
                     }
@@ -300,7 +309,10 @@ pub fn run_workload(
             }
             Ok(())
         });
-        let mut chunks = plan.chunks(options.chunk);
+        // Whole blocks per chunk: the sums then depend on the block size
+        // alone, never on the chunk size or the threads.
+        let chunk = options.chunk.max(1).div_ceil(REDUCTION_BLOCK) * REDUCTION_BLOCK;
+        let mut chunks = plan.chunks(chunk);
         let mut failure: Option<OutputError> = None;
         let mut interrupted = false;
         loop {
@@ -316,6 +328,7 @@ pub fn run_workload(
                 .into_par_iter()
                 .map_init(Workspace::default, |ws, chunk| {
                     let mut r = compute_chunk(workload, &robots, plan, chunk, ws);
+                    r.blocks = block_envelopes(plan, &r);
                     if samples_wanted {
                         r.samples_rows = Some(output::samples_batch(workload, plan, &r)?);
                     }
@@ -375,18 +388,34 @@ fn stopped(options: &RunOptions) -> bool {
         .is_some_and(|s| s.load(Ordering::Relaxed))
 }
 
-/// Adds a chunk's samples to their cases' envelopes, in sample order.
-fn reduce(plan: &Plan, result: &ChunkResult, envelopes: &mut [CaseEnvelope]) {
+/// Samples per reduction block: envelopes are reduced sample by sample
+/// within a block (by the workers) and block by block in order (by the
+/// consumer). Chunks hold whole blocks.
+pub const REDUCTION_BLOCK: usize = 256;
+
+/// The envelopes of each block of a chunk, one per case of its job.
+fn block_envelopes(plan: &Plan, result: &ChunkResult) -> Vec<Vec<CaseEnvelope>> {
     let job = &plan.jobs[result.chunk.job];
-    for (s, (t, state)) in result.time.iter().zip(&result.states).enumerate() {
-        let mut pose = [0.0; 6];
-        pose.copy_from_slice(&state[..6]);
-        let place = Place { t: *t, pose };
-        for c in 0..job.cases {
-            let k = s * job.cases + c;
-            envelopes[job.first_case + c].add(result.status[k], &result.demand[k], &place);
-        }
-    }
+    let n = result.time.len();
+    (0..n)
+        .step_by(REDUCTION_BLOCK)
+        .map(|start| {
+            let mut block = vec![CaseEnvelope::default(); job.cases];
+            for s in start..(start + REDUCTION_BLOCK).min(n) {
+                let mut pose = [0.0; 6];
+                pose.copy_from_slice(&result.states[s][..6]);
+                let place = Place {
+                    t: result.time[s],
+                    pose,
+                };
+                for (c, e) in block.iter_mut().enumerate() {
+                    let k = s * job.cases + c;
+                    e.add(result.status[k], &result.demand[k], &place);
+                }
+            }
+            block
+        })
+        .collect()
 }
 
 /// The default output folder of a workload: `results/<name>/`.
