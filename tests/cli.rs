@@ -295,3 +295,18 @@ fn a_bad_workload_names_file_and_field() {
     );
     assert!(!dir.path().join("out").join("envelopes.parquet").exists());
 }
+
+#[test]
+fn a_closed_stdout_ends_the_command_quietly() {
+    // The reading end is closed before the command starts, as `| head -0`
+    // would: its first write meets a closed pipe.
+    let (reader, writer) = std::io::pipe().expect("pipe");
+    drop(reader);
+    let o = Command::new(env!("CARGO_BIN_EXE_pardyn"))
+        .args(["check", SEED])
+        .current_dir(root())
+        .stdout(writer)
+        .output()
+        .expect("the pardyn binary runs");
+    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+}
