@@ -8,7 +8,7 @@ use crate::state::Status;
 /// One actuator's demand in one sample. For a set of loads (worst-case
 /// accelerations) the effort is an interval `[tau_lo, tau_hi]`; for one
 /// state both are the effort.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Demand {
     /// Joint variable, m or rad.
     pub q: Real,

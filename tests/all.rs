@@ -4,6 +4,7 @@ mod alloc;
 mod bench_cli;
 mod cli;
 mod identities;
+mod kernel;
 mod oracle;
 mod run;
 mod ups;

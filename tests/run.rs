@@ -102,6 +102,9 @@ fn an_interrupted_run_leaves_no_file_behind() {
     assert!(left.is_empty(), "nothing left: {left:?}");
 }
 
+/// `pardyn run` computes trajectories through the batched kernel, as
+/// `pardyn inverse` does: its samples are bit-equal to the kernel's on the
+/// same states, and within 1e-12 of the scalar reference.
 #[test]
 fn trajectory_samples_equal_inverse_dynamics_of_their_states() {
     let w = workload("seed-paper.toml");
@@ -116,17 +119,29 @@ fn trajectory_samples_equal_inverse_dynamics_of_their_states() {
         .column_by_name("status")
         .and_then(|c| c.as_any().downcast_ref::<StringArray>())
         .expect("status");
+    let rows: Vec<usize> = (0..b.num_rows()).filter(|r| case.value(*r) == 0).collect();
+    let columns: Vec<Vec<f64>> = State::COLUMNS
+        .iter()
+        .map(|name| rows.iter().map(|r| f64s(&b, name).value(*r)).collect())
+        .collect();
+    let model = pardyn::kernel::UpsModel::new(&w.robot).expect("the seed robot is 6-UPS");
+    let mut batched = pardyn::kernel::KernelOutput::default();
+    model.inverse(
+        pardyn::exec::kernel_isa(),
+        std::array::from_fn(|k| columns[k].as_slice()),
+        &mut batched,
+    );
     let mut checked = 0;
-    for r in 0..b.num_rows() {
-        if case.value(r) != 0 {
-            continue;
-        }
-        let x: [f64; 18] = std::array::from_fn(|k| f64s(&b, State::COLUMNS[k]).value(r));
+    for (j, r) in rows.iter().copied().enumerate() {
+        let x: [f64; 18] = std::array::from_fn(|k| columns[k][j]);
         let expected = inverse_dynamics(&w.robot, &State::from_array(&x));
         assert_eq!(status.value(r), expected.status.as_str());
+        assert_eq!(batched.status[j], expected.status);
+        let scale = expected.tau.iter().fold(0.0_f64, |m, t| m.max(t.abs()));
         for i in 0..6 {
-            let tau = f64s(&b, &format!("tau_{}", i + 1));
-            assert_eq!(tau.value(r).to_bits(), expected.tau[i].to_bits(), "row {r}");
+            let tau = f64s(&b, &format!("tau_{}", i + 1)).value(r);
+            assert_eq!(tau.to_bits(), batched.tau[i][j].to_bits(), "row {r}");
+            assert!((tau - expected.tau[i]).abs() <= 1e-12 * scale, "row {r}");
         }
         checked += 1;
     }

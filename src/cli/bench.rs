@@ -1,15 +1,18 @@
 //! `pardyn bench`: throughput of the inverse-dynamics kernel on one robot,
-//! in nanoseconds per sample, three ways:
+//! in nanoseconds per sample:
 //!
-//! - `scalar`: one thread, a plain loop of `inverse_dynamics_with` over the
-//!   samples;
+//! - `reference`: one thread, a plain loop of `inverse_dynamics_with` (the
+//!   nalgebra path that the tests hold to the oracle);
+//! - `scalar`: one thread, the batched kernel's one-lane instantiation;
+//! - `batched (1 thread)`: the batched kernel with the widest lanes here;
 //! - `batched`: `exec::inverse_columns` (what `pardyn inverse` runs) across
-//!   the thread pool. Today that is the chunked scalar kernel on every
-//!   thread; a batched SIMD kernel over lanes of samples will replace it
-//!   (docs/performance.md, "Not done yet"), and this figure will show it;
+//!   the thread pool, wall time per sample;
 //! - `sweep`: an envelope-only workspace sweep end to end through
 //!   `exec::run_workload` (what `pardyn run` runs), `envelopes.parquet`
 //!   written to a temporary folder that is removed afterwards.
+//!
+//! Robots with RUS or PUS legs have no batched kernel: their `scalar` and
+//! `batched (1 thread)` figures are the reference path's.
 //!
 //! The samples are random states around the robot's `home`, generated
 //! before any timing into 18 columns, so that the loops stream distinct
@@ -23,6 +26,8 @@ use anyhow::Context;
 
 use pardyn::dynamics::{inverse_dynamics_with, Workspace};
 use pardyn::exec::{self, StateColumns};
+use pardyn::kernel::{KernelOutput, UpsModel};
+use pardyn::lanes::Isa;
 use pardyn::state::Status;
 use pardyn::workload::Workload;
 use pardyn::Robot;
@@ -97,8 +102,29 @@ fn random_states(home: &[f64; 6], n: usize) -> [Vec<f64>; 18] {
     columns
 }
 
+/// One thread, the batched kernel with `isa` over every sample, in
+/// chunks of the engine's size so that outputs stay in cache as they do
+/// in a run.
+fn time_kernel(model: &UpsModel, isa: Isa, columns: &[Vec<f64>; 18]) -> Duration {
+    let mut out = KernelOutput::default();
+    let n = columns[0].len();
+    let mut sum = 0.0;
+    let start = Instant::now();
+    let mut row = 0;
+    while row < n {
+        let end = (row + exec::DEFAULT_CHUNK).min(n);
+        let chunk: [&[f64]; 18] = std::array::from_fn(|c| &columns[c][row..end]);
+        model.inverse(isa, chunk, &mut out);
+        sum += out.tau[0][0];
+        row = end;
+    }
+    let elapsed = start.elapsed();
+    std::hint::black_box(sum);
+    elapsed
+}
+
 /// One thread, one sample after the other: time and samples not `ok`.
-fn time_scalar(robot: &Robot, states: StateColumns<'_>) -> (Duration, usize) {
+fn time_reference(robot: &Robot, states: StateColumns<'_>) -> (Duration, usize) {
     let mut ws = Workspace::default();
     let mut sum = 0.0;
     let mut failed = 0;
@@ -243,7 +269,16 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         t => format!("{t} threads"),
     };
 
-    let (scalar, failed) = time_scalar(robot, states);
+    let (reference, failed) = time_reference(robot, states);
+    let model = UpsModel::new(robot);
+    let isa = Isa::detect();
+    let (scalar, lanes) = match &model {
+        Some(m) => (
+            time_kernel(m, Isa::Scalar, &columns),
+            time_kernel(m, isa, &columns),
+        ),
+        None => (reference, reference),
+    };
 
     let start = Instant::now();
     let results =
@@ -255,10 +290,17 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
     let (sweep, poses) = time_sweep(&pool, &args.robot, &home, args.samples)?;
 
     let figures = [
+        ns_per_sample(reference, args.samples),
         ns_per_sample(scalar, args.samples),
+        ns_per_sample(lanes, args.samples),
         ns_per_sample(batched, args.samples),
         ns_per_sample(sweep, poses),
     ];
+    let isa_name = if model.is_some() {
+        isa.name()
+    } else {
+        "none (not 6-UPS)"
+    };
     if failed > 0 {
         eprintln!(
             "warning: {failed} of {n} random states around home were not computed (not ok); \
@@ -267,9 +309,11 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
     }
     if args.json {
         println!(
-            "{{\"samples\": {}, \"threads\": {threads}, \"scalar_ns_per_sample\": {:.3}, \
-             \"batched_ns_per_sample\": {:.3}, \"sweep_ns_per_sample\": {:.3}}}",
-            args.samples, figures[0], figures[1], figures[2]
+            "{{\"samples\": {}, \"threads\": {threads}, \"isa\": \"{isa_name}\", \
+             \"reference_ns_per_sample\": {:.3}, \"scalar_ns_per_sample\": {:.3}, \
+             \"batched_one_thread_ns_per_sample\": {:.3}, \"batched_ns_per_sample\": {:.3}, \
+             \"sweep_ns_per_sample\": {:.3}}}",
+            args.samples, figures[0], figures[1], figures[2], figures[3], figures[4]
         );
     } else {
         println!(
@@ -279,9 +323,11 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
             args.samples
         );
         let rows = [
-            "scalar  (1 thread, inverse_dynamics_with)".to_string(),
-            format!("batched ({threads_text}, exec::inverse_columns)"),
-            format!("sweep   ({threads_text}, run_workload, {poses} grid poses)"),
+            "reference (1 thread, inverse_dynamics_with)".to_string(),
+            "scalar    (1 thread, batched kernel, 1 lane)".to_string(),
+            format!("batched   (1 thread, {isa_name})"),
+            format!("batched   ({threads_text}, exec::inverse_columns)"),
+            format!("sweep     ({threads_text}, run_workload, {poses} grid poses)"),
         ];
         let width = rows.iter().map(String::len).max().unwrap_or(0);
         println!("{:width$}  {:>10}  {:>12}", "", "ns/sample", "samples/s");

@@ -13,6 +13,8 @@ pub use run::{
 };
 
 use crate::dynamics::{direct_dynamics_with, inverse_dynamics_with, Workspace};
+use crate::kernel::{KernelOutput, UpsModel};
+use crate::lanes::Isa;
 use crate::math::{Real, LEGS};
 use crate::model::Robot;
 use crate::state::{State, Status};
@@ -50,6 +52,11 @@ impl<'a> StateColumns<'a> {
     /// True if there are no samples.
     pub fn is_empty(&self) -> bool {
         self.len == 0
+    }
+
+    /// The 18 columns.
+    pub fn columns(&self) -> [&'a [Real]; 18] {
+        self.columns
     }
 
     /// Sample `row` gathered into a `State`.
@@ -126,15 +133,78 @@ fn chunks(len: usize, chunk: usize) -> impl IndexedParallelIterator<Item = std::
         .map(move |c| c * chunk..((c + 1) * chunk).min(len))
 }
 
-/// Inverse dynamics of every sample of `states`, in order.
+/// Per-thread buffers of the batched kernel: a chunk's states gathered
+/// as columns, and its results. Reused from chunk to chunk.
+#[derive(Clone, Debug, Default)]
+pub struct BatchScratch {
+    columns: [Vec<Real>; 18],
+    /// The results of the last [`BatchScratch::run`].
+    pub out: KernelOutput,
+}
+
+impl BatchScratch {
+    /// Forgets the gathered states.
+    pub fn clear(&mut self) {
+        for column in &mut self.columns {
+            column.clear();
+        }
+    }
+
+    /// Appends one state.
+    pub fn push(&mut self, state: &State) {
+        for (column, x) in self.columns.iter_mut().zip(state.to_array()) {
+            column.push(x);
+        }
+    }
+
+    /// The batched kernel on the gathered states, into `self.out`.
+    pub fn run(&mut self, model: &UpsModel) {
+        model.inverse(
+            kernel_isa(),
+            self.columns.each_ref().map(Vec::as_slice),
+            &mut self.out,
+        );
+    }
+}
+
+/// The instruction set of every batched computation: the widest this
+/// processor has, or the one named by `PARDYN_ISA` (`scalar`, `avx2`,
+/// `avx512`) where available, to compare them.
+pub fn kernel_isa() -> Isa {
+    static ISA: std::sync::OnceLock<Isa> = std::sync::OnceLock::new();
+    *ISA.get_or_init(|| {
+        let named = std::env::var("PARDYN_ISA").ok().and_then(|name| {
+            [Isa::Scalar, Isa::Avx2, Isa::Avx512]
+                .into_iter()
+                .find(|i| i.name() == name && i.available())
+        });
+        named.unwrap_or_else(Isa::detect)
+    })
+}
+
+/// Inverse dynamics of every sample of `states`, in order: through the
+/// batched kernel for 6-UPS robots, sample by sample otherwise.
 pub fn inverse_columns(
     robot: &Robot,
     states: StateColumns<'_>,
     chunk: usize,
     progress: Progress<'_>,
 ) -> InverseColumns {
+    let model = UpsModel::new(robot);
     let parts: Vec<InverseColumns> = chunks(states.len(), chunk)
         .map(|rows| {
+            if let Some(model) = &model {
+                let mut out = KernelOutput::default();
+                let columns = states.columns().map(|c| &c[rows.clone()]);
+                model.inverse(kernel_isa(), columns, &mut out);
+                progress(rows.len() as u64);
+                return InverseColumns {
+                    status: out.status,
+                    q: out.q,
+                    qd: out.qd,
+                    tau: out.tau,
+                };
+            }
             let mut part = InverseColumns::with_capacity(rows.len());
             let mut ws = Workspace::default();
             for row in rows.clone() {

@@ -22,7 +22,8 @@ use crate::state::{State, Status};
 use crate::workload::{LoadKind, Workload};
 use rayon::prelude::*;
 
-use super::Progress;
+use super::{BatchScratch, Progress};
+use crate::kernel::UpsModel;
 
 /// Why a run stopped.
 #[derive(Debug, thiserror::Error)]
@@ -136,17 +137,39 @@ pub fn load_state(pose: &State, kind: &LoadKind) -> State {
     }
 }
 
-/// Computes one chunk: the per-sample kernel on every sample (trajectory
-/// samples through the same `inverse_dynamics_with` as `pardyn inverse`).
+/// Per-thread buffers of the workers.
+#[derive(Default)]
+struct Scratch {
+    ws: Workspace,
+    batch: BatchScratch,
+}
+
+/// Row `row` of the batch's results as demands.
+fn batch_demand(batch: &BatchScratch, row: usize) -> [Demand; LEGS] {
+    let o = &batch.out;
+    std::array::from_fn(|i| Demand {
+        q: o.q[i][row],
+        qd: o.qd[i][row],
+        tau_lo: o.tau[i][row],
+        tau_hi: o.tau[i][row],
+    })
+}
+
+/// Computes one chunk through the batched kernel (6-UPS robots; loads
+/// other than worst-case accelerations), as `pardyn inverse` does, or
+/// through the per-sample kernel.
 fn compute_chunk(
     workload: &Workload,
     robots: &[Robot],
+    kernels: &[Option<UpsModel>],
     plan: &Plan,
     chunk: Chunk,
-    ws: &mut Workspace,
+    scratch: &mut Scratch,
 ) -> ChunkResult {
     let job = &plan.jobs[chunk.job];
     let robot = &robots[job.payload];
+    let kernel = kernels[job.payload].as_ref();
+    let Scratch { ws, batch } = scratch;
     let n = chunk.len;
     let mut r = ChunkResult {
         chunk,
@@ -161,6 +184,59 @@ fn compute_chunk(
     };
     let samples = chunk.start..chunk.start + n as u64;
     match job.source {
+        Source::Trajectory(i) if kernel.is_some() => {
+            let trajectory = &workload.trajectories[i];
+            batch.clear();
+            for k in samples {
+                let (t, state) = trajectory.sample(k as usize);
+                r.time.push(t);
+                r.states.push(state.to_array());
+                batch.push(&state);
+            }
+            if let Some(model) = kernel {
+                batch.run(model);
+            }
+            for row in 0..n {
+                r.condition.push(batch.out.condition[row]);
+                r.status.push(batch.out.status[row]);
+                r.demand.push(batch_demand(batch, row));
+            }
+        }
+        Source::Workspace(i)
+            if kernel.is_some()
+                && workload.workspaces[i]
+                    .loads
+                    .iter()
+                    .all(|l| !matches!(l.kind, LoadKind::WorstAcceleration { .. })) =>
+        {
+            let sweep = &workload.workspaces[i];
+            let mut digits = sweep.grid_index(chunk.start);
+            for _ in samples {
+                let pose = sweep.pose_at(&digits);
+                sweep.advance(&mut digits);
+                r.time.push(Real::NAN);
+                r.states.push(pose.to_array());
+            }
+            let cases = sweep.loads.len();
+            r.status.resize(n * cases, Status::Ok);
+            r.demand.resize(n * cases, [Demand::default(); LEGS]);
+            for (c, load) in sweep.loads.iter().enumerate() {
+                batch.clear();
+                for pose in &r.states {
+                    batch.push(&load_state(&State::from_array(pose), &load.kind));
+                }
+                if let Some(model) = kernel {
+                    batch.run(model);
+                }
+                for s in 0..n {
+                    r.status[s * cases + c] = batch.out.status[s];
+                    r.demand[s * cases + c] = batch_demand(batch, s);
+                }
+                if c == 0 {
+                    r.condition.extend_from_slice(&batch.out.condition[..n]);
+                }
+            }
+        }
         Source::Trajectory(i) => {
             let trajectory = &workload.trajectories[i];
             for k in samples {
@@ -256,6 +332,7 @@ pub fn run_workload(
         .iter()
         .map(|p| workload.robot.with_payload(p.body))
         .collect();
+    let kernels: Vec<Option<UpsModel>> = robots.iter().map(UpsModel::new).collect();
     let dir = &options.out_dir;
     std::fs::create_dir_all(dir).map_err(|error| RunError::OutputDir {
         path: dir.clone(),
@@ -326,8 +403,8 @@ pub fn run_workload(
             }
             let results: Result<Vec<ChunkResult>, OutputError> = batch
                 .into_par_iter()
-                .map_init(Workspace::default, |ws, chunk| {
-                    let mut r = compute_chunk(workload, &robots, plan, chunk, ws);
+                .map_init(Scratch::default, |scratch, chunk| {
+                    let mut r = compute_chunk(workload, &robots, &kernels, plan, chunk, scratch);
                     r.blocks = block_envelopes(plan, &r);
                     if samples_wanted {
                         r.samples_rows = Some(output::samples_batch(workload, plan, &r)?);

@@ -1,0 +1,303 @@
+//! The batched inverse-dynamics kernel: samples in lanes (structure of
+//! arrays), the 6-UPS model of `ups` written once over [`Lanes`] and run
+//! with the widest unit of this processor ([`Isa::detect`]): eight samples
+//! at a time with AVX-512F, four with AVX2 + FMA, one otherwise.
+//!
+//! Robots with RUS or PUS legs have no batched form; [`UpsModel::new`]
+//! says so and callers use `dynamics::inverse_dynamics_with`.
+
+mod gauss_jordan;
+mod ups;
+mod vec3;
+
+use crate::kinematics::{robot_geometry, JACOBIAN_CONDITION_LIMIT, UJOINT_THRESHOLD};
+use crate::lanes::{Isa, Lanes};
+use crate::math::{Real, Vec3, LEGS};
+use crate::model::{LegKind, Robot};
+use crate::state::{State, Status};
+use ups::{ups_inverse, LaneResults};
+
+/// One UPS leg's constants, flattened for broadcasting into lanes.
+#[derive(Clone, Copy, Debug)]
+struct UpsLeg {
+    base: [Real; 3],
+    s1: [Real; 3],
+    platform_point: [Real; 3],
+    /// `[min, max]`, infinite where unlimited.
+    stroke: [Real; 2],
+    viscous: Real,
+    coulomb: Real,
+    cylinder_mass: Real,
+    cylinder_com: Real,
+    rod_mass: Real,
+    rod_com: Real,
+    /// Cylinder plus rod about their centres, leg frame, row-major.
+    inertia: [Real; 9],
+}
+
+/// A 6-UPS robot in the form the batched kernel reads.
+#[derive(Clone, Debug)]
+pub struct UpsModel {
+    legs: [UpsLeg; LEGS],
+    gravity: [Real; 3],
+    mass: Real,
+    first_moment: [Real; 3],
+    /// Row-major, platform frame, about its origin.
+    inertia: [Real; 9],
+    has_wrench: bool,
+    wrench_force: [Real; 3],
+    wrench_at: [Real; 3],
+    wrench_moment: [Real; 3],
+    platform_radius: Real,
+    ujoint_threshold_sq: Real,
+    condition_limit: Real,
+    /// `slot[i]`: the row of leg `i` in the kernel's `J_r^{-1}`, in the
+    /// order partial pivoting takes at `home` (see `gauss_jordan`).
+    slot: [usize; LEGS],
+}
+
+/// Where each leg's row goes so that the diagonal is the pivot partial
+/// pivoting picks at `home` (legs in order if there is no home or it is
+/// not a valid pose).
+fn pivot_slots(robot: &Robot) -> [usize; LEGS] {
+    let mut slot = [0, 1, 2, 3, 4, 5];
+    let Some(home) = robot.home else {
+        return slot;
+    };
+    let pose = State::at_rest(
+        Vec3::new(home[0], home[1], home[2]),
+        Vec3::new(home[3], home[4], home[5]),
+    );
+    if let Ok(g) = robot_geometry(robot, &pose).geometry {
+        let rows = std::array::from_fn(|r| std::array::from_fn(|c| g.jacobian_inv[(r, c)]));
+        let order = gauss_jordan::partial_pivoting_order(&rows);
+        for (j, leg) in order.iter().enumerate() {
+            slot[*leg] = j;
+        }
+    }
+    slot
+}
+
+fn array3(v: &crate::math::Vec3) -> [Real; 3] {
+    [v.x, v.y, v.z]
+}
+
+fn array9(m: &crate::math::Mat3) -> [Real; 9] {
+    std::array::from_fn(|k| m[(k / 3, k % 3)])
+}
+
+impl UpsModel {
+    /// The robot's constants, or `None` if a leg is not UPS.
+    pub fn new(robot: &Robot) -> Option<Self> {
+        let mut legs = Vec::with_capacity(LEGS);
+        for leg in &robot.legs {
+            let LegKind::Ups {
+                base,
+                u_axis,
+                cylinder,
+                rod,
+            } = &leg.kind
+            else {
+                return None;
+            };
+            let stroke = leg.stroke.unwrap_or([Real::NEG_INFINITY, Real::INFINITY]);
+            legs.push(UpsLeg {
+                base: array3(base),
+                s1: array3(u_axis),
+                platform_point: array3(&leg.platform_point),
+                stroke,
+                viscous: leg.viscous,
+                coulomb: leg.coulomb,
+                cylinder_mass: cylinder.mass,
+                cylinder_com: cylinder.com,
+                rod_mass: rod.mass,
+                rod_com: rod.com,
+                inertia: array9(&(cylinder.inertia + rod.inertia)),
+            });
+        }
+        let w = &robot.wrench;
+        Some(Self {
+            legs: legs.try_into().ok()?,
+            gravity: array3(&robot.gravity),
+            mass: robot.carried.mass,
+            first_moment: array3(&robot.carried.first_moment),
+            inertia: array9(&robot.carried.inertia),
+            has_wrench: w.force.iter().chain(&w.moment).any(|x| *x != 0.0),
+            wrench_force: array3(&w.force),
+            wrench_at: array3(&w.at),
+            wrench_moment: array3(&w.moment),
+            platform_radius: robot.platform_radius,
+            ujoint_threshold_sq: UJOINT_THRESHOLD * UJOINT_THRESHOLD,
+            condition_limit: JACOBIAN_CONDITION_LIMIT,
+            slot: pivot_slots(robot),
+        })
+    }
+}
+
+/// Results of a batch, one entry per sample, reused between batches.
+#[derive(Clone, Debug, Default)]
+pub struct KernelOutput {
+    /// `ok`, or why the sample could not be computed.
+    pub status: Vec<Status>,
+    /// `q_i` (m); NaN where unknown.
+    pub q: [Vec<Real>; LEGS],
+    /// `qd_i` (m/s); NaN unless ok.
+    pub qd: [Vec<Real>; LEGS],
+    /// `tau_i` (N); NaN unless ok.
+    pub tau: [Vec<Real>; LEGS],
+    /// 1-norm condition number of the scaled `J_r^{-1}`; NaN unless ok.
+    pub condition: Vec<Real>,
+}
+
+impl KernelOutput {
+    fn resize(&mut self, n: usize) {
+        self.status.resize(n, Status::Ok);
+        for column in self.q.iter_mut().chain(&mut self.qd).chain(&mut self.tau) {
+            column.resize(n, 0.0);
+        }
+        self.condition.resize(n, 0.0);
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.status.len()
+    }
+
+    /// True if there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.status.is_empty()
+    }
+}
+
+impl UpsModel {
+    /// Inverse dynamics of every sample of `states` (the 18 state columns
+    /// in `State::COLUMNS` order, of equal lengths) with the instruction
+    /// set `isa`, into `out` (resized to the number of samples). Falls
+    /// back to the widest available set if `isa` is not available here.
+    pub fn inverse(&self, isa: Isa, states: [&[Real]; 18], out: &mut KernelOutput) {
+        let n = states.iter().map(|c| c.len()).min().unwrap_or(0);
+        out.resize(n);
+        let isa = if isa.available() { isa } else { Isa::detect() };
+        match isa {
+            // SAFETY: `available` checked the instruction sets these
+            // functions are compiled for.
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => unsafe { inverse_avx512(self, &states, n, out) },
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => unsafe { inverse_avx2(self, &states, n, out) },
+            _ => inverse_lanes::<f64>(self, &states, n, out),
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn inverse_avx512(m: &UpsModel, states: &[&[Real]; 18], n: usize, out: &mut KernelOutput) {
+    inverse_lanes::<crate::lanes::F64x8>(m, states, n, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn inverse_avx2(m: &UpsModel, states: &[&[Real]; 18], n: usize, out: &mut KernelOutput) {
+    inverse_lanes::<crate::lanes::F64x4>(m, states, n, out)
+}
+
+/// Runs the kernel over `n` samples, `L::WIDTH` at a time; the tail is
+/// padded with copies of its first sample, whose results are dropped.
+/// One call site, so that the kernel is inlined once.
+#[inline(always)]
+fn inverse_lanes<L: Lanes>(m: &UpsModel, states: &[&[Real]; 18], n: usize, out: &mut KernelOutput) {
+    let width = L::WIDTH;
+    let mut padded = [[0.0; 8]; 18];
+    let mut start = 0;
+    while start < n {
+        let len = (n - start).min(width);
+        let mut x = [L::splat(0.0); 18];
+        for (c, (lane, column)) in x.iter_mut().zip(states).enumerate() {
+            let column = &column[start..start + len];
+            *lane = if len == width {
+                L::load(column)
+            } else {
+                for (k, slot) in padded[c].iter_mut().enumerate() {
+                    *slot = column[if k < len { k } else { 0 }];
+                }
+                L::load(&padded[c])
+            };
+        }
+        let r = ups_inverse(m, &x);
+        scatter(&r, out, start, len);
+        start += len;
+    }
+}
+
+/// Writes lanes `0..len` of `r` into rows `start..start + len` of `out`:
+/// statuses from the masks in reporting order, and NaN in place of the
+/// values a status withholds.
+#[inline(always)]
+fn scatter<L: Lanes>(r: &LaneResults<L>, out: &mut KernelOutput, start: usize, len: usize) {
+    let bits = [
+        L::bits(r.non_finite),
+        L::bits(r.out_of_stroke),
+        L::bits(r.singular_ujoint),
+        L::bits(r.singular_leg),
+        L::bits(r.singular_jacobian),
+    ];
+    const KINDS: [Status; 5] = [
+        Status::NonFinite,
+        Status::OutOfStroke,
+        Status::SingularUjoint,
+        Status::SingularLeg,
+        Status::SingularJacobian,
+    ];
+    let all = (1u32 << L::WIDTH) - 1;
+    if len == L::WIDTH && bits.iter().all(|b| *b == 0) {
+        // Every lane computed: stores of whole lanes, unless a value
+        // overflowed somewhere.
+        let mut finite = r.condition.is_finite();
+        for i in 0..LEGS {
+            finite = L::and(finite, L::and(r.tau[i].is_finite(), r.qd[i].is_finite()));
+        }
+        if L::bits(finite) == all {
+            for i in 0..LEGS {
+                r.q[i].store(&mut out.q[i][start..]);
+                r.qd[i].store(&mut out.qd[i][start..]);
+                r.tau[i].store(&mut out.tau[i][start..]);
+            }
+            r.condition.store(&mut out.condition[start..]);
+            out.status[start..start + len].fill(Status::Ok);
+            return;
+        }
+    }
+    let mut q = [[0.0; 8]; LEGS];
+    let mut qd = [[0.0; 8]; LEGS];
+    let mut tau = [[0.0; 8]; LEGS];
+    for i in 0..LEGS {
+        r.q[i].store(&mut q[i]);
+        r.qd[i].store(&mut qd[i]);
+        r.tau[i].store(&mut tau[i]);
+    }
+    let mut condition = [0.0; 8];
+    r.condition.store(&mut condition);
+    for k in 0..len {
+        let row = start + k;
+        let failed = KINDS
+            .iter()
+            .zip(bits)
+            .find(|(_, b)| b & (1 << k) != 0)
+            .map(|(s, _)| *s);
+        let mut status = failed.unwrap_or(Status::Ok);
+        if status == Status::Ok && !(0..LEGS).all(|i| tau[i][k].is_finite() && qd[i][k].is_finite())
+        {
+            status = Status::NonFinite;
+        }
+        out.status[row] = status;
+        let ok = status == Status::Ok;
+        let keep_q = status != Status::NonFinite || failed.is_none();
+        for i in 0..LEGS {
+            out.q[i][row] = if keep_q { q[i][k] } else { Real::NAN };
+            out.qd[i][row] = if ok { qd[i][k] } else { Real::NAN };
+            out.tau[i][row] = if ok { tau[i][k] } else { Real::NAN };
+        }
+        out.condition[row] = if ok { condition[k] } else { Real::NAN };
+    }
+}

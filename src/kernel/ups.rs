@@ -1,0 +1,264 @@
+//! Inverse dynamics of a 6-UPS robot on lanes of samples: the same model
+//! as `dynamics::inverse_dynamics` (its closed-form UPS path,
+//! `kinematics::ups` and `dynamics::ups`), written once over [`Lanes`]
+//! with every branch on data a mask.
+//!
+//! Per leg, with `l = B_i - A_i`, `q = |l|`, `u = l / q`:
+//! - `c = s1 x l = q |s1 x u| s2`, so `s2 = c / |c|` and `t = s2 x u`
+//!   complete the orthonormal leg frame `(t, s2, u)`; in it
+//!   `s1 = -n t + (s1.u) u` with `n = |s1 x u|`.
+//! - `J_i = [q n s2, q t, u]` (eq. 13), hence `det J_i = -q^2 n` and the
+//!   rows of `J_i^{-1}` are `s2 / (q n)`, `t / q` and `u`: the actuated row
+//!   `L_i` of eq. (24) is `u`, and a U-joint's efforts `h0, h1` reach `B_i`
+//!   as `f = h0 s2 / (q n) + h1 t / q`.
+//! - With `nu = s1 x s2 = -n u - (s1.u / q) t`, the leg's angular velocity
+//!   `w = u x (w x u) + lambda u` has `w . nu = 0`, so
+//!   `lambda = -k (u x (w x u)) . t` with `k = (s1.l) / |c|`; likewise
+//!   for `dw`, whose constraint `d/dt (w . nu) = 0` adds
+//!   `-(w . s1)(w . s2) / n` (see `dynamics::ups`).
+//! - The U-joint efforts about `A_i`, from the moment `M = u x X + R sigma`
+//!   of the leg's inertial and gravity wrenches (`X` the moment arms
+//!   times the bodies' forces, `sigma` the rotational terms in the leg
+//!   frame `[s2, -t, u]`): `h0 = s1 . M = n (X . s2 + sigma_y) +
+//!   (s1.u) sigma_z`, `h1 = s2 . M = X . t + sigma_x`.
+
+use super::gauss_jordan::invert6;
+use super::vec3::{mat_mul, Rot, V3};
+use super::UpsModel;
+use crate::lanes::{trig::sin_cos, Lanes};
+
+/// One lane group's results.
+pub struct LaneResults<L: Lanes> {
+    pub q: [L; 6],
+    pub qd: [L; 6],
+    pub tau: [L; 6],
+    /// 1-norm condition number of the scaled `J_r^{-1}`.
+    pub condition: L,
+    /// A non-finite input.
+    pub non_finite: L::Mask,
+    /// Some leg outside its stroke.
+    pub out_of_stroke: L::Mask,
+    /// Some leg along its U-joint's first axis.
+    pub singular_ujoint: L::Mask,
+    /// Some leg of zero length.
+    pub singular_leg: L::Mask,
+    /// `J_r^{-1}` singular or too badly conditioned.
+    pub singular_jacobian: L::Mask,
+}
+
+/// `R = Rz(yaw) Ry(pitch) Rx(roll)` by columns.
+#[inline(always)]
+fn rotation<L: Lanes>(roll: L, pitch: L, yaw: L) -> Rot<L> {
+    let (sr, cr) = sin_cos(roll);
+    let (sp, cp) = sin_cos(pitch);
+    let (sy, cy) = sin_cos(yaw);
+    let (cy_sp, sy_sp) = (cy * sp, sy * sp);
+    Rot {
+        c: [
+            V3::new(cy * cp, sy * cp, -sp),
+            V3::new(
+                cy_sp.mul_add(sr, -(sy * cr)),
+                sy_sp.mul_add(sr, cy * cr),
+                cp * sr,
+            ),
+            V3::new(
+                cy_sp.mul_add(cr, sy * sr),
+                sy_sp.mul_add(cr, -(cy * sr)),
+                cp * cr,
+            ),
+        ],
+    }
+}
+
+/// A base-frame vector in the leg frame `[s2, -t, u]`.
+#[inline(always)]
+fn leg_frame<L: Lanes>(x: V3<L>, s2: V3<L>, t: V3<L>, u: V3<L>) -> V3<L> {
+    V3::new(x.dot(s2), -x.dot(t), x.dot(u))
+}
+
+/// The larger of `a` and `b`, `a` if `b` is NaN.
+#[inline(always)]
+fn max<L: Lanes>(a: L, b: L) -> L {
+    L::select(b.gt(a), b, a)
+}
+
+/// Inverse dynamics of `L::WIDTH` samples, `x` the 18 state columns.
+#[inline(always)]
+pub fn ups_inverse<L: Lanes>(m: &UpsModel, x: &[L; 18]) -> LaneResults<L> {
+    let zero = L::splat(0.0);
+    let mut finite = x[0].is_finite();
+    for v in &x[1..] {
+        finite = L::and(finite, v.is_finite());
+    }
+    let p = V3::new(x[0], x[1], x[2]);
+    let v = V3::new(x[6], x[7], x[8]);
+    let w = V3::new(x[9], x[10], x[11]);
+    let a = V3::new(x[12], x[13], x[14]);
+    let dw = V3::new(x[15], x[16], x[17]);
+    let r = rotation(x[3], x[4], x[5]);
+    let gravity = V3::splat(&m.gravity);
+
+    let mut q = [zero; 6];
+    let mut qd = [zero; 6];
+    let mut h_actuated = [zero; 6];
+    let mut jr_inv = [[zero; 6]; 6];
+    let mut out_of_stroke = zero.lt(zero);
+    let mut singular_ujoint = zero.lt(zero);
+    let mut singular_leg = zero.lt(zero);
+
+    // F_p of eq. (6) with the external wrench taken off; the legs add theirs.
+    let ms = r.apply_const(&m.first_moment);
+    let a_g = a.sub(gravity);
+    let w_ms = w.cross(ms);
+    let mut force = a_g
+        .scale(L::splat(m.mass))
+        .add(dw.cross(ms))
+        .add(w.cross(w_ms));
+    let w_p = r.apply_transpose(w);
+    let dw_p = r.apply_transpose(dw);
+    let spin_p = mat_mul(&m.inertia, dw_p).add(w_p.cross(mat_mul(&m.inertia, w_p)));
+    let mut moment = ms.cross(a_g).add(r.apply(spin_p));
+    if m.has_wrench {
+        let f = V3::splat(&m.wrench_force);
+        force = force.sub(f);
+        moment = moment
+            .sub(r.apply_const(&m.wrench_at).cross(f))
+            .sub(V3::splat(&m.wrench_moment));
+    }
+
+    for (i, leg) in m.legs.iter().enumerate() {
+        let arm = r.apply_const(&leg.platform_point);
+        let l = p.sub(V3::splat(&leg.base)).add(arm);
+        let s1 = V3::splat(&leg.s1);
+        let q2 = l.dot(l);
+        let qi = q2.sqrt();
+        let c = s1.cross(l);
+        let c2 = c.dot(c);
+        // |s1 x u| < threshold, squared and times q^2.
+        singular_ujoint = L::or(singular_ujoint, c2.lt(L::splat(m.ujoint_threshold_sq) * q2));
+        singular_leg = L::or(singular_leg, L::not(zero.lt(q2)));
+        let in_stroke = L::and(
+            L::splat(leg.stroke[0]).le(qi),
+            qi.le(L::splat(leg.stroke[1])),
+        );
+        out_of_stroke = L::or(out_of_stroke, L::not(in_stroke));
+        let cn = c2.sqrt();
+        let reciprocal = L::splat(1.0) / (qi * cn);
+        let inv_q = cn * reciprocal;
+        let inv_c = qi * reciprocal;
+        let u = l.scale(inv_q);
+        let s2 = c.scale(inv_c);
+        let t = s2.cross(u);
+        let s1_u = s1.dot(u);
+        let n = cn * inv_q;
+        let k = s1.dot(l) * inv_c;
+
+        // Velocities (eq. 14): v_B = v + w x R b_i, then the leg's own.
+        let v_b = v.add(w.cross(arm));
+        let qdi = u.dot(v_b);
+        let w_x_u = v_b.sub(u.scale(qdi)).scale(inv_q);
+        let w_perp = u.cross(w_x_u);
+        let w_leg = u.scale_add(-(k * w_perp.dot(t)), w_perp);
+        // Accelerations.
+        let a_b = a.add(dw.cross(arm)).add(w.cross(w.cross(arm)));
+        let qdd = qi.mul_add(w_x_u.dot(w_x_u), u.dot(a_b));
+        let centripetal = w_leg.cross(w_x_u);
+        let dw_x_u = a_b
+            .sub(u.scale(qdd))
+            .sub(w_x_u.scale(L::splat(2.0) * qdi))
+            .scale(inv_q)
+            .sub(centripetal);
+        let dw_perp = u.cross(dw_x_u);
+        let mu = -(w_leg.dot(s1) * w_leg.dot(s2) * qi * inv_c) - k * dw_perp.dot(t);
+        let dw_leg = u.scale_add(mu, dw_perp);
+
+        // Newton-Euler of cylinder and rod (see dynamics::ups).
+        let turning = dw_x_u.add(centripetal);
+        let wl = leg_frame(w_leg, s2, t, u);
+        let sigma = mat_mul(&leg.inertia, leg_frame(dw_leg, s2, t, u))
+            .add(wl.cross(mat_mul(&leg.inertia, wl)));
+        let cylinder_force = turning
+            .scale(L::splat(leg.cylinder_com))
+            .sub(gravity)
+            .scale(L::splat(leg.cylinder_mass));
+        let d_rod = qi - L::splat(leg.rod_com);
+        let rod_force = turning
+            .scale(d_rod)
+            .add(u.scale(qdd))
+            .add(w_x_u.scale(L::splat(2.0) * qdi))
+            .sub(gravity)
+            .scale(L::splat(leg.rod_mass));
+        let arms = cylinder_force
+            .scale(L::splat(leg.cylinder_com))
+            .add(rod_force.scale(d_rod));
+        let h0 = n.mul_add(arms.dot(s2) + sigma.y, s1_u * sigma.z);
+        let h1 = arms.dot(t) + sigma.x;
+        // The passive efforts through J_i^{-T} onto B_i, then the platform.
+        let f = s2.scale(h0 * inv_c).add(t.scale(h1 * inv_q));
+        force = force.add(f);
+        moment = moment.add(arm.cross(f));
+
+        q[i] = qi;
+        qd[i] = qdi;
+        h_actuated[i] = u.dot(rod_force);
+        let angular = arm.cross(u);
+        jr_inv[m.slot[i]] = [u.x, u.y, u.z, angular.x, angular.y, angular.z];
+    }
+
+    // Condition number of the scaled J_r^{-1} (angular columns over rho).
+    let rho = L::splat(m.platform_radius);
+    let inv_rho = L::splat(1.0 / m.platform_radius);
+    let mut norm = zero;
+    for k in 0..6 {
+        let mut column = zero;
+        for row in &jr_inv {
+            column = column + row[k].abs();
+        }
+        norm = max(norm, if k < 3 { column } else { column * inv_rho });
+    }
+    let mut jp = [[zero; 6]; 6];
+    let pivot_failed = invert6(&mut jr_inv, &mut jp);
+    let mut norm_inv = zero;
+    for k in 0..6 {
+        let mut column = zero;
+        for (r, row) in jp.iter().enumerate() {
+            column = if r < 3 {
+                column + row[k].abs()
+            } else {
+                row[k].abs().mul_add(rho, column)
+            };
+        }
+        norm_inv = max(norm_inv, column);
+    }
+    let condition = norm * norm_inv;
+    let singular_jacobian = L::or(
+        pivot_failed,
+        L::not(condition.le(L::splat(m.condition_limit))),
+    );
+
+    // Eq. (16): Gamma = H^a + J_p^T W, plus friction.
+    let wrench = [force.x, force.y, force.z, moment.x, moment.y, moment.z];
+    let mut tau = [zero; 6];
+    for (i, leg) in m.legs.iter().enumerate() {
+        let mut projected = h_actuated[i];
+        for (k, w_k) in wrench.iter().enumerate() {
+            projected = jp[k][m.slot[i]].mul_add(*w_k, projected);
+        }
+        let sign = L::select(qd[i].gt(zero), L::splat(1.0), zero)
+            - L::select(qd[i].lt(zero), L::splat(1.0), zero);
+        tau[i] =
+            L::splat(leg.viscous).mul_add(qd[i], L::splat(leg.coulomb).mul_add(sign, projected));
+    }
+
+    LaneResults {
+        q,
+        qd,
+        tau,
+        condition,
+        non_finite: L::not(finite),
+        out_of_stroke,
+        singular_ujoint,
+        singular_leg,
+        singular_jacobian,
+    }
+}

@@ -1,0 +1,216 @@
+//! The batched kernel (every instruction set this processor runs) against
+//! the scalar reference (`inverse_dynamics`, itself held to the MDH chain
+//! path and to the oracle) and against the oracle directly: 1e-12 relative
+//! on random robots and states, with batches whose lanes mix statuses and
+//! tails shorter than a lane.
+
+use pardyn::kernel::{KernelOutput, UpsModel};
+use pardyn::lanes::Isa;
+use pardyn::{inverse_dynamics, Robot, State, Status};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::identities::random::{random_robot, random_state, Kind, FULL};
+
+const REL: f64 = 1e-12;
+
+fn isas() -> Vec<Isa> {
+    let all = [Isa::Scalar, Isa::Avx2, Isa::Avx512];
+    let here: Vec<Isa> = all.into_iter().filter(|i| i.available()).collect();
+    eprintln!("instruction sets tested here: {here:?}");
+    here
+}
+
+fn columns(states: &[State]) -> Vec<Vec<f64>> {
+    (0..18)
+        .map(|c| states.iter().map(|s| s.to_array()[c]).collect())
+        .collect()
+}
+
+fn run(model: &UpsModel, isa: Isa, states: &[State]) -> KernelOutput {
+    let cols = columns(states);
+    let refs: [&[f64]; 18] = std::array::from_fn(|c| cols[c].as_slice());
+    let mut out = KernelOutput::default();
+    model.inverse(isa, refs, &mut out);
+    out
+}
+
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0_f64, |m, x| m.max(x.abs()))
+}
+
+/// Row `k` of `out` equals the scalar reference for `state`: status,
+/// NaN pattern, and values to `REL` of the largest of their kind.
+fn assert_row_matches(robot: &Robot, state: &State, out: &KernelOutput, k: usize, what: &str) {
+    let reference = inverse_dynamics(robot, state);
+    assert_eq!(
+        out.status[k], reference.status,
+        "{what}: row {k}, state {state:?}"
+    );
+    let pairs = [
+        (
+            "q",
+            &reference.q,
+            std::array::from_fn::<f64, 6, _>(|i| out.q[i][k]),
+        ),
+        ("qd", &reference.qd, std::array::from_fn(|i| out.qd[i][k])),
+        (
+            "tau",
+            &reference.tau,
+            std::array::from_fn(|i| out.tau[i][k]),
+        ),
+    ];
+    for (name, expected, got) in pairs {
+        let scale = max_abs(expected).max(1e-300);
+        for i in 0..6 {
+            assert_eq!(
+                expected[i].is_nan(),
+                got[i].is_nan(),
+                "{what}: {name}_{} row {k}",
+                i + 1
+            );
+            if !expected[i].is_nan() {
+                assert!(
+                    (expected[i] - got[i]).abs() <= REL * scale,
+                    "{what}: {name}_{} row {k}: {} vs {}",
+                    i + 1,
+                    got[i],
+                    expected[i]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn batched_equals_the_scalar_reference_on_random_robots_and_states() {
+    let mut rng = ChaCha8Rng::seed_from_u64(606);
+    let isas = isas();
+    let mut compared = 0;
+    for r in 0..40 {
+        let spec = random_robot(&mut rng, Kind::Ups, FULL);
+        let robot = spec.robot();
+        let model = UpsModel::new(&robot).expect("a UPS robot");
+        // 19 samples: two full AVX-512 batches and a tail of 3 (four
+        // AVX2 batches and a tail of 3).
+        let states: Vec<State> = (0..19)
+            .map(|k| random_state(&mut rng, &spec, &robot, k == 0 && r % 2 == 0))
+            .collect();
+        for &isa in &isas {
+            let out = run(&model, isa, &states);
+            assert_eq!(out.len(), states.len());
+            for (k, s) in states.iter().enumerate() {
+                assert_eq!(out.status[k], Status::Ok);
+                assert!(out.condition[k] >= 1.0 && out.condition[k].is_finite());
+                assert_row_matches(&robot, s, &out, k, isa.name());
+                compared += 1;
+            }
+        }
+    }
+    assert_eq!(compared, 40 * 19 * isas.len());
+}
+
+/// Lanes of one batch with every status the kernel can give, in shuffled
+/// orders: each lane gets its own status and values, untouched by its
+/// neighbours.
+#[test]
+fn lanes_with_mixed_statuses_do_not_disturb_each_other() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/workloads/robots/seed.toml");
+    let robot = Robot::from_file(std::path::Path::new(path)).expect("seed");
+    let model = UpsModel::new(&robot).expect("UPS");
+    let good = |x: f64, vx: f64| {
+        State::from_array(&[
+            x, 0.01, 0.533, 0.02, -0.01, 0.03, vx, -0.05, 0.02, 0.1, 0.2, -0.1, 0.3, 0.1, -0.2,
+            1.0, -0.5, 0.2,
+        ])
+    };
+    let mut bad_nan = good(0.0, 0.1);
+    bad_nan.angular_acceleration.y = f64::NAN;
+    let mut bad_inf = good(0.0, 0.1);
+    bad_inf.position.x = f64::INFINITY;
+    let out_of_stroke = State::at_rest([0.0, 0.0, 1.5].into(), [0.0; 3].into());
+    let collapsed = State::at_rest([0.0, 0.0, 0.0].into(), [0.0; 3].into());
+    let overflow = {
+        let mut s = good(0.0, 0.1);
+        s.angular_velocity.x = 1e200;
+        s
+    };
+    let mut pool = vec![
+        good(0.001, 0.1),
+        bad_nan,
+        good(-0.002, -0.2),
+        out_of_stroke,
+        bad_inf,
+        collapsed,
+        overflow,
+        good(0.003, 0.0),
+        good(0.0, 0.3),
+    ];
+    let mut rng = ChaCha8Rng::seed_from_u64(99);
+    let mut seen = std::collections::BTreeSet::new();
+    for round in 0..30 {
+        for k in (1..pool.len()).rev() {
+            pool.swap(k, rng.random_range(0..=k));
+        }
+        let n = 1 + round % pool.len();
+        let states = &pool[..n];
+        for isa in isas() {
+            let out = run(&model, isa, states);
+            for (k, s) in states.iter().enumerate() {
+                assert_row_matches(&robot, s, &out, k, isa.name());
+                seen.insert(out.status[k]);
+            }
+        }
+    }
+    for s in [Status::Ok, Status::NonFinite, Status::OutOfStroke] {
+        assert!(seen.contains(&s), "no lane gave {s}");
+    }
+}
+
+/// A pose with a leg along its U-joint's first axis, and a robot whose
+/// legs cross so that J_r^{-1} is singular: the kernel gives the
+/// reference's status.
+#[test]
+fn singular_poses_get_the_reference_status() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/workloads/robots/seed.toml");
+    let robot = Robot::from_file(std::path::Path::new(path)).expect("seed");
+    let model = UpsModel::new(&robot).expect("UPS");
+    let leg = &robot.legs[0];
+    let pardyn::model::LegKind::Ups { base, u_axis, .. } = &leg.kind else {
+        panic!("UPS")
+    };
+    // Put B_1 on the line through A_1 along s1, at 0.5 m.
+    let target = base + u_axis * 0.5;
+    let position = target - leg.platform_point;
+    let ujoint = State::at_rest(position, [0.0; 3].into());
+    // The platform turned 90 degrees about x makes the legs' lines meet
+    // badly or leave the stroke; whichever, the statuses must agree.
+    let turned = State::at_rest(
+        [0.0, 0.0, 0.533].into(),
+        [std::f64::consts::FRAC_PI_2, 0.0, 0.0].into(),
+    );
+    let states = [ujoint, turned, ujoint];
+    for isa in isas() {
+        let out = run(&model, isa, &states);
+        for (k, s) in states.iter().enumerate() {
+            assert_row_matches(&robot, s, &out, k, isa.name());
+        }
+    }
+    let reference = inverse_dynamics(&robot, &ujoint).status;
+    assert!(
+        matches!(reference, Status::SingularUjoint | Status::OutOfStroke),
+        "{reference}"
+    );
+}
+
+#[test]
+fn robots_with_rus_or_pus_legs_have_no_batched_form() {
+    for name in ["rus", "pus"] {
+        let path = format!(
+            "{}/workloads/robots/{name}.toml",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let robot = Robot::from_file(std::path::Path::new(&path)).expect(name);
+        assert!(UpsModel::new(&robot).is_none());
+    }
+}
