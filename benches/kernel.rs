@@ -1,6 +1,9 @@
 //! Criterion benchmarks of the inverse-dynamics kernel on the seed 6-UPS:
-//! one sample, and a batch of 10^5 distinct samples streamed from memory
-//! on one thread and on all threads. Inputs are made before timing.
+//! the reference path on one sample; the batched kernel on 1,024 distinct
+//! samples with each instruction set this processor runs, one thread (the
+//! figure the performance targets are about); a batch of 10^5 samples
+//! through `exec::inverse_columns` on one thread and on all threads.
+//! Inputs are made before timing.
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use rand::{Rng, SeedableRng};
@@ -49,6 +52,30 @@ fn kernel(c: &mut Criterion) {
             inverse_dynamics(&robot, std::hint::black_box(&states[r]))
         })
     });
+    group.finish();
+}
+
+fn batched_kernel(c: &mut Criterion) {
+    use pardyn::kernel::{KernelOutput, UpsModel};
+    use pardyn::lanes::Isa;
+    let robot = seed_robot();
+    let model = UpsModel::new(&robot).expect("the seed robot is 6-UPS");
+    let n = 1024;
+    let columns = random_states(n);
+    let mut group = c.benchmark_group("kernel_batched");
+    group.throughput(Throughput::Elements(n as u64));
+    for isa in [Isa::Scalar, Isa::Avx2, Isa::Avx512] {
+        if !isa.available() {
+            continue;
+        }
+        let mut out = KernelOutput::default();
+        group.bench_function(format!("seed_inverse_1024_{}", isa.name()), |b| {
+            b.iter(|| {
+                model.inverse(isa, columns.each_ref().map(Vec::as_slice), &mut out);
+                std::hint::black_box(out.tau[0][0])
+            })
+        });
+    }
     group.finish();
 }
 
@@ -130,5 +157,5 @@ fn per_leg_split(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, kernel, batch, per_leg_split);
+criterion_group!(benches, kernel, batched_kernel, batch, per_leg_split);
 criterion_main!(benches);

@@ -214,3 +214,27 @@ fn robots_with_rus_or_pus_legs_have_no_batched_form() {
         assert!(UpsModel::new(&robot).is_none());
     }
 }
+
+/// The operation count runs the kernel itself on counting lanes: its
+/// efforts equal the reference's, and it counts every square root and
+/// division the model needs (two roots and one division per leg, one
+/// division per pivot).
+#[test]
+fn the_operation_count_runs_the_kernel() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/workloads/robots/seed.toml");
+    let robot = Robot::from_file(std::path::Path::new(path)).expect("seed");
+    let model = UpsModel::new(&robot).expect("UPS");
+    let x = [
+        0.01, -0.02, 0.54, 0.03, -0.02, 0.05, 0.1, 0.2, -0.1, 0.3, -0.2, 0.1, 1.0, -0.5, 0.3, 2.0,
+        1.0, -1.0,
+    ];
+    let (tau, n) = model.operation_count(&x);
+    let reference = inverse_dynamics(&robot, &State::from_array(&x));
+    let scale = max_abs(&reference.tau);
+    for (t, r) in tau.iter().zip(&reference.tau) {
+        assert!((t - r).abs() <= REL * scale);
+    }
+    assert_eq!(n.sqrt, 12);
+    assert_eq!(n.div, 6 + 6);
+    assert!(n.flops() > 1000, "{n:?}");
+}

@@ -301,6 +301,11 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
     } else {
         "none (not 6-UPS)"
     };
+    let operations = model.as_ref().map(|m| {
+        let first: [f64; 18] = std::array::from_fn(|c| columns[c][0]);
+        m.operation_count(&first).1
+    });
+    let flops = operations.map_or("null".to_string(), |o| o.flops().to_string());
     if failed > 0 {
         eprintln!(
             "warning: {failed} of {n} random states around home were not computed (not ok); \
@@ -312,7 +317,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
             "{{\"samples\": {}, \"threads\": {threads}, \"isa\": \"{isa_name}\", \
              \"reference_ns_per_sample\": {:.3}, \"scalar_ns_per_sample\": {:.3}, \
              \"batched_one_thread_ns_per_sample\": {:.3}, \"batched_ns_per_sample\": {:.3}, \
-             \"sweep_ns_per_sample\": {:.3}}}",
+             \"sweep_ns_per_sample\": {:.3}, \"flops_per_sample\": {flops}}}",
             args.samples, figures[0], figures[1], figures[2], figures[3], figures[4]
         );
     } else {
@@ -333,6 +338,19 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         println!("{:width$}  {:>10}  {:>12}", "", "ns/sample", "samples/s");
         for (row, ns) in rows.iter().zip(figures) {
             println!("{row:width$}  {ns:>10.1}  {:>10.3} M", 1e3 / ns);
+        }
+        if let Some(o) = operations {
+            println!(
+                "batched kernel, one sample: {} flops ({} add, {} mul, {} fma, {} div, {} sqrt; \
+                 {} compares, selects and sign operations)",
+                o.flops(),
+                o.add,
+                o.mul,
+                o.fma,
+                o.div,
+                o.sqrt,
+                o.other
+            );
         }
     }
     Ok(ExitCode::SUCCESS)

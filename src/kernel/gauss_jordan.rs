@@ -33,18 +33,26 @@ pub fn invert6<L: Lanes>(a: &mut Mat6<L>, inv: &mut Mat6<L>) -> L::Mask {
         }
     }
     let mut singular = zero.lt(zero);
-    column::<L, 0>(a, inv, &mut singular);
-    column::<L, 1>(a, inv, &mut singular);
-    column::<L, 2>(a, inv, &mut singular);
-    column::<L, 3>(a, inv, &mut singular);
-    column::<L, 4>(a, inv, &mut singular);
-    column::<L, 5>(a, inv, &mut singular);
+    // Until a row swap, the right half of [a | inv] is lower triangular
+    // after each step, so its columns beyond COL are still zero.
+    let mut triangular = true;
+    column::<L, 0>(a, inv, &mut singular, &mut triangular);
+    column::<L, 1>(a, inv, &mut singular, &mut triangular);
+    column::<L, 2>(a, inv, &mut singular, &mut triangular);
+    column::<L, 3>(a, inv, &mut singular, &mut triangular);
+    column::<L, 4>(a, inv, &mut singular, &mut triangular);
+    column::<L, 5>(a, inv, &mut singular, &mut triangular);
     singular
 }
 
 /// One elimination step on column `COL`.
 #[inline(always)]
-fn column<L: Lanes, const COL: usize>(a: &mut Mat6<L>, inv: &mut Mat6<L>, singular: &mut L::Mask) {
+fn column<L: Lanes, const COL: usize>(
+    a: &mut Mat6<L>,
+    inv: &mut Mat6<L>,
+    singular: &mut L::Mask,
+    triangular: &mut bool,
+) {
     let zero = L::splat(0.0);
     let no = zero.lt(zero);
     let diagonal = a[COL][COL].abs();
@@ -55,14 +63,16 @@ fn column<L: Lanes, const COL: usize>(a: &mut Mat6<L>, inv: &mut Mat6<L>, singul
     }
     if L::bits(swap) != 0 {
         pivot::<L, COL>(a, inv, swap);
+        *triangular = false;
     }
+    let width = if *triangular { COL + 1 } else { 6 };
     let p = a[COL][COL];
     *singular = L::or(*singular, L::not(L::and(L::not(p.eq(zero)), p.is_finite())));
     let scale = L::splat(1.0) / p;
     for c in COL + 1..6 {
         a[COL][c] = a[COL][c] * scale;
     }
-    for c in 0..6 {
+    for c in 0..width {
         inv[COL][c] = inv[COL][c] * scale;
     }
     let (pa, pi) = (a[COL], inv[COL]);
@@ -72,7 +82,7 @@ fn column<L: Lanes, const COL: usize>(a: &mut Mat6<L>, inv: &mut Mat6<L>, singul
             for c in COL + 1..6 {
                 a[r][c] = f.mul_add(pa[c], a[r][c]);
             }
-            for c in 0..6 {
+            for c in 0..width {
                 inv[r][c] = f.mul_add(pi[c], inv[r][c]);
             }
         }

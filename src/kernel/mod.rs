@@ -11,6 +11,7 @@ mod ups;
 mod vec3;
 
 use crate::kinematics::{robot_geometry, JACOBIAN_CONDITION_LIMIT, UJOINT_THRESHOLD};
+use crate::lanes::counting::{count, Counted, OperationCount};
 use crate::lanes::{Isa, Lanes};
 use crate::math::{Real, Vec3, LEGS};
 use crate::model::{LegKind, Robot};
@@ -187,6 +188,17 @@ impl UpsModel {
             Isa::Avx2 => unsafe { inverse_avx2(self, &states, n, out) },
             _ => inverse_lanes::<f64>(self, &states, n, out),
         }
+    }
+}
+
+impl UpsModel {
+    /// What the kernel does for one sample, counted operation by
+    /// operation on one lane (`docs/performance.md`). Also returns the
+    /// efforts, which equal the kernel's.
+    pub fn operation_count(&self, state: &[Real; 18]) -> ([Real; LEGS], OperationCount) {
+        let x = state.map(Counted);
+        let (r, n) = count(|| ups_inverse(self, &x));
+        (r.tau.map(|t| t.0), n)
     }
 }
 

@@ -13,6 +13,7 @@
 //!
 //! Masks are per-lane booleans; branches on data become [`Lanes::select`].
 
+pub mod counting;
 mod scalar;
 pub mod trig;
 #[cfg(target_arch = "x86_64")]
