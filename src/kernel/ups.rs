@@ -97,6 +97,7 @@ pub fn ups_inverse<L: Lanes>(m: &UpsModel, x: &[L; 18]) -> LaneResults<L> {
     let dw = V3::new(x[15], x[16], x[17]);
     let r = rotation(x[3], x[4], x[5]);
     let gravity = V3::splat(&m.gravity);
+    let minus_gravity = V3::splat(&m.gravity.map(|g| -g));
 
     let mut q = [zero; 6];
     let mut qd = [zero; 6];
@@ -110,10 +111,7 @@ pub fn ups_inverse<L: Lanes>(m: &UpsModel, x: &[L; 18]) -> LaneResults<L> {
     let ms = r.apply_const(&m.first_moment);
     let a_g = a.sub(gravity);
     let w_ms = w.cross(ms);
-    let mut force = a_g
-        .scale(L::splat(m.mass))
-        .add(dw.cross(ms))
-        .add(w.cross(w_ms));
+    let mut force = a_g.scale_add(L::splat(m.mass), dw.cross(ms).add(w.cross(w_ms)));
     let w_p = r.apply_transpose(w);
     let dw_p = r.apply_transpose(dw);
     let spin_p = mat_mul(&m.inertia, dw_p).add(w_p.cross(mat_mul(&m.inertia, w_p)));
@@ -149,52 +147,51 @@ pub fn ups_inverse<L: Lanes>(m: &UpsModel, x: &[L; 18]) -> LaneResults<L> {
         let u = l.scale(inv_q);
         let s2 = c.scale(inv_c);
         let t = s2.cross(u);
-        let s1_u = s1.dot(u);
+        let s1_l = s1.dot(l);
+        let s1_u = s1_l * inv_q;
         let n = cn * inv_q;
-        let k = s1.dot(l) * inv_c;
+        let k = s1_l * inv_c;
 
         // Velocities (eq. 14): v_B = v + w x R b_i, then the leg's own.
-        let v_b = v.add(w.cross(arm));
+        let w_arm = w.cross(arm);
+        let v_b = v.add(w_arm);
         let qdi = u.dot(v_b);
-        let w_x_u = v_b.sub(u.scale(qdi)).scale(inv_q);
+        let w_x_u = u.scale_add(-qdi, v_b).scale(inv_q);
         let w_perp = u.cross(w_x_u);
         let w_leg = u.scale_add(-(k * w_perp.dot(t)), w_perp);
-        // Accelerations.
-        let a_b = a.add(dw.cross(arm)).add(w.cross(w.cross(arm)));
+        // Accelerations; `turning = dw x u + w x (w x u)` is what a point
+        // of the leg at distance d from A_i gains beyond its sliding:
+        // `a_B = q turning + qdd u + 2 qd (w x u)`.
+        let a_b = a.add(dw.cross(arm)).add(w.cross(w_arm));
         let qdd = qi.mul_add(w_x_u.dot(w_x_u), u.dot(a_b));
+        let two_qd = qdi + qdi;
+        let turning = u
+            .scale_add(-qdd, w_x_u.scale_add(-two_qd, a_b))
+            .scale(inv_q);
         let centripetal = w_leg.cross(w_x_u);
-        let dw_x_u = a_b
-            .sub(u.scale(qdd))
-            .sub(w_x_u.scale(L::splat(2.0) * qdi))
-            .scale(inv_q)
-            .sub(centripetal);
+        let dw_x_u = turning.sub(centripetal);
         let dw_perp = u.cross(dw_x_u);
         let mu = -(w_leg.dot(s1) * w_leg.dot(s2) * qi * inv_c) - k * dw_perp.dot(t);
         let dw_leg = u.scale_add(mu, dw_perp);
 
-        // Newton-Euler of cylinder and rod (see dynamics::ups).
-        let turning = dw_x_u.add(centripetal);
+        // Newton-Euler of cylinder and rod (see dynamics::ups); the rod's
+        // centre is at q - rod_com from A_i, so its acceleration is
+        // `a_B - rod_com turning`.
         let wl = leg_frame(w_leg, s2, t, u);
         let sigma = mat_mul(&leg.inertia, leg_frame(dw_leg, s2, t, u))
             .add(wl.cross(mat_mul(&leg.inertia, wl)));
         let cylinder_force = turning
-            .scale(L::splat(leg.cylinder_com))
-            .sub(gravity)
+            .scale_add(L::splat(leg.cylinder_com), minus_gravity)
             .scale(L::splat(leg.cylinder_mass));
         let d_rod = qi - L::splat(leg.rod_com);
         let rod_force = turning
-            .scale(d_rod)
-            .add(u.scale(qdd))
-            .add(w_x_u.scale(L::splat(2.0) * qdi))
-            .sub(gravity)
+            .scale_add(L::splat(-leg.rod_com), a_b.sub(gravity))
             .scale(L::splat(leg.rod_mass));
-        let arms = cylinder_force
-            .scale(L::splat(leg.cylinder_com))
-            .add(rod_force.scale(d_rod));
+        let arms = cylinder_force.scale_add(L::splat(leg.cylinder_com), rod_force.scale(d_rod));
         let h0 = n.mul_add(arms.dot(s2) + sigma.y, s1_u * sigma.z);
         let h1 = arms.dot(t) + sigma.x;
         // The passive efforts through J_i^{-T} onto B_i, then the platform.
-        let f = s2.scale(h0 * inv_c).add(t.scale(h1 * inv_q));
+        let f = s2.scale_add(h0 * inv_c, t.scale(h1 * inv_q));
         force = force.add(f);
         moment = moment.add(arm.cross(f));
 

@@ -85,10 +85,7 @@ impl<L: Lanes> Rot<L> {
     /// `R v`.
     #[inline(always)]
     pub fn apply(&self, v: V3<L>) -> V3<L> {
-        self.c[0]
-            .scale(v.x)
-            .add(self.c[1].scale(v.y))
-            .add(self.c[2].scale(v.z))
+        self.c[0].scale_add(v.x, self.c[1].scale_add(v.y, self.c[2].scale(v.z)))
     }
 
     /// `R^T v`.
@@ -100,9 +97,6 @@ impl<L: Lanes> Rot<L> {
     /// `R v` for a constant `v`.
     #[inline(always)]
     pub fn apply_const(&self, v: &[f64; 3]) -> V3<L> {
-        self.c[0]
-            .scale(L::splat(v[0]))
-            .add(self.c[1].scale(L::splat(v[1])))
-            .add(self.c[2].scale(L::splat(v[2])))
+        self.apply(V3::splat(v))
     }
 }
