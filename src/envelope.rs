@@ -94,19 +94,33 @@ impl CaseEnvelope {
         if status != Status::Ok {
             return;
         }
+        // Ok samples are finite, so plain comparisons stand for min and max.
         for (e, d) in self.actuators.iter_mut().zip(demand) {
             let peak = d.peak_abs();
-            e.min_tau = e.min_tau.min(d.tau_lo);
-            e.max_tau = e.max_tau.max(d.tau_hi);
+            if d.tau_lo < e.min_tau {
+                e.min_tau = d.tau_lo;
+            }
+            if d.tau_hi > e.max_tau {
+                e.max_tau = d.tau_hi;
+            }
             if peak > e.peak_abs_tau {
                 e.peak_abs_tau = peak;
                 e.peak_place = *place;
             }
             e.sum_sq_tau += peak * peak;
-            e.peak_abs_qd = e.peak_abs_qd.max(d.qd.abs());
-            e.peak_power = e.peak_power.max(peak * d.qd.abs());
-            e.q_min = e.q_min.min(d.q);
-            e.q_max = e.q_max.max(d.q);
+            let qd = d.qd.abs();
+            if qd > e.peak_abs_qd {
+                e.peak_abs_qd = qd;
+            }
+            if peak * qd > e.peak_power {
+                e.peak_power = peak * qd;
+            }
+            if d.q < e.q_min {
+                e.q_min = d.q;
+            }
+            if d.q > e.q_max {
+                e.q_max = d.q;
+            }
         }
     }
 

@@ -143,17 +143,17 @@ pub struct BatchScratch {
 }
 
 impl BatchScratch {
-    /// Forgets the gathered states.
-    pub fn clear(&mut self) {
+    /// Room for `n` states (their values are then set by `set`).
+    pub fn resize(&mut self, n: usize) {
         for column in &mut self.columns {
-            column.clear();
+            column.resize(n, 0.0);
         }
     }
 
-    /// Appends one state.
-    pub fn push(&mut self, state: &State) {
+    /// Puts `state` at `row`.
+    pub fn set(&mut self, row: usize, state: &State) {
         for (column, x) in self.columns.iter_mut().zip(state.to_array()) {
-            column.push(x);
+            column[row] = x;
         }
     }
 

@@ -186,12 +186,12 @@ fn compute_chunk(
     match job.source {
         Source::Trajectory(i) if kernel.is_some() => {
             let trajectory = &workload.trajectories[i];
-            batch.clear();
-            for k in samples {
+            batch.resize(n);
+            for (row, k) in samples.enumerate() {
                 let (t, state) = trajectory.sample(k as usize);
                 r.time.push(t);
                 r.states.push(state.to_array());
-                batch.push(&state);
+                batch.set(row, &state);
             }
             if let Some(model) = kernel {
                 batch.run(model);
@@ -221,9 +221,9 @@ fn compute_chunk(
             r.status.resize(n * cases, Status::Ok);
             r.demand.resize(n * cases, [Demand::default(); LEGS]);
             for (c, load) in sweep.loads.iter().enumerate() {
-                batch.clear();
-                for pose in &r.states {
-                    batch.push(&load_state(&State::from_array(pose), &load.kind));
+                batch.resize(n);
+                for (row, pose) in r.states.iter().enumerate() {
+                    batch.set(row, &load_state(&State::from_array(pose), &load.kind));
                 }
                 if let Some(model) = kernel {
                     batch.run(model);
