@@ -34,6 +34,7 @@ struct UpsLeg {
     rod_com: Real,
     /// Cylinder plus rod about their centres, leg frame, row-major.
     inertia: [Real; 9],
+    inertia_diagonal: bool,
 }
 
 /// A 6-UPS robot in the form the batched kernel reads.
@@ -45,6 +46,7 @@ pub struct UpsModel {
     first_moment: [Real; 3],
     /// Row-major, platform frame, about its origin.
     inertia: [Real; 9],
+    inertia_diagonal: bool,
     has_wrench: bool,
     wrench_force: [Real; 3],
     wrench_at: [Real; 3],
@@ -114,6 +116,7 @@ impl UpsModel {
                 rod_mass: rod.mass,
                 rod_com: rod.com,
                 inertia: array9(&(cylinder.inertia + rod.inertia)),
+                inertia_diagonal: vec3::is_diagonal(&array9(&(cylinder.inertia + rod.inertia))),
             });
         }
         let w = &robot.wrench;
@@ -123,6 +126,7 @@ impl UpsModel {
             mass: robot.carried.mass,
             first_moment: array3(&robot.carried.first_moment),
             inertia: array9(&robot.carried.inertia),
+            inertia_diagonal: vec3::is_diagonal(&array9(&robot.carried.inertia)),
             has_wrench: w.force.iter().chain(&w.moment).any(|x| *x != 0.0),
             wrench_force: array3(&w.force),
             wrench_at: array3(&w.at),

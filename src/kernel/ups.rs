@@ -23,7 +23,7 @@
 //!   (s1.u) sigma_z`, `h1 = s2 . M = X . t + sigma_x`.
 
 use super::gauss_jordan::invert6;
-use super::vec3::{mat_mul, Rot, V3};
+use super::vec3::{inertia_mul, Rot, V3};
 use super::UpsModel;
 use crate::lanes::{trig::sin_cos, Lanes};
 
@@ -114,7 +114,11 @@ pub fn ups_inverse<L: Lanes>(m: &UpsModel, x: &[L; 18]) -> LaneResults<L> {
     let mut force = a_g.scale_add(L::splat(m.mass), dw.cross(ms).add(w.cross(w_ms)));
     let w_p = r.apply_transpose(w);
     let dw_p = r.apply_transpose(dw);
-    let spin_p = mat_mul(&m.inertia, dw_p).add(w_p.cross(mat_mul(&m.inertia, w_p)));
+    let spin_p = inertia_mul(&m.inertia, m.inertia_diagonal, dw_p).add(w_p.cross(inertia_mul(
+        &m.inertia,
+        m.inertia_diagonal,
+        w_p,
+    )));
     let mut moment = ms.cross(a_g).add(r.apply(spin_p));
     if m.has_wrench {
         let f = V3::splat(&m.wrench_force);
@@ -178,8 +182,8 @@ pub fn ups_inverse<L: Lanes>(m: &UpsModel, x: &[L; 18]) -> LaneResults<L> {
         // centre is at q - rod_com from A_i, so its acceleration is
         // `a_B - rod_com turning`.
         let wl = leg_frame(w_leg, s2, t, u);
-        let sigma = mat_mul(&leg.inertia, leg_frame(dw_leg, s2, t, u))
-            .add(wl.cross(mat_mul(&leg.inertia, wl)));
+        let inertia = |v| inertia_mul(&leg.inertia, leg.inertia_diagonal, v);
+        let sigma = inertia(leg_frame(dw_leg, s2, t, u)).add(wl.cross(inertia(wl)));
         let cylinder_force = turning
             .scale_add(L::splat(leg.cylinder_com), minus_gravity)
             .scale(L::splat(leg.cylinder_mass));

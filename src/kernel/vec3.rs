@@ -75,6 +75,27 @@ pub fn mat_mul<L: Lanes>(m: &[f64; 9], v: V3<L>) -> V3<L> {
     V3::new(row(0), row(1), row(2))
 }
 
+/// A constant inertia (row-major) applied to lanes, with three products
+/// instead of nine where it is diagonal (as most leg bodies are in their
+/// own frame; the zeros would add exactly nothing).
+#[inline(always)]
+pub fn inertia_mul<L: Lanes>(m: &[f64; 9], diagonal: bool, v: V3<L>) -> V3<L> {
+    if diagonal {
+        V3::new(
+            v.x * L::splat(m[0]),
+            v.y * L::splat(m[4]),
+            v.z * L::splat(m[8]),
+        )
+    } else {
+        mat_mul(m, v)
+    }
+}
+
+/// True if the off-diagonal entries of the row-major `m` are zero.
+pub fn is_diagonal(m: &[f64; 9]) -> bool {
+    [1, 2, 3, 5, 6, 7].iter().all(|k| m[*k] == 0.0)
+}
+
 /// A rotation per lane, by columns.
 #[derive(Clone, Copy, Debug)]
 pub struct Rot<L> {
