@@ -238,3 +238,48 @@ fn the_operation_count_runs_the_kernel() {
     assert_eq!(n.div, 6 + 6);
     assert!(n.flops() > 1000, "{n:?}");
 }
+
+/// `pardyn direct` takes its actuator-space model from seven lanes of the
+/// kernel: equal to the scalar direct model to 1e-12, and the kernel's
+/// inverse of its accelerations gives back the efforts.
+#[test]
+fn direct_dynamics_through_the_kernel_equals_the_reference_and_inverts() {
+    let mut rng = ChaCha8Rng::seed_from_u64(77);
+    let mut scratch = KernelOutput::default();
+    for _ in 0..20 {
+        let spec = random_robot(&mut rng, Kind::Ups, FULL);
+        let robot = spec.robot();
+        let model = UpsModel::new(&robot).expect("UPS");
+        for _ in 0..5 {
+            let state = random_state(&mut rng, &spec, &robot, false);
+            let tau: [f64; 6] = std::array::from_fn(|_| rng.random_range(-50.0..50.0));
+            let a = pardyn::exec::direct_from_kernel(&model, &mut scratch, &state, &tau);
+            let b = pardyn::direct_dynamics(&robot, &state, &tau);
+            assert_eq!(a.status, Status::Ok);
+            assert_eq!(b.status, Status::Ok);
+            let scale = max_abs(&b.acceleration);
+            for k in 0..6 {
+                assert!(
+                    (a.acceleration[k] - b.acceleration[k]).abs() <= 1e-12 * scale,
+                    "{:?} vs {:?}",
+                    a.acceleration,
+                    b.acceleration
+                );
+            }
+            let mut s = state;
+            s.acceleration = a.acceleration[..3]
+                .try_into()
+                .map(|v: [f64; 3]| v.into())
+                .expect("3");
+            s.angular_acceleration = a.acceleration[3..]
+                .try_into()
+                .map(|v: [f64; 3]| v.into())
+                .expect("3");
+            let back = run(&model, pardyn::exec::kernel_isa(), &[s]);
+            let tau_scale = max_abs(&tau);
+            for (column, t) in back.tau.iter().zip(&tau) {
+                assert!((column[0] - t).abs() <= 1e-12 * tau_scale);
+            }
+        }
+    }
+}

@@ -12,10 +12,10 @@ pub use run::{
     REDUCTION_BLOCK,
 };
 
-use crate::dynamics::{direct_dynamics_with, inverse_dynamics_with, Workspace};
+use crate::dynamics::{direct_dynamics_with, inverse_dynamics_with, DirectSample, Workspace};
 use crate::kernel::{KernelOutput, UpsModel};
 use crate::lanes::Isa;
-use crate::math::{Real, LEGS};
+use crate::math::{Mat6, Real, Vec6, LEGS};
 use crate::model::Robot;
 use crate::state::{State, Status};
 
@@ -227,8 +227,42 @@ pub fn inverse_columns(
     out
 }
 
+/// [`crate::dynamics::direct_dynamics`] with the actuator-space model from
+/// the batched kernel (`UpsModel::actuator_space_model`): the same checks,
+/// the same solve.
+pub fn direct_from_kernel(
+    model: &UpsModel,
+    scratch: &mut KernelOutput,
+    state: &State,
+    tau: &[Real; LEGS],
+) -> DirectSample {
+    let mut out = DirectSample {
+        status: Status::Ok,
+        acceleration: [Real::NAN; 6],
+    };
+    let mut x = state.to_array();
+    x[12..].fill(0.0);
+    if !x.iter().chain(tau).all(|v| v.is_finite()) {
+        out.status = Status::NonFinite;
+        return out;
+    }
+    match model.actuator_space_model(kernel_isa(), &x, scratch) {
+        Ok((inertia, bias)) => {
+            let a = Mat6::from_fn(|r, c| inertia[r][c]);
+            let rhs = Vec6::from_fn(|r, _| tau[r] - bias[r]);
+            match a.lu().solve(&rhs) {
+                Some(dv) if dv.iter().all(|v| v.is_finite()) => out.acceleration = dv.into(),
+                _ => out.status = Status::SingularJacobian,
+            }
+        }
+        Err(status) => out.status = status,
+    }
+    out
+}
+
 /// Direct dynamics of every sample: platform accelerations from the
-/// efforts `tau` (one column per actuator, as long as `states`).
+/// efforts `tau` (one column per actuator, as long as `states`), through
+/// the batched kernel's actuator-space model for 6-UPS robots.
 pub fn direct_columns(
     robot: &Robot,
     states: StateColumns<'_>,
@@ -236,14 +270,20 @@ pub fn direct_columns(
     chunk: usize,
     progress: Progress<'_>,
 ) -> DirectColumns {
+    let model = UpsModel::new(robot);
     let parts: Vec<(Vec<Status>, Vec<[Real; 6]>)> = chunks(states.len(), chunk)
         .map(|rows| {
             let mut status = Vec::with_capacity(rows.len());
             let mut acc = Vec::with_capacity(rows.len());
             let mut ws = Workspace::default();
+            let mut scratch = KernelOutput::default();
             for row in rows.clone() {
                 let t: [Real; LEGS] = std::array::from_fn(|i| tau[i][row]);
-                let d = direct_dynamics_with(robot, &mut ws, &states.state(row), &t);
+                let state = states.state(row);
+                let d = match &model {
+                    Some(m) => direct_from_kernel(m, &mut scratch, &state, &t),
+                    None => direct_dynamics_with(robot, &mut ws, &state, &t),
+                };
                 status.push(d.status);
                 acc.push(d.acceleration);
             }

@@ -196,6 +196,35 @@ impl UpsModel {
 }
 
 impl UpsModel {
+    /// `A` (row i: actuator i's effort per unit platform acceleration) and
+    /// `h` of `Gamma = A dV + h` at the pose and twist of `state` (its
+    /// acceleration is not used), from seven lanes of the kernel: `h` at
+    /// zero acceleration, column k of `A` at unit acceleration k less `h`
+    /// (the model is affine in the acceleration; friction depends on the
+    /// twist alone and cancels). `out` is scratch. Fails with the sample's
+    /// status.
+    pub fn actuator_space_model(
+        &self,
+        isa: Isa,
+        state: &[Real; 18],
+        out: &mut KernelOutput,
+    ) -> Result<([[Real; 6]; 6], [Real; 6]), Status> {
+        let mut columns = [[0.0; 7]; 18];
+        for (c, column) in columns.iter_mut().enumerate() {
+            *column = [if c < 12 { state[c] } else { 0.0 }; 7];
+        }
+        for k in 0..6 {
+            columns[12 + k][1 + k] = 1.0;
+        }
+        self.inverse(isa, columns.each_ref().map(|c| c.as_slice()), out);
+        if let Some(s) = out.status.iter().find(|s| **s != Status::Ok) {
+            return Err(*s);
+        }
+        let bias: [Real; 6] = std::array::from_fn(|i| out.tau[i][0]);
+        let inertia = std::array::from_fn(|i| std::array::from_fn(|k| out.tau[i][1 + k] - bias[i]));
+        Ok((inertia, bias))
+    }
+
     /// What the kernel does for one sample, counted operation by
     /// operation on one lane (`docs/performance.md`). Also returns the
     /// efforts, which equal the kernel's.
