@@ -77,9 +77,20 @@ pub fn direct_dynamics_with(
         return out;
     }
     let (inertia, bias) = actuator_space_model(robot, &ws.geometry, &s);
+    solve_for_acceleration(&inertia, &bias, tau)
+}
+
+/// `dV` from `A dV = Gamma - h`; `singular_jacobian` if `A` cannot be
+/// solved or the result is not finite.
+pub fn solve_for_acceleration(inertia: &Mat6, bias: &Vec6, tau: &[Real; LEGS]) -> DirectSample {
     match inertia.lu().solve(&(Vec6::from(*tau) - bias)) {
-        Some(a) if a.iter().all(|x| x.is_finite()) => out.acceleration = a.into(),
-        _ => out.status = Status::SingularJacobian,
+        Some(a) if a.iter().all(|x| x.is_finite()) => DirectSample {
+            status: Status::Ok,
+            acceleration: a.into(),
+        },
+        _ => DirectSample {
+            status: Status::SingularJacobian,
+            acceleration: [Real::NAN; 6],
+        },
     }
-    out
 }

@@ -10,7 +10,10 @@ pub mod platform;
 pub mod ups;
 
 pub use acceleration_set::worst_case_efforts;
-pub use direct::{actuator_space_model, direct_dynamics, direct_dynamics_with, DirectSample};
+pub use direct::{
+    actuator_space_model, direct_dynamics, direct_dynamics_with, solve_for_acceleration,
+    DirectSample,
+};
 pub use inverse::{
     actuator_efforts, inverse_dynamics, inverse_dynamics_with, leg_contribution,
     project_onto_actuators, InverseSample, LegContribution, Workspace,

@@ -12,7 +12,9 @@ pub use run::{
     REDUCTION_BLOCK,
 };
 
-use crate::dynamics::{direct_dynamics_with, inverse_dynamics_with, DirectSample, Workspace};
+use crate::dynamics::{
+    direct_dynamics_with, inverse_dynamics_with, solve_for_acceleration, DirectSample, Workspace,
+};
 use crate::kernel::{KernelOutput, UpsModel};
 use crate::lanes::Isa;
 use crate::math::{Mat6, Real, Vec6, LEGS};
@@ -248,16 +250,13 @@ pub fn direct_from_kernel(
     }
     match model.actuator_space_model(kernel_isa(), &x, scratch) {
         Ok((inertia, bias)) => {
-            let a = Mat6::from_fn(|r, c| inertia[r][c]);
-            let rhs = Vec6::from_fn(|r, _| tau[r] - bias[r]);
-            match a.lu().solve(&rhs) {
-                Some(dv) if dv.iter().all(|v| v.is_finite()) => out.acceleration = dv.into(),
-                _ => out.status = Status::SingularJacobian,
-            }
+            solve_for_acceleration(&Mat6::from_fn(|r, c| inertia[r][c]), &Vec6::from(bias), tau)
         }
-        Err(status) => out.status = status,
+        Err(status) => {
+            out.status = status;
+            out
+        }
     }
-    out
 }
 
 /// Direct dynamics of every sample: platform accelerations from the
