@@ -16,6 +16,8 @@ pub mod math;
 pub mod model;
 pub mod output;
 pub mod plan;
+pub mod plot;
+pub mod simulate;
 pub mod state;
 pub mod trajectory;
 pub mod workload;

@@ -6,6 +6,7 @@ mod bench;
 mod check;
 mod run;
 mod samples;
+mod simulate;
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -66,6 +67,9 @@ enum Command {
     Direct(samples::DirectArgs),
     /// Run a sizing study from a workload file: envelopes, workspace maps, samples.
     Run(run::RunArgs),
+    /// Integrate the direct model under the force programs of a workload's
+    /// `[[simulations]]`: simulation.parquet and plots.
+    Simulate(simulate::SimulateArgs),
     /// Throughput in ns per sample: the scalar kernel on one thread, the
     /// batched path across threads (today the chunked scalar kernel; a SIMD
     /// kernel will replace it), and a workspace sweep end to end.
@@ -80,6 +84,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Command::Inverse(args) => samples::inverse(args),
         Command::Direct(args) => samples::direct(args),
         Command::Run(args) => run::run(args),
+        Command::Simulate(args) => simulate::run(args),
         Command::Bench(args) => bench::run(args),
     }
 }

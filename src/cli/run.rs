@@ -27,8 +27,28 @@ pub struct RunArgs {
     /// Write envelopes.parquet only: no workspace.parquet, no samples.parquet.
     #[arg(long, conflicts_with = "samples")]
     envelopes_only: bool,
+    /// Write no plots (PNG and SVG next to the Parquet files).
+    #[arg(long)]
+    no_plots: bool,
     #[command(flatten)]
     run: RunOptions,
+}
+
+/// The envelope bar chart and, when workspace.parquet was written, a
+/// heatmap slice per sweep and load case.
+fn sizing_plots(
+    workload: &Workload,
+    out_dir: &Path,
+    summary: &RunSummary,
+) -> anyhow::Result<Vec<PathBuf>> {
+    let mut files = pardyn::plot::envelope_plot(out_dir, workload, summary)?;
+    let workspace = out_dir.join("workspace.parquet");
+    if summary.files.contains(&workspace) {
+        files.extend(pardyn::plot::workspace_plots(
+            out_dir, workload, &workspace,
+        )?);
+    }
+    Ok(files)
 }
 
 const EXPLAIN: &str = "\
@@ -40,6 +60,8 @@ into results/<name>/ (or --out):
   workspace.parquet  per grid pose of the sweeps: status, condition number and
                      per load case the largest |tau| and its actuator
   samples.parquet    per sample (with --samples or [output] samples = true)
+  envelopes.png/svg, workspace-<sweep>-<load>.png/svg   plots (unless --no-plots)
+  simulation.parquet and plots, when the workload has [[simulations]]
 and prints a sizing table.";
 
 /// `pardyn run`.
@@ -65,11 +87,28 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         .install(|| run_workload(&workload, &options, &|n| bar.inc(n)))
         .with_context(|| format!("running {}", path.display()))?;
     bar.finish_and_clear();
+    let plots = if args.no_plots {
+        Vec::new()
+    } else {
+        sizing_plots(&workload, &options.out_dir, &summary)?
+    };
     if !args.run.quiet {
         print_sizing_table(&workload, &summary);
-        for f in &summary.files {
+        for f in summary.files.iter().chain(&plots) {
             eprintln!("wrote {}", f.display());
         }
+    }
+    if !workload.simulations.is_empty() {
+        let all: Vec<_> = workload.simulations.iter().collect();
+        pool.install(|| {
+            super::simulate::run_simulations(
+                &workload,
+                &all,
+                &options.out_dir,
+                !args.no_plots,
+                args.run.quiet,
+            )
+        })?;
     }
     Ok(ExitCode::SUCCESS)
 }

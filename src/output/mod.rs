@@ -4,9 +4,11 @@
 //! workspace maps and per-sample rows.
 
 mod run;
+mod simulation;
 mod tables;
 
 pub use run::{envelope_table, run_provenance, samples_batch, samples_schema, WorkspaceColumns};
+pub use simulation::{simulation_batch, simulation_provenance, simulation_schema};
 pub use tables::{
     direct_table, inverse_table, nullable_column, per_leg, robot_provenance, status_column,
     OutputError,

@@ -163,6 +163,15 @@ impl Circle {
         self.total / self.omega + self.ramp
     }
 
+    /// Where the ramps end and begin, s (the jerk jumps there); none without a ramp.
+    pub(crate) fn ramp_ends(&self) -> Vec<Real> {
+        if self.ramp > 0.0 {
+            vec![self.ramp, self.duration() - self.ramp]
+        } else {
+            Vec::new()
+        }
+    }
+
     /// `(theta, theta', theta'')` at `t`. Without a ramp the turning goes on
     /// outside `[0, T]`; with one it rests at the ends.
     fn angle(&self, t: Real) -> (Real, Real, Real) {

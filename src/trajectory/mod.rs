@@ -224,6 +224,48 @@ impl Trajectory {
     }
 }
 
+impl Trajectory {
+    /// Times inside `(0, duration)` where the motion is not smooth: segment
+    /// and move boundaries (the acceleration or the jerk jumps), the ends of
+    /// a circle's ramps, a file's rows (held until the next). An integrator
+    /// that steps across none of them keeps its order of accuracy.
+    pub fn breakpoints(&self) -> Vec<f64> {
+        let inside = |b: &f64| *b > 0.0 && *b < self.duration();
+        let all = match &self.motion {
+            Motion::Segments(m) => m.boundaries(),
+            Motion::Quintic(m) => m.boundaries(),
+            Motion::Circle(m) => m.ramp_ends(),
+            Motion::Sinusoid(_) => Vec::new(),
+            Motion::File(_) => (0..self.sample_count())
+                .map(|k| self.sample_time(k))
+                .collect(),
+        };
+        all.into_iter().filter(inside).collect()
+    }
+
+    /// The state at `t` as the piece ending there gives it: the left limit
+    /// at a [`breakpoint`](Self::breakpoints), [`Trajectory::state_at`]
+    /// elsewhere. (Where the motion is continuous the two agree.)
+    pub fn state_before(&self, t: f64) -> State {
+        match &self.motion {
+            Motion::Segments(m) => m.state_before(t),
+            Motion::File(f) => {
+                let n = f.states.len();
+                if n == 0 {
+                    return State::from_array(&[f64::NAN; 18]);
+                }
+                let k = match &f.time {
+                    Some(time) => time.partition_point(|&x| x < t),
+                    None if t > 0.0 => (t * self.rate - 1e-9).ceil() as usize,
+                    None => 0,
+                };
+                f.states[k.clamp(1, n) - 1]
+            }
+            _ => self.state_at(t),
+        }
+    }
+}
+
 /// True if `t` is at the boundary time `b`: within 1e-9 s, or 1e-9
 /// relative past 1 s (sums of durations and `k / rate` may round apart).
 fn near(t: Real, b: Real) -> bool {

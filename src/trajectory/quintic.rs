@@ -90,6 +90,11 @@ impl Quintic {
         self.starts.last().expect("at least one move") + self.durations.last().unwrap()
     }
 
+    /// Move starts after 0, s: where the jerk jumps.
+    pub(crate) fn boundaries(&self) -> Vec<Real> {
+        self.starts.iter().skip(1).copied().collect()
+    }
+
     /// The state at `t`: at a boundary, the move that starts there; before
     /// 0 and after the end, at rest at the first or last pose.
     pub(crate) fn state_at(&self, t: Real) -> State {

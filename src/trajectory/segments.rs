@@ -34,7 +34,7 @@
 use nalgebra::UnitQuaternion;
 
 use super::angular::{quaternion_rpy, rpy_from_rotation, unwrap_near};
-use super::{boundary_index, required6, vec3_pair, Start};
+use super::{boundary_index, near, required6, vec3_pair, Start};
 use crate::math::{Real, Vec3};
 use crate::model::reader::TableReader;
 use crate::model::ModelError;
@@ -222,7 +222,31 @@ impl Segments {
     /// the acceleration (the last one at the end); outside `[0, duration]`
     /// the first or last segment's acceleration continues.
     pub(crate) fn state_at(&self, t: Real) -> State {
-        let s = &self.segments[boundary_index(&self.segments, |s| s.t0, t)];
+        Self::state_on(
+            &self.segments[boundary_index(&self.segments, |s| s.t0, t)],
+            t,
+        )
+    }
+
+    /// The state at `t` as the segment ending there gives it (the left
+    /// limit at a boundary; [`Segments::state_at`] elsewhere).
+    pub(crate) fn state_before(&self, t: Real) -> State {
+        let i = boundary_index(&self.segments, |s| s.t0, t);
+        let i = if i > 0 && near(t, self.segments[i].t0) {
+            i - 1
+        } else {
+            i
+        };
+        Self::state_on(&self.segments[i], t)
+    }
+
+    /// Segment starts after 0, s: where the acceleration jumps.
+    pub(crate) fn boundaries(&self) -> Vec<Real> {
+        self.segments.iter().skip(1).map(|s| s.t0).collect()
+    }
+
+    /// Segment `s`'s formulas at `t`.
+    fn state_on(s: &Segment, t: Real) -> State {
         let tau = t - s.t0;
         let n = s.knots.len() - 1;
         let j = if tau <= 0.0 {

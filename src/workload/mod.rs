@@ -12,6 +12,7 @@ pub use sweep::{Axis, LoadCase, LoadKind, WorkspaceSweep};
 use crate::math::{Mat3, Real};
 use crate::model::reader::TableReader;
 use crate::model::{ModelError, RigidBody, Robot};
+use crate::simulate::SimulationSpec;
 use crate::trajectory::Trajectory;
 
 /// Why a workload cannot be used.
@@ -88,6 +89,8 @@ pub struct Workload {
     pub workspaces: Vec<WorkspaceSweep>,
     /// What to write.
     pub output: OutputOptions,
+    /// Simulations of the direct model (`[[simulations]]`).
+    pub simulations: Vec<SimulationSpec>,
 }
 
 impl Workload {
@@ -170,6 +173,18 @@ impl Workload {
             "workspaces",
             workspaces.iter().map(|w| w.name.as_str()),
         )?;
+        let simulations = match root.optional_tables("simulations")? {
+            Some(tables) => tables
+                .into_iter()
+                .map(|t| SimulationSpec::from_table(t, &robot, &trajectories, &base_dir))
+                .collect::<Result<Vec<_>, _>>()?,
+            None => Vec::new(),
+        };
+        unique_names(
+            &root,
+            "simulations",
+            simulations.iter().map(|s| s.name.as_str()),
+        )?;
         let output = match root.optional_table("output")? {
             Some(mut t) => {
                 let samples = t.optional_bool("samples")?.unwrap_or(false);
@@ -191,6 +206,7 @@ impl Workload {
             trajectories,
             workspaces,
             output,
+            simulations,
         })
     }
 }
