@@ -7,5 +7,6 @@ mod identities;
 mod kernel;
 mod oracle;
 mod run;
+mod simulate;
 mod ups;
 mod validation;

@@ -6,8 +6,6 @@
 
 use std::path::Path;
 
-use nalgebra::Rotation3;
-
 use crate::dynamics::{actuator_space_model, inverse_dynamics_with, Workspace};
 use crate::io::{read_numeric, IoError, NumericLayout};
 use crate::kinematics::RobotGeometry;
@@ -250,10 +248,8 @@ impl ForceProgram {
                     return Err(Status::NonFinite);
                 }
                 let s = plant.state;
-                let rotation_error = Rotation3::from_matrix_unchecked(
-                    r.rotation() * plant.geometry.rotation.transpose(),
-                )
-                .scaled_axis();
+                let rotation_error =
+                    super::rotation_vector(&(r.rotation() * plant.geometry.rotation.transpose()));
                 let e = Vec6::from_iterator(
                     (r.position - s.position)
                         .iter()

@@ -38,6 +38,25 @@ pub use forces::{
 pub use integrator::{dopri5_step, error_ratio, rk4_step, OdeSystem, Vector};
 pub use spec::{ProgramKind, SimulationSpec};
 
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::rotation_rpy;
+
+    #[test]
+    fn the_rotation_vector_keeps_small_angles_exact() {
+        for angle in [1e-14, 1e-9, 1e-4, 0.3, 1.5, 3.0] {
+            let axis = Vec3::new(0.3, -0.5, 0.8).normalize();
+            let m = *nalgebra::Rotation3::from_scaled_axis(axis * angle).matrix();
+            let v = rotation_vector(&m);
+            assert!((v - axis * angle).norm() <= 1e-12 * angle, "{angle}: {v}");
+        }
+        let m = rotation_rpy(0.1, -0.2, 0.3);
+        let back = nalgebra::Rotation3::from_scaled_axis(rotation_vector(&m));
+        assert!((back.matrix() - m).amax() < 1e-15);
+    }
+}
+
 use nalgebra::{Quaternion, UnitQuaternion};
 
 use crate::dynamics::{actuator_space_model, Workspace};
@@ -512,11 +531,32 @@ pub fn simulate(
 /// vector of `R R_ref^T` (rad, base frame).
 pub fn deviation(state: &State, reference: &State) -> [Real; 6] {
     let dp = state.position - reference.position;
-    let dr = nalgebra::Rotation3::from_matrix_unchecked(
-        state.rotation() * reference.rotation().transpose(),
-    )
-    .scaled_axis();
+    let dr = rotation_vector(&(state.rotation() * reference.rotation().transpose()));
     [dp.x, dp.y, dp.z, dr.x, dr.y, dr.z]
+}
+
+/// The rotation vector `theta n` of a rotation matrix (its logarithm).
+///
+/// Below a quarter turn from `sin(theta) n = vee(M - M^T) / 2` and
+/// `cos(theta) = (trace M - 1) / 2` by `atan2`, which keeps full relative
+/// precision for small angles (an `acos` of the trace loses half the
+/// digits: nothing below ~1e-8 rad); beyond, nalgebra's axis-angle.
+pub fn rotation_vector(m: &crate::math::Mat3) -> Vec3 {
+    let sin_axis = 0.5
+        * Vec3::new(
+            m[(2, 1)] - m[(1, 2)],
+            m[(0, 2)] - m[(2, 0)],
+            m[(1, 0)] - m[(0, 1)],
+        );
+    let cos = 0.5 * (m.trace() - 1.0);
+    let sin = sin_axis.norm();
+    if cos <= 0.0 {
+        return nalgebra::Rotation3::from_matrix_unchecked(*m).scaled_axis();
+    }
+    if sin == 0.0 {
+        return Vec3::zeros();
+    }
+    sin_axis * (sin.atan2(cos) / sin)
 }
 
 /// The state a simulation is compared with at `t`: its reference

@@ -33,6 +33,8 @@
 //!   robots (tau, q, qd to 1e-9 relative), the engine's output against the
 //!   oracle's energy balance, and Tsai's robot.
 //! * [`shipped`]: the robots in `workloads/robots/` against the oracle.
+//! * [`simulation_energy`]: energy of simulated motions (the oracle's
+//!   energies of every body) conserved without friction.
 
 mod generate;
 mod jet;
@@ -40,4 +42,5 @@ mod model;
 mod robot;
 mod self_checks;
 mod shipped;
+mod simulation_energy;
 mod versus_engine;
