@@ -581,3 +581,66 @@ fn a_bad_simulation_table_names_file_and_field() {
         assert!(e.contains("bad.toml") && e.contains(field), "{field}: {e}");
     }
 }
+
+#[test]
+fn open_loop_drift_grows_at_the_unstable_eigenvalue_of_the_linearised_model() {
+    // Under its static forces the seed robot is at equilibrium at home, but
+    // constant-force legs give it a negative stiffness in twist. The
+    // linearised direct model (central differences of `dV/dt` over pose and
+    // twist, angles as small rotations) has an eigenvalue lambda > 0; a
+    // small disturbance then grows like e^(lambda t), and so does the drift
+    // of the error experiment and of Fig. 3's forces replayed.
+    let robot = seed();
+    let tau = [1.65; LEGS];
+    let f = |x: &[f64; 12]| -> [f64; 12] {
+        let mut s = home();
+        s.position += nalgebra::Vector3::new(x[0], x[1], x[2]);
+        s.orientation = nalgebra::Vector3::new(x[3], x[4], x[5]);
+        s.velocity = nalgebra::Vector3::new(x[6], x[7], x[8]);
+        s.angular_velocity = nalgebra::Vector3::new(x[9], x[10], x[11]);
+        let a = pardyn::direct_dynamics(&robot, &s, &tau);
+        assert_eq!(a.status, Status::Ok);
+        let mut dx = [0.0; 12];
+        dx[..6].copy_from_slice(&x[6..]);
+        dx[6..].copy_from_slice(&a.acceleration);
+        dx
+    };
+    let at_rest = f(&[0.0; 12]);
+    assert!(
+        at_rest.iter().all(|x| x.abs() < 1e-12),
+        "home is an equilibrium: {at_rest:?}"
+    );
+    let h = 1e-6;
+    let jacobian = nalgebra::SMatrix::<f64, 12, 12>::from_fn(|r, c| {
+        let (mut plus, mut minus) = ([0.0; 12], [0.0; 12]);
+        plus[c] = h;
+        minus[c] = -h;
+        (f(&plus)[r] - f(&minus)[r]) / (2.0 * h)
+    });
+    let lambda = jacobian
+        .complex_eigenvalues()
+        .iter()
+        .map(|z| z.re)
+        .fold(f64::MIN, f64::max);
+    assert!(lambda > 1.0, "an unstable mode: lambda = {lambda}");
+
+    let mut start = home();
+    start.orientation.z = 1e-9;
+    let mut hold = ForceProgram::new(Program::Constant(tau), [1.0; LEGS], [0.0; LEGS]);
+    let r = run(&robot, &mut hold, &start, &settings(2.0, dopri(1e-12)));
+    assert_eq!(r.outcome, Outcome::Ok);
+    let size = |t: f64| {
+        let row = r
+            .rows
+            .iter()
+            .find(|row| (row.t - t).abs() < 1e-9)
+            .expect("row");
+        let d = deviation(&row.state, &home());
+        d[3..].iter().map(|x| x * x).sum::<f64>().sqrt()
+    };
+    let rate = (size(2.0) / size(1.0)).ln();
+    assert!(
+        (rate - lambda).abs() < 0.02 * lambda,
+        "growth {rate}/s, eigenvalue {lambda}/s"
+    );
+}

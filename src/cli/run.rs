@@ -105,6 +105,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
                 &workload,
                 &all,
                 &options.out_dir,
+                "run",
                 !args.no_plots,
                 args.run.quiet,
             )

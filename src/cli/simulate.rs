@@ -62,8 +62,16 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
     }
     let out_dir = args.out.unwrap_or_else(|| default_out_dir(&workload));
     let pool = thread_pool(args.threads)?;
-    let all_ok =
-        pool.install(|| run_simulations(&workload, &chosen, &out_dir, !args.no_plots, args.quiet))?;
+    let all_ok = pool.install(|| {
+        run_simulations(
+            &workload,
+            &chosen,
+            &out_dir,
+            "simulate",
+            !args.no_plots,
+            args.quiet,
+        )
+    })?;
     Ok(if all_ok {
         ExitCode::SUCCESS
     } else {
@@ -77,6 +85,7 @@ pub(crate) fn run_simulations(
     workload: &Workload,
     chosen: &[&SimulationSpec],
     out_dir: &Path,
+    command: &str,
     plots: bool,
     quiet: bool,
 ) -> anyhow::Result<bool> {
@@ -91,7 +100,7 @@ pub(crate) fn run_simulations(
     let mut writer = TableWriter::create(
         &path,
         simulation_schema(&workload.robot),
-        &simulation_provenance(workload, &runs),
+        &simulation_provenance(workload, command, &runs),
     )?;
     for (spec, record) in &runs {
         writer.write(&simulation_batch(&spec.plant, &spec.name, record)?)?;

@@ -77,16 +77,18 @@ pub fn simulation_batch(
     Ok(RecordBatch::try_new(simulation_schema(robot), columns)?)
 }
 
-/// Provenance of `simulation.parquet`: the run's, with the command and
-/// per simulation its integrator, outcome and work done.
+/// Provenance of `simulation.parquet`: the run's, with the command that
+/// wrote it (`run` or `simulate`) and per simulation its integrator,
+/// outcome and work done.
 pub fn simulation_provenance(
     workload: &Workload,
+    command: &str,
     runs: &[(&SimulationSpec, &Record)],
 ) -> Provenance {
     let mut p = run_provenance(workload);
     for (key, value) in &mut p.entries {
         if key == "pardyn.command" {
-            *value = "simulate".to_string();
+            *value = command.to_string();
         }
     }
     let summary: Vec<String> = runs

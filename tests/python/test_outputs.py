@@ -38,7 +38,7 @@ PROVENANCE_KEYS = [
 ]
 # Files each run must have written.
 EXPECTED_FILES = {
-    "seed-paper": ["envelopes.parquet", "workspace.parquet", "samples.parquet"],
+    "seed-paper": ["envelopes.parquet", "workspace.parquet", "samples.parquet", "simulation.parquet"],
     "workspace-map": ["envelopes.parquet", "workspace.parquet"],
 }
 # Units of the columns whose meaning is fixed by the file format.
@@ -212,7 +212,8 @@ def run_checks(run: str, folder: Path) -> None:
         file_checks(run, path)
 
     def one_provenance_per_run():
-        kvs = {p.name: kv_pyarrow(p) for p in files}
+        # simulation.parquet adds its simulations' summary; the rest is shared.
+        kvs = {p.name: {k: v for k, v in kv_pyarrow(p).items() if k != "pardyn.simulations"} for p in files}
         first = next(iter(kvs.values()), {})
         differ = [n for n, kv in kvs.items() if kv != first]
         expect(not differ, f"provenance differs between files: {differ}")
@@ -442,6 +443,60 @@ def map_checks(folder: Path) -> None:
 # --------------------------------------------------------------------------
 
 
+SIMULATION_STATUSES = {
+    "ok", "non_finite", "unreachable", "out_of_stroke", "singular_ujoint", "singular_leg",
+    "singular_jacobian", "step_size_underflow",
+} | {f"reference_{s}" for s in ("non_finite", "unreachable", "out_of_stroke", "singular_ujoint",
+                                "singular_leg", "singular_jacobian")}
+
+
+def simulation_checks(folder: Path) -> None:
+    path = folder / "simulation.parquet"
+    df = pl.read_parquet(path)
+    names = df["simulation"].unique(maintain_order=True).to_list()
+
+    def one_block_per_simulation_in_the_workload():
+        kv = kv_pyarrow(path)
+        workload = tomllib.loads(kv["pardyn.workload_toml"])
+        want = [s["name"] for s in workload.get("simulations", [])]
+        expect(names == want, f"simulations {names}, workload has {want}")
+        summary = kv.get("pardyn.simulations", "")
+        expect(all(f"{n}:" in summary for n in want), f"pardyn.simulations = {summary!r}")
+
+    check("seed-paper/simulation.parquet: one block per [[simulations]] table", one_block_per_simulation_in_the_workload)
+
+    def time_increases_and_only_the_last_row_may_stop():
+        for name in names:
+            block = df.filter(pl.col("simulation") == name)
+            t = block["t"].to_list()
+            expect(all(b > a for a, b in zip(t, t[1:])), f"{name}: t does not increase")
+            status = block["status"].to_list()
+            expect(set(status) <= SIMULATION_STATUSES, f"{name}: unknown status in {set(status)}")
+            expect(all(s == "ok" for s in status[:-1]), f"{name}: a non-ok row before the last")
+
+    check("seed-paper/simulation.parquet: time increases, only a last row stops", time_increases_and_only_the_last_row_may_stop)
+
+    def efforts_null_exactly_where_not_ok():
+        bad = duck(
+            "SELECT count(*) FROM read_parquet(?) WHERE (tau_1 IS NULL) <> (status <> 'ok')",
+            str(path),
+        ).fetchall()[0][0]
+        expect(bad == 0, f"{bad} rows with null efforts and status ok, or the reverse")
+
+    check("seed-paper/simulation.parquet: efforts are null exactly where the status is not ok", efforts_null_exactly_where_not_ok)
+
+    def closed_loop_holds_home():
+        rows = duck(
+            "SELECT max(abs(x)), max(abs(y)), max(abs(z - 0.533)), max(t) FROM read_parquet(?) "
+            "WHERE simulation = 'error-closed-loop'",
+            str(path),
+        ).fetchall()[0]
+        expect(rows[3] == 4.0, f"the closed loop ends at {rows[3]} s, not 4 s")
+        expect(max(rows[:3]) < 1e-3, f"the closed loop drifts {rows[:3]} m")
+
+    check("seed-paper/simulation.parquet: the closed loop holds home within 1 mm (DuckDB)", closed_loop_holds_home)
+
+
 def main() -> int:
     if len(sys.argv) != 3:
         print("usage: python3 tests/python/test_outputs.py DIR_SEED DIR_MAP", file=sys.stderr)
@@ -456,6 +511,7 @@ def main() -> int:
         ("seed-paper files", lambda: run_checks("seed-paper", seed)),
         ("workspace-map files", lambda: run_checks("workspace-map", grid)),
         ("seed-paper envelopes from samples", lambda: envelope_checks(seed)),
+        ("seed-paper simulations", lambda: simulation_checks(seed)),
         ("workspace-map grid", lambda: map_checks(grid)),
     ]:
         # A crash while setting up a section fails that section, not the run.
