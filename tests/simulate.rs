@@ -644,3 +644,33 @@ fn open_loop_drift_grows_at_the_unstable_eigenvalue_of_the_linearised_model() {
         "growth {rate}/s, eigenvalue {lambda}/s"
     );
 }
+
+#[test]
+fn the_closed_loop_settles_where_the_pd_term_balances_the_drive_error() {
+    // At rest, the plant needs its static forces h(X); the drives deliver
+    // S (A(X) K_p e + h(X)) with S = diag(1.01, 1, ..): so
+    // K_p A e = (S^{-1} - 1) h, to first order in e = X_ref - X.
+    let w = paper();
+    let spec = w
+        .simulations
+        .iter()
+        .find(|s| s.name == "error-closed-loop")
+        .expect("the closed-loop error experiment");
+    let r = spec.run().expect("runs");
+    let last = r.rows.last().expect("rows");
+    assert_eq!((r.outcome, last.t), (Outcome::Ok, 4.0));
+    let geometry = robot_geometry(&spec.plant, &home()).geometry.expect("home");
+    let (a, h) = pardyn::dynamics::actuator_space_model(&spec.plant, &geometry, &home());
+    let mut rhs = nalgebra::Vector6::zeros();
+    rhs[0] = (1.0 / 1.01 - 1.0) * h[0];
+    let e = a.lu().solve(&(rhs / 100.0)).expect("A invertible");
+    let d = deviation(&last.state, &home());
+    for k in 0..6 {
+        assert!(
+            (-d[k] - e[k]).abs() < 0.01 * e.amax(),
+            "coordinate {k}: settled at {} , predicted {}",
+            -d[k],
+            e[k]
+        );
+    }
+}

@@ -47,7 +47,7 @@ impl Figure for Bars {
             .y_desc(format!("effort ({})", self.unit))
             .label_style(text(13))
             .axis_desc_style(text(14))
-            .light_line_style(RGBColor(235, 235, 235))
+            .light_line_style(WHITE)
             .draw()
             .map_err(|e| e.to_string())?;
         let bar = |i: usize, k: Real, v: Real| {

@@ -73,7 +73,7 @@ fn draw_chart<DB: DrawingBackend>(
         .y_desc(chart.y_label.as_str())
         .label_style(text(13))
         .axis_desc_style(text(14))
-        .light_line_style(RGBColor(235, 235, 235))
+        .light_line_style(WHITE)
         .draw()
         .map_err(|e| e.to_string())?;
     for (i, s) in chart.series.iter().enumerate() {
