@@ -30,13 +30,16 @@ pub struct Chart {
     pub y_label: String,
     /// The lines.
     pub series: Vec<Series>,
+    /// Smallest y span drawn, in the y axis' unit.
+    pub min_span: Real,
 }
 
 /// Panels stacked top to bottom.
 struct Panels(Vec<Chart>);
 
-/// `[lo, hi]` of the finite values, widened when flat or empty.
-fn range(values: impl Iterator<Item = Real>) -> (Real, Real) {
+/// `[lo, hi]` of the finite values, padded by 5 %, and at least
+/// `min_span` wide (so that rounding noise on a flat line is not blown up).
+fn range(values: impl Iterator<Item = Real>, min_span: Real) -> (Real, Real) {
     let (lo, hi) = values
         .filter(|v| v.is_finite())
         .fold((Real::INFINITY, Real::NEG_INFINITY), |(lo, hi), v| {
@@ -45,13 +48,9 @@ fn range(values: impl Iterator<Item = Real>) -> (Real, Real) {
     if lo > hi {
         return (0.0, 1.0);
     }
-    let span = hi - lo;
-    let pad = if span > 1e-12 * lo.abs().max(hi.abs()).max(1e-300) {
-        0.05 * span
-    } else {
-        0.5 * lo.abs().max(1e-9)
-    };
-    (lo - pad, hi + pad)
+    let span = (1.1 * (hi - lo)).max(min_span).max(1e-300);
+    let middle = 0.5 * (lo + hi);
+    (middle - 0.5 * span, middle + 0.5 * span)
 }
 
 fn draw_chart<DB: DrawingBackend>(
@@ -59,8 +58,8 @@ fn draw_chart<DB: DrawingBackend>(
     chart: &Chart,
 ) -> Result<(), String> {
     let points = || chart.series.iter().flat_map(|s| s.points.iter());
-    let (x0, x1) = range(points().map(|p| p.0));
-    let (y0, y1) = range(points().map(|p| p.1));
+    let (x0, x1) = range(points().map(|p| p.0), 0.0);
+    let (y0, y1) = range(points().map(|p| p.1), chart.min_span);
     let mut c = ChartBuilder::on(area)
         .caption(&chart.title, text(18))
         .margin(10)
@@ -153,6 +152,7 @@ pub fn simulation_plots(
             title: format!("{name}: actuator efforts{stopped}"),
             x_label: t_label.clone(),
             y_label: format!("tau ({effort})"),
+            min_span: 1e-3,
             series: lines(record, &tau_names, |r, k| rows[r].tau[k]),
         }],
     )?;
@@ -164,12 +164,14 @@ pub fn simulation_plots(
                 title: format!("{name}: platform position{stopped}"),
                 x_label: t_label.clone(),
                 y_label: "position (m)".into(),
+                min_span: 1e-3,
                 series: lines(record, &["x", "y", "z"], |r, k| rows[r].state.position[k]),
             },
             Chart {
                 title: format!("{name}: platform orientation"),
                 x_label: t_label.clone(),
                 y_label: "angle (rad)".into(),
+                min_span: 1e-3,
                 series: lines(record, &["roll", "pitch", "yaw"], |r, k| {
                     rows[r].state.orientation[k]
                 }),
@@ -192,18 +194,21 @@ pub fn simulation_plots(
                 title: format!("{name}: position drift {against}{stopped}"),
                 x_label: t_label.clone(),
                 y_label: "drift (mm)".into(),
+                min_span: 0.0,
                 series: lines(record, &["dx", "dy", "dz"], |r, k| 1e3 * drift[r][k]),
             },
             Chart {
                 title: format!("{name}: orientation drift (rotation vector)"),
                 x_label: t_label.clone(),
                 y_label: "drift (mrad)".into(),
+                min_span: 0.0,
                 series: lines(record, &["rx", "ry", "rz"], |r, k| 1e3 * drift[r][3 + k]),
             },
             Chart {
                 title: format!("{name}: size of the drift, decades"),
                 x_label: t_label,
                 y_label: "log10 |drift|".into(),
+                min_span: 1.0,
                 series: lines(record, &["|dp| (m)", "|dr| (rad)"], |r, k| {
                     let d = &drift[r][3 * k..3 * k + 3];
                     (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt().log10()
