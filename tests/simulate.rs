@@ -285,12 +285,8 @@ fn the_shipped_fig3_table_is_the_inverse_model_of_the_paper_trajectory() {
     assert_eq!(table.time.len(), 401);
     for (t, tau) in table.time.iter().zip(&table.tau) {
         let s = inverse_dynamics(&w.robot, &w.trajectories[0].state_at(*t));
-        for i in 0..LEGS {
-            assert!(
-                (tau[i] - s.tau[i]).abs() < 1e-12,
-                "t = {t}, actuator {}",
-                i + 1
-            );
+        for (i, (a, b)) in tau.iter().zip(&s.tau).enumerate() {
+            assert!((a - b).abs() < 1e-12, "t = {t}, actuator {}", i + 1);
         }
     }
 }

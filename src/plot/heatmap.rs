@@ -34,6 +34,15 @@ pub struct HeatmapSlice {
     pub unit: String,
 }
 
+/// One heatmap to draw: a sweep, a load case, the two axes and which
+/// `pose_index` falls in which cell `(i, j)`.
+struct Wanted {
+    sweep: usize,
+    load: usize,
+    axes: [usize; 2],
+    cells: HashMap<u64, (usize, usize)>,
+}
+
 /// The two axes with the most steps (more than one each), in axis order.
 fn slice_axes(sweep: &WorkspaceSweep) -> Option<[usize; 2]> {
     let mut order: Vec<usize> = (0..6).filter(|&k| sweep.axes[k].steps > 1).collect();
@@ -163,15 +172,12 @@ pub fn workspace_plots(
     let payload = &workload.payloads[0].name;
     let unit = workload.robot.legs[0].kind.actuator().effort_unit();
     // (sweep, load) -> pose_index -> value.
-    let mut wanted: Vec<(usize, usize, [usize; 2], HashMap<u64, (usize, usize)>)> = Vec::new();
+    let mut wanted: Vec<Wanted> = Vec::new();
     for (w, sweep) in workload.workspaces.iter().enumerate() {
         let Some(axes) = slice_axes(sweep) else {
             continue;
         };
-        let mut index = [0; 6];
-        for k in 0..6 {
-            index[k] = sweep.axes[k].steps / 2;
-        }
+        let mut index: [usize; 6] = std::array::from_fn(|k| sweep.axes[k].steps / 2);
         let mut cells = HashMap::new();
         for j in 0..sweep.axes[axes[1]].steps {
             for i in 0..sweep.axes[axes[0]].steps {
@@ -181,7 +187,12 @@ pub fn workspace_plots(
             }
         }
         for l in 0..sweep.loads.len() {
-            wanted.push((w, l, axes, cells.clone()));
+            wanted.push(Wanted {
+                sweep: w,
+                load: l,
+                axes,
+                cells: cells.clone(),
+            });
         }
     }
     if wanted.is_empty() {
@@ -196,10 +207,10 @@ pub fn workspace_plots(
         "workspace".into(),
         "pose_index".into(),
     ];
-    for (w, l, _, _) in &wanted {
+    for x in &wanted {
         names.push(format!(
             "{}_max_abs_tau",
-            workload.workspaces[*w].loads[*l].name
+            workload.workspaces[x.sweep].loads[x.load].name
         ));
     }
     let leaves: Vec<usize> = names
@@ -213,9 +224,9 @@ pub fn workspace_plots(
         .map_err(|e| read_error(workspace, e))?;
     let mut slices: Vec<Vec<Option<Real>>> = wanted
         .iter()
-        .map(|(w, _, axes, _)| {
-            let s = &workload.workspaces[*w];
-            vec![None; s.axes[axes[0]].steps * s.axes[axes[1]].steps]
+        .map(|x| {
+            let s = &workload.workspaces[x.sweep];
+            vec![None; s.axes[x.axes[0]].steps * s.axes[x.axes[1]].steps]
         })
         .collect();
     for batch in reader {
@@ -239,9 +250,10 @@ pub fn workspace_plots(
             .downcast_ref::<UInt64Array>()
             .cloned()
             .ok_or_else(|| read_error(workspace, "`pose_index` is not an unsigned integer"))?;
-        for (s, (w, l, axes, cells)) in wanted.iter().enumerate() {
-            let sweep = &workload.workspaces[*w];
-            let name = format!("{}_max_abs_tau", sweep.loads[*l].name);
+        for (s, x) in wanted.iter().enumerate() {
+            let (axes, cells) = (&x.axes, &x.cells);
+            let sweep = &workload.workspaces[x.sweep];
+            let name = format!("{}_max_abs_tau", sweep.loads[x.load].name);
             let values = column(&name)?
                 .as_any()
                 .downcast_ref::<Float64Array>()
@@ -259,8 +271,9 @@ pub fn workspace_plots(
         }
     }
     let mut files = Vec::new();
-    for ((w, l, axes, _), cells) in wanted.iter().zip(slices) {
-        let sweep = &workload.workspaces[*w];
+    for (x, cells) in wanted.iter().zip(slices) {
+        let (l, axes) = (&x.load, &x.axes);
+        let sweep = &workload.workspaces[x.sweep];
         let held: Vec<String> = (0..6)
             .filter(|k| !axes.contains(k) && sweep.axes[*k].steps > 1)
             .map(|k| {

@@ -156,6 +156,8 @@ pub struct Gains {
 }
 
 /// The shape of a force program, before its drive errors.
+// One per simulation, built once: the size of its largest variant costs nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]
 pub enum Program {
     /// The inverse model's efforts along `reference`, computed with `model`

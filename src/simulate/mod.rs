@@ -263,13 +263,15 @@ impl Plant<'_> {
         t: Real,
         at_step_end: bool,
         y: &SimVector,
-    ) -> Result<SimVector, Failure> {
+    ) -> Result<SimVector, Box<Failure>> {
         self.evaluations += 1;
-        let fail = |q, outcome| Failure {
-            t,
-            y: *y,
-            q,
-            outcome,
+        let fail = |q, outcome| {
+            Box::new(Failure {
+                t,
+                y: *y,
+                q,
+                outcome,
+            })
         };
         let mut state = unpack(y);
         if !y.iter().all(|x| x.is_finite()) {
@@ -316,13 +318,13 @@ impl Plant<'_> {
 }
 
 impl OdeSystem<STATE_SIZE> for Plant<'_> {
-    type Failure = Failure;
+    type Failure = Box<Failure>;
     fn derivative(
         &mut self,
         t: Real,
         at_step_end: bool,
         y: &SimVector,
-    ) -> Result<SimVector, Failure> {
+    ) -> Result<SimVector, Box<Failure>> {
         self.evaluate(t, at_step_end, y)
     }
 }
@@ -474,12 +476,12 @@ pub fn simulate(
                         Ok(k) => {
                             let next = plant.last.expect("a successful evaluation is recorded");
                             if next.det.signum() != current.det.signum() {
-                                Some(Failure {
+                                Some(Box::new(Failure {
                                     t: t_new,
                                     y: y_new,
                                     q: next.q,
                                     outcome: Outcome::Plant(Status::SingularJacobian),
-                                })
+                                }))
                             } else {
                                 stats.steps += 1;
                                 t = t_new;
