@@ -565,10 +565,10 @@ fn a_bad_simulation_table_names_file_and_field() {
             ),
         );
     for (from, to, field) in [
-        ("trajectory = \"paper\"\n\n[[simulations]]", "trajectory = \"papr\"\n\n[[simulations]]", "simulations[1].forces.trajectory"),
-        ("integrator = \"dopri5\"\ntolerance = 1e-11\n\n[simulations.forces]\nkind = \"inverse\"", "integrator = \"euler\"\n\n[simulations.forces]\nkind = \"inverse\"", "simulations[1].integrator"),
-        ("kp = 100.0\nkd = 20.0\nscale", "kp = -1.0\nkd = 20.0\nscale", "simulations[4].forces.kp"),
-        ("tau = [1.6665, 1.65, 1.65, 1.65, 1.65, 1.65]", "tau = [1.6665, 1.65]", "simulations[3].forces.tau"),
+        ("trajectory = \"paper\"\n\n[[simulations]]", "trajectory = \"papr\"\n\n[[simulations]]", "simulations[2].forces.trajectory"),
+        ("integrator = \"dopri5\"\ntolerance = 1e-11\n\n[simulations.forces]\nkind = \"inverse\"", "integrator = \"euler\"\n\n[simulations.forces]\nkind = \"inverse\"", "simulations[2].integrator"),
+        ("kp = 100.0\nkd = 20.0\nscale", "kp = -1.0\nkd = 20.0\nscale", "simulations[5].forces.kp"),
+        ("tau = [1.6665, 1.65, 1.65, 1.65, 1.65, 1.65]", "tau = [1.6665, 1.65]", "simulations[4].forces.tau"),
     ] {
         assert!(text.contains(from), "{from}");
         let path = dir.path().join("bad.toml");
