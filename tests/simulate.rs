@@ -670,3 +670,56 @@ fn the_closed_loop_settles_where_the_pd_term_balances_the_drive_error() {
         );
     }
 }
+
+#[test]
+fn pardyn_run_draws_envelopes_and_a_heatmap_slice_of_the_right_poses() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let o = Command::new(env!("CARGO_BIN_EXE_pardyn"))
+        .args(["run", "workloads/workspace-map.toml", "-q", "--out"])
+        .arg(dir.path())
+        .current_dir(root())
+        .output()
+        .expect("runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for stem in [
+        "envelopes",
+        "workspace-around-home-static",
+        "workspace-around-home-any_2ms2",
+    ] {
+        for ext in ["png", "svg"] {
+            let p = dir.path().join(format!("{stem}.{ext}"));
+            assert!(
+                std::fs::metadata(&p).is_ok_and(|m| m.len() > 5000),
+                "{}",
+                p.display()
+            );
+        }
+    }
+    let w = Workload::from_file(&root().join("workloads/workspace-map.toml")).expect("workload");
+    let slices =
+        pardyn::plot::workspace_slices(&w, &dir.path().join("workspace.parquet")).expect("slices");
+    let (stem, s) = &slices[0];
+    assert_eq!(stem, "workspace-around-home-static");
+    // x and y have 31 steps, z 5 and yaw 3: the slice is x-y at z = 0.55, yaw = 0.
+    assert_eq!(s.axes, [0, 1]);
+    assert_eq!((s.values[0].len(), s.values[1].len()), (31, 31));
+    let mut computed = 0;
+    for (k, cell) in s.cells.iter().enumerate() {
+        let (x, y) = (s.values[0][k % 31], s.values[1][k / 31]);
+        let state = State::at_rest(
+            nalgebra::Vector3::new(x, y, 0.55),
+            nalgebra::Vector3::zeros(),
+        );
+        let r = inverse_dynamics(&w.robot, &state);
+        match (cell, r.status) {
+            (Some(v), Status::Ok) => {
+                let peak = r.tau.iter().map(|t| t.abs()).fold(0.0, f64::max);
+                assert!((v - peak).abs() < 1e-9 * peak, "({x}, {y}): {v} vs {peak}");
+                computed += 1;
+            }
+            (None, s) => assert_ne!(s, Status::Ok, "({x}, {y})"),
+            (Some(v), s) => panic!("({x}, {y}): {v} where the pose is {s}"),
+        }
+    }
+    assert!(computed > 900, "{computed} cells computed");
+}

@@ -169,6 +169,18 @@ pub fn workspace_plots(
     workload: &Workload,
     workspace: &Path,
 ) -> Result<Vec<PathBuf>, PlotError> {
+    let mut files = Vec::new();
+    for (stem, slice) in workspace_slices(workload, workspace)? {
+        files.extend(write_figure(dir, &stem, &slice)?);
+    }
+    Ok(files)
+}
+
+/// The slices [`workspace_plots`] draws, each with its file stem.
+pub fn workspace_slices(
+    workload: &Workload,
+    workspace: &Path,
+) -> Result<Vec<(String, HeatmapSlice)>, PlotError> {
     let payload = &workload.payloads[0].name;
     let unit = workload.robot.legs[0].kind.actuator().effort_unit();
     // (sweep, load) -> pose_index -> value.
@@ -270,7 +282,7 @@ pub fn workspace_plots(
             }
         }
     }
-    let mut files = Vec::new();
+    let mut slices_out = Vec::new();
     for (x, cells) in wanted.iter().zip(slices) {
         let (l, axes) = (&x.load, &x.axes);
         let sweep = &workload.workspaces[x.sweep];
@@ -301,11 +313,7 @@ pub fn workspace_plots(
             cells,
             unit: unit.to_string(),
         };
-        files.extend(write_figure(
-            dir,
-            &format!("workspace-{}-{load}", sweep.name),
-            &slice,
-        )?);
+        slices_out.push((format!("workspace-{}-{load}", sweep.name), slice));
     }
-    Ok(files)
+    Ok(slices_out)
 }

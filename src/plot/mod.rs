@@ -19,7 +19,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 pub use bars::envelope_plot;
-pub use heatmap::{workspace_plots, HeatmapSlice};
+pub use heatmap::{workspace_plots, workspace_slices, HeatmapSlice};
 pub use series::{simulation_plots, Chart, Series};
 
 /// Pixel size of every figure.
