@@ -31,7 +31,8 @@ Exit codes: 0 success; 1 error (nothing written); 2 bad command line;
 File formats, frames and output columns: docs/robot-format.md.
 Examples:
   pardyn check workloads/robots/seed.toml
-  pardyn inverse --robot workloads/robots/seed.toml --states tests/data/seed-states.csv --out results/forces.csv";
+  pardyn inverse --robot workloads/robots/seed.toml --states tests/data/seed-states.csv --out results/forces.csv
+  pardyn simulate workloads/seed-paper.toml --only error-closed-loop";
 
 /// Inverse and direct dynamics of parallel robots (Gough-Stewart hexapods,
 /// 6-RUS, 6-PUS) in bulk, by Khalil's structural decomposition.

@@ -316,6 +316,20 @@ mod tests {
     }
 
     #[test]
+    fn the_left_limit_at_a_boundary_is_the_ending_segments() {
+        let m = paper();
+        assert_eq!(m.boundaries(), vec![2.0]);
+        let (before, after) = (m.state_before(2.0), m.state_at(2.0));
+        assert_eq!(before.acceleration, Vec3::new(0.01, 0.05, 0.0));
+        assert_eq!(after.acceleration, Vec3::new(-0.01, 0.05, 0.0));
+        assert!((before.position - after.position).norm() < 1e-15);
+        assert!((before.velocity - after.velocity).norm() < 1e-15);
+        // Away from a boundary, and at the start, the two agree.
+        assert_eq!(m.state_before(1.3), m.state_at(1.3));
+        assert_eq!(m.state_before(0.0), m.state_at(0.0));
+    }
+
+    #[test]
     fn translation_is_exact_quadratic() {
         let m = Segments::new(
             [0.1, -0.2, 0.5, 0.3, -0.2, 2.9],
