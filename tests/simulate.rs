@@ -723,3 +723,53 @@ fn pardyn_run_draws_envelopes_and_a_heatmap_slice_of_the_right_poses() {
     }
     assert!(computed > 900, "{computed} cells computed");
 }
+
+#[test]
+fn large_rotations_are_integrated_as_the_contract_defines_the_angular_velocity() {
+    // A motion turning in roll, pitch and yaw at once (w in the base frame
+    // from the angle rates, as the trajectory module defines it), replayed
+    // open loop from its inverse-model forces: the quaternion integration
+    // of dR/dt = skew(w) R must land on the same roll, pitch and yaw.
+    let text = format!(
+        r#"name = "turning"
+robot = "{}"
+
+[[trajectories]]
+name = "wobble"
+kind = "sinusoid"
+rate = 50.0
+duration = 0.6
+centre = [0.0, 0.0, 0.6, 0.0, 0.0, 0.0]
+amplitude = [0.02, 0.01, 0.01, 0.25, 0.2, 0.35]
+frequency = [1.0, 1.0, 1.0, 1.0, 1.3, 0.8]
+phase = [0.0, 1.0, 0.0, 0.3, 0.0, 0.5]
+
+[[simulations]]
+name = "replay"
+duration = 0.6
+rate = 50.0
+tolerance = 1e-12
+
+[simulations.forces]
+kind = "inverse"
+trajectory = "wobble"
+"#,
+        root().join("workloads/robots/seed.toml").display()
+    );
+    let w =
+        Workload::from_toml_str(&text, Path::new("turning.toml")).unwrap_or_else(|e| panic!("{e}"));
+    let r = w.simulations[0].run().expect("runs");
+    assert_eq!(r.outcome, Outcome::Ok);
+    let mut largest_angle: f64 = 0.0;
+    let mut drift: f64 = 0.0;
+    for row in &r.rows {
+        let reference = w.trajectories[0].state_at(row.t);
+        largest_angle = largest_angle.max(reference.orientation.amax());
+        let d = deviation(&row.state, &reference);
+        drift = drift.max(d.iter().map(|x| x.abs()).fold(0.0, f64::max));
+        assert!((row.state.orientation - reference.orientation).amax() < 1e-8);
+        assert!((row.state.angular_velocity - reference.angular_velocity).amax() < 1e-8);
+    }
+    assert!(largest_angle > 0.3, "the motion turns: {largest_angle} rad");
+    assert!(drift < 1e-9, "drift {drift}");
+}
