@@ -59,7 +59,7 @@ mod tests {
 
 use nalgebra::{Quaternion, UnitQuaternion};
 
-use crate::dynamics::{actuator_space_model, Workspace};
+use crate::dynamics::{actuator_space_model, solve_for_acceleration, Workspace};
 use crate::kinematics::robot_geometry_into;
 use crate::math::{Real, Vec3, Vec6, LEGS};
 use crate::model::Robot;
@@ -293,11 +293,11 @@ impl Plant<'_> {
             .efforts(Instant { t, at_step_end }, &view)
             .map_err(|s| fail(q, Outcome::Reference(s)))?;
         let (inertia, bias) = actuator_space_model(self.robot, geometry, &state);
-        let dv = inertia
-            .lu()
-            .solve(&(Vec6::from(tau) - bias))
-            .filter(|a| a.iter().all(|x| x.is_finite()))
-            .ok_or_else(|| fail(q, Outcome::Plant(Status::SingularJacobian)))?;
+        let solved = solve_for_acceleration(&inertia, &bias, &tau);
+        if solved.status != Status::Ok {
+            return Err(fail(q, Outcome::Plant(solved.status)));
+        }
+        let dv = Vec6::from(solved.acceleration);
         state.acceleration = dv.fixed_rows::<3>(0).into_owned();
         state.angular_acceleration = dv.fixed_rows::<3>(3).into_owned();
         let quaternion = Quaternion::from(y.fixed_rows::<4>(3).into_owned());
