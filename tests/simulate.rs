@@ -773,3 +773,26 @@ trajectory = "wobble"
     assert!(largest_angle > 0.3, "the motion turns: {largest_angle} rad");
     assert!(drift < 1e-9, "drift {drift}");
 }
+
+#[test]
+fn envelopes_only_writes_no_plots_and_runs_no_simulation() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let o = Command::new(env!("CARGO_BIN_EXE_pardyn"))
+        .args([
+            "run",
+            "workloads/seed-paper.toml",
+            "-q",
+            "--envelopes-only",
+            "--out",
+        ])
+        .arg(dir.path())
+        .current_dir(root())
+        .output()
+        .expect("runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let files: Vec<String> = std::fs::read_dir(dir.path())
+        .expect("dir")
+        .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
+        .collect();
+    assert_eq!(files, vec!["envelopes.parquet".to_string()]);
+}

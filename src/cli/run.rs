@@ -24,7 +24,8 @@ pub struct RunArgs {
     /// Also write samples.parquet (one row per sample), whatever the workload says.
     #[arg(long)]
     samples: bool,
-    /// Write envelopes.parquet only: no workspace.parquet, no samples.parquet.
+    /// Write envelopes.parquet only: no workspace.parquet, no samples.parquet,
+    /// no plots, no simulations.
     #[arg(long, conflicts_with = "samples")]
     envelopes_only: bool,
     /// Write no plots (PNG and SVG next to the Parquet files).
@@ -87,7 +88,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         .install(|| run_workload(&workload, &options, &|n| bar.inc(n)))
         .with_context(|| format!("running {}", path.display()))?;
     bar.finish_and_clear();
-    let plots = if args.no_plots {
+    // --envelopes-only writes envelopes.parquet alone: no plots, no simulations.
+    let plots = if args.no_plots || args.envelopes_only {
         Vec::new()
     } else {
         sizing_plots(&workload, &options.out_dir, &summary)?
@@ -98,7 +100,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
             eprintln!("wrote {}", f.display());
         }
     }
-    if !workload.simulations.is_empty() {
+    if !workload.simulations.is_empty() && !args.envelopes_only {
         let all: Vec<_> = workload.simulations.iter().collect();
         pool.install(|| {
             super::simulate::run_simulations(
