@@ -125,6 +125,21 @@ impl Isa {
         Isa::Scalar
     }
 
+    /// The instruction set of every batched computation: the widest this
+    /// processor has, or the one named by `PARDYN_ISA` (`scalar`, `avx2`,
+    /// `avx512`) where available, to compare them. Read once.
+    pub fn configured() -> Self {
+        static ISA: std::sync::OnceLock<Isa> = std::sync::OnceLock::new();
+        *ISA.get_or_init(|| {
+            let named = std::env::var("PARDYN_ISA").ok().and_then(|name| {
+                [Isa::Scalar, Isa::Avx2, Isa::Avx512]
+                    .into_iter()
+                    .find(|i| i.name() == name && i.available())
+            });
+            named.unwrap_or_else(Isa::detect)
+        })
+    }
+
     /// True if this processor can run `self`.
     pub fn available(self) -> bool {
         match self {

@@ -60,8 +60,10 @@ mod tests {
 use nalgebra::{Quaternion, UnitQuaternion};
 
 use crate::dynamics::{actuator_space_model, solve_for_acceleration, Workspace};
+use crate::kernel::{KernelOutput, UpsModel};
 use crate::kinematics::robot_geometry_into;
-use crate::math::{Real, Vec3, Vec6, LEGS};
+use crate::lanes::Isa;
+use crate::math::{Mat6, Real, Vec3, Vec6, LEGS};
 use crate::model::Robot;
 use crate::state::{State, Status};
 use crate::trajectory::rpy_from_rotation;
@@ -218,6 +220,9 @@ struct Failure {
 /// The plant and its force program as an ODE.
 struct Plant<'a> {
     robot: &'a Robot,
+    /// The batched kernel's form of a 6-UPS plant, for `A` and `h`.
+    kernel: Option<UpsModel>,
+    kernel_scratch: KernelOutput,
     actuation: &'a mut dyn Actuation,
     workspace: Workspace,
     last: Option<Evaluation>,
@@ -292,7 +297,17 @@ impl Plant<'_> {
             .actuation
             .efforts(Instant { t, at_step_end }, &view)
             .map_err(|s| fail(q, Outcome::Reference(s)))?;
-        let (inertia, bias) = actuator_space_model(self.robot, geometry, &state);
+        let (inertia, bias) = match &self.kernel {
+            Some(kernel) => kernel
+                .actuator_space_model(
+                    Isa::configured(),
+                    &state.to_array(),
+                    &mut self.kernel_scratch,
+                )
+                .map(|(a, h)| (Mat6::from_fn(|r, c| a[r][c]), Vec6::from(h)))
+                .map_err(|s| fail(q, Outcome::Plant(s)))?,
+            None => actuator_space_model(self.robot, geometry, &state),
+        };
         let solved = solve_for_acceleration(&inertia, &bias, &tau);
         if solved.status != Status::Ok {
             return Err(fail(q, Outcome::Plant(solved.status)));
@@ -380,6 +395,8 @@ pub fn simulate(
 
     let mut plant = Plant {
         robot,
+        kernel: UpsModel::new(robot),
+        kernel_scratch: KernelOutput::default(),
         actuation,
         workspace: Workspace::default(),
         last: None,
