@@ -2,6 +2,7 @@
 
 mod alloc;
 mod bench_cli;
+mod capacity;
 mod cli;
 mod identities;
 mod kernel;

@@ -3,6 +3,7 @@
 //! (`inverse`) and the direct model that follows from it (`direct`).
 
 pub mod acceleration_set;
+pub mod capacity;
 pub mod direct;
 pub mod inverse;
 pub mod leg;
@@ -10,6 +11,7 @@ pub mod platform;
 pub mod ups;
 
 pub use acceleration_set::worst_case_efforts;
+pub use capacity::{Capacity, CapacityModel, CapacitySample};
 pub use direct::{
     actuator_space_model, direct_dynamics, direct_dynamics_with, solve_for_acceleration,
     DirectSample,

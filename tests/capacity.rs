@@ -1,0 +1,267 @@
+//! Capacity closed forms against brute force on the full inverse model:
+//! bisection on the payload mass and the acceleration scale, 10^5 sampled
+//! directions for the worst-direction capacity, and the limiting actuator
+//! exactly at its limit at the reported capacity.
+
+use std::path::Path;
+
+use pardyn::dynamics::capacity::{BallCapacity, Capacity, CapacityModel};
+use pardyn::dynamics::Workspace;
+use pardyn::math::{Mat3, Real, Vec3, LEGS};
+use pardyn::model::RigidBody;
+use pardyn::{inverse_dynamics, Robot, State, Status};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// The industrial hexapod with its nominal payload (the robot file's
+/// comment): 1000 kg, centre of mass 0.30 m up, a 1.0 x 1.0 x 0.6 m block.
+fn industrial(mass: Real) -> Robot {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("workloads/robots/industrial.toml");
+    let robot = Robot::from_file(&path).unwrap_or_else(|e| panic!("{e}"));
+    robot.with_payload(Some(RigidBody {
+        mass,
+        com: Vec3::new(0.0, 0.0, 0.30),
+        inertia: Mat3::from_diagonal(&Vec3::new(113.333, 113.333, 166.667)) * (mass / 1000.0),
+    }))
+}
+
+fn uniform(rng: &mut ChaCha8Rng, half: Real) -> Vec3 {
+    Vec3::from_fn(|_, _| rng.random_range(-half..half))
+}
+
+/// Poses in the box around home with speeds and accelerations of a fast move.
+fn random_state(rng: &mut ChaCha8Rng) -> State {
+    State {
+        position: Vec3::new(0.0, 0.0, 1.2) + uniform(rng, 0.1),
+        orientation: uniform(rng, 0.08),
+        velocity: uniform(rng, 0.5),
+        angular_velocity: uniform(rng, 0.5),
+        acceleration: uniform(rng, 5.0),
+        angular_acceleration: uniform(rng, 5.0),
+    }
+}
+
+fn limit(robot: &Robot, i: usize) -> Real {
+    robot.legs[i].force_limit.expect("every leg has a limit")
+}
+
+/// The largest `x` for which `feasible(x)`, by bisection to the last bit,
+/// feasible being monotone (an interval from 0).
+fn bisect(feasible: impl Fn(Real) -> bool) -> Real {
+    assert!(feasible(0.0));
+    let mut hi = 1.0;
+    while feasible(hi) {
+        hi *= 2.0;
+        assert!(hi < 1e12, "no bound found");
+    }
+    let mut lo = 0.0;
+    while hi - lo > 1e-15 * hi {
+        let mid = 0.5 * (lo + hi);
+        if feasible(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
+fn tau(robot: &Robot, state: &State) -> [Real; LEGS] {
+    let out = inverse_dynamics(robot, state);
+    assert_eq!(out.status, Status::Ok);
+    out.tau
+}
+
+fn within_limits(robot: &Robot, tau: &[Real; LEGS]) -> bool {
+    (0..LEGS).all(|i| tau[i].abs() <= limit(robot, i))
+}
+
+/// At the capacity the limiting actuator is at its limit (1e-9 relative)
+/// and no actuator is beyond its limit by more than rounding.
+fn at_the_limit(robot: &Robot, tau: &[Real; LEGS], actuator: usize, what: &str) {
+    let l = limit(robot, actuator);
+    assert!(
+        (tau[actuator].abs() - l).abs() <= 1e-9 * l,
+        "{what}: actuator {} at {} of {l}",
+        actuator + 1,
+        tau[actuator]
+    );
+    for (i, t) in tau.iter().enumerate() {
+        assert!(
+            t.abs() <= limit(robot, i) * (1.0 + 1e-12),
+            "{what}: actuator {} beyond its limit: {t}",
+            i + 1
+        );
+    }
+}
+
+fn limited(c: Capacity, what: &str) -> (Real, usize) {
+    match c {
+        Capacity::Limited { value, actuator } => (value, actuator),
+        other => panic!("{what}: expected a limited capacity, found {other:?}"),
+    }
+}
+
+fn relative(a: Real, b: Real) -> Real {
+    (a - b).abs() / b.abs()
+}
+
+#[test]
+fn payload_capacity_equals_bisection_on_the_full_model() {
+    let robot = industrial(1000.0);
+    let model = CapacityModel::new(&robot);
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let mut ws = Workspace::default();
+    for k in 0..20 {
+        let state = random_state(&mut rng);
+        let c = model.evaluate(&mut ws, &state);
+        assert_eq!(c.status, Status::Ok);
+        let (m, actuator) = limited(c.payload, "payload");
+        let carrying = |m: Real| robot.with_payload(model.scaled_payload(m));
+        let brute = bisect(|m| within_limits(&robot, &tau(&carrying(m), &state)));
+        assert!(
+            relative(m, brute) < 1e-9,
+            "state {k}: closed form {m} kg, bisection {brute} kg"
+        );
+        at_the_limit(&robot, &tau(&carrying(m), &state), actuator, "payload");
+    }
+}
+
+#[test]
+fn acceleration_scale_equals_bisection_on_the_full_model() {
+    let robot = industrial(1000.0);
+    let model = CapacityModel::new(&robot);
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    let mut ws = Workspace::default();
+    let scaled = |state: &State, s: Real| State {
+        acceleration: state.acceleration * s,
+        angular_acceleration: state.angular_acceleration * s,
+        ..*state
+    };
+    for k in 0..20 {
+        let state = random_state(&mut rng);
+        let c = model.evaluate(&mut ws, &state);
+        let (s, actuator) = limited(c.accel_scale, "scale");
+        let brute = bisect(|s| within_limits(&robot, &tau(&robot, &scaled(&state, s))));
+        assert!(
+            relative(s, brute) < 1e-9,
+            "state {k}: closed form {s}, bisection {brute}"
+        );
+        at_the_limit(&robot, &tau(&robot, &scaled(&state, s)), actuator, "scale");
+    }
+}
+
+/// Per sampled unit direction `u`, the largest `rho` with the state's
+/// efforts within limits at acceleration `rho u` (the other part zero),
+/// from two evaluations of the full model: `tau(rho u) = h + rho (tau(u) - h)`.
+fn along(robot: &Robot, state: &State, u: Vec3, angular: bool) -> Real {
+    let mut rest = *state;
+    rest.acceleration = Vec3::zeros();
+    rest.angular_acceleration = Vec3::zeros();
+    let h = tau(robot, &rest);
+    let mut moved = rest;
+    if angular {
+        moved.angular_acceleration = u;
+    } else {
+        moved.acceleration = u;
+    }
+    let t = tau(robot, &moved);
+    (0..LEGS)
+        .map(|i| {
+            let d = t[i] - h[i];
+            (limit(robot, i) - d.signum() * h[i]) / d.abs()
+        })
+        .fold(Real::INFINITY, Real::min)
+}
+
+#[test]
+fn worst_direction_is_the_minimum_over_10_5_sampled_directions() {
+    let robot = industrial(1000.0);
+    let model = CapacityModel::new(&robot);
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    let mut ws = Workspace::default();
+    for _ in 0..2 {
+        let state = random_state(&mut rng);
+        let c = model.evaluate(&mut ws, &state);
+        for (ball, angular) in [(c.linear, false), (c.angular, true)] {
+            let BallCapacity {
+                capacity,
+                direction,
+            } = ball;
+            let (rho, actuator) = limited(capacity, "ball");
+            let u = direction.expect("a limited ball has a direction");
+            assert!((u.norm() - 1.0).abs() < 1e-14);
+            assert!(relative(along(&robot, &state, u, angular), rho) < 1e-9);
+            let mut s = State {
+                acceleration: Vec3::zeros(),
+                angular_acceleration: Vec3::zeros(),
+                ..state
+            };
+            if angular {
+                s.angular_acceleration = u * rho;
+            } else {
+                s.acceleration = u * rho;
+            }
+            at_the_limit(&robot, &tau(&robot, &s), actuator, "worst direction");
+            let mut sampled = Real::INFINITY;
+            for _ in 0..100_000 {
+                let v =
+                    Vec3::from_fn(|_, _| rng.sample::<Real, _>(rand::distr::StandardUniform) - 0.5);
+                if v.norm() < 1e-3 || v.norm() > 0.5 {
+                    continue;
+                }
+                sampled = sampled.min(along(&robot, &state, v.normalize(), angular));
+            }
+            assert!(
+                sampled >= rho * (1.0 - 1e-12),
+                "a sampled direction {sampled} below the closed form {rho}"
+            );
+            assert!(
+                relative(sampled, rho) < 1e-3,
+                "sampled minimum {sampled}, closed form {rho}"
+            );
+        }
+    }
+}
+
+#[test]
+fn infeasible_unbounded_and_no_payload_have_no_value() {
+    let mut ws = Workspace::default();
+    let home = State::at_rest(Vec3::new(0.0, 0.0, 1.2), Vec3::zeros());
+    // 20 t on the platform: every drive beyond 20 kN at rest already, but
+    // the empty platform is within limits.
+    let heavy = CapacityModel::new(&industrial(20_000.0));
+    let c = heavy.evaluate(&mut ws, &home);
+    assert!(matches!(c.accel_scale, Capacity::Infeasible { .. }));
+    assert!(matches!(c.linear.capacity, Capacity::Infeasible { .. }));
+    assert_eq!(c.linear.direction, None);
+    assert!(matches!(c.angular.capacity, Capacity::Infeasible { .. }));
+    assert!(matches!(c.payload, Capacity::Limited { .. }));
+    // An acceleration of 80 g upwards is beyond the drives without payload.
+    let mut violent = home;
+    violent.acceleration.z = 800.0;
+    let c = CapacityModel::new(&industrial(1000.0)).evaluate(&mut ws, &violent);
+    assert!(matches!(c.payload, Capacity::Infeasible { .. }));
+    assert!(matches!(c.accel_scale, Capacity::Limited { value, .. } if value < 1.0));
+    // At rest there is no acceleration to scale.
+    let c = CapacityModel::new(&industrial(1000.0)).evaluate(&mut ws, &home);
+    assert_eq!(c.accel_scale, Capacity::Unbounded);
+    assert_eq!(c.accel_scale.value(), None);
+    // Without force limits nothing is bounded; without payload there is no shape.
+    let mut free = industrial(1000.0);
+    for leg in &mut free.legs {
+        leg.force_limit = None;
+    }
+    let c = CapacityModel::new(&free).evaluate(&mut ws, &violent);
+    assert_eq!(c.payload, Capacity::Unbounded);
+    assert_eq!(c.accel_scale, Capacity::Unbounded);
+    assert_eq!(c.linear.capacity, Capacity::Unbounded);
+    let bare = CapacityModel::new(&industrial(1000.0).with_payload(None));
+    assert_eq!(
+        bare.evaluate(&mut ws, &violent).payload,
+        Capacity::NoPayload
+    );
+    // A pose out of reach is a status, not a number.
+    let far = State::at_rest(Vec3::new(0.0, 0.0, 3.0), Vec3::zeros());
+    assert_eq!(bare.evaluate(&mut ws, &far).status, Status::OutOfStroke);
+}
