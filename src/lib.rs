@@ -5,6 +5,7 @@
 //! [`Robot`] (`model`); a platform [`State`] gives each leg's geometry and
 //! Jacobians (`kinematics`); those give actuator efforts (`dynamics`).
 
+pub mod capacity;
 pub mod dynamics;
 pub mod envelope;
 pub mod exec;

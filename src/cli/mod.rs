@@ -3,6 +3,7 @@
 //! computes dynamics.
 
 mod bench;
+mod capacity;
 mod check;
 mod run;
 mod samples;
@@ -66,6 +67,9 @@ enum Command {
     Inverse(samples::InverseArgs),
     /// Platform accelerations from actuator efforts (direct dynamics).
     Direct(samples::DirectArgs),
+    /// Payload and acceleration capacity per state, in closed form, from
+    /// the drives' force limits.
+    Capacity(capacity::CapacityArgs),
     /// Run a sizing study from a workload file: envelopes, workspace maps, samples.
     Run(run::RunArgs),
     /// Integrate the direct model under the force programs of a workload's
@@ -84,6 +88,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Command::Check(args) => check::run(args),
         Command::Inverse(args) => samples::inverse(args),
         Command::Direct(args) => samples::direct(args),
+        Command::Capacity(args) => capacity::run(args),
         Command::Run(args) => run::run(args),
         Command::Simulate(args) => simulate::run(args),
         Command::Bench(args) => bench::run(args),

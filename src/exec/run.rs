@@ -8,7 +8,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::sync_channel;
 use std::sync::Arc;
 
-use crate::dynamics::{actuator_efforts, inverse_dynamics_with, worst_case_efforts, Workspace};
+use crate::capacity::sweep_capacity;
+use crate::dynamics::{actuator_efforts, CapacityModel, inverse_dynamics_with, worst_case_efforts, Workspace};
 use crate::envelope::{CaseEnvelope, Demand, Place};
 use crate::io::{IoError, TableWriter};
 use crate::kinematics::robot_geometry_into;
@@ -72,6 +73,8 @@ pub struct ChunkResult {
     pub samples_rows: Option<RecordBatch>,
     /// The chunk's rows of `workspace.parquet`, if written.
     pub workspace_rows: Option<RecordBatch>,
+    /// The chunk's rows of `capacity.parquet`, if written.
+    pub capacity_rows: Option<RecordBatch>,
 }
 
 /// What a run computed: the plan and one envelope per case.
@@ -132,6 +135,10 @@ pub fn load_state(pose: &State, kind: &LoadKind) -> State {
         LoadKind::Motion {
             twist,
             acceleration,
+        }
+        | LoadKind::Capacity {
+            twist,
+            acceleration,
         } => with_motion(pose, twist, acceleration),
         LoadKind::WorstAcceleration { twist, .. } => with_motion(pose, twist, &[0.0; 6]),
     }
@@ -181,6 +188,7 @@ fn compute_chunk(
         blocks: Vec::new(),
         samples_rows: None,
         workspace_rows: None,
+        capacity_rows: None,
     };
     let samples = chunk.start..chunk.start + n as u64;
     match job.source {
@@ -303,7 +311,7 @@ fn evaluate_load(
             let (lo, hi) = worst_case_efforts(robot, &ws.geometry, &s, *linear, *angular);
             (lo, hi, ws.geometry.joint_rates(&s))
         }
-        LoadKind::Static | LoadKind::Motion { .. } => {
+        LoadKind::Static | LoadKind::Motion { .. } | LoadKind::Capacity { .. } => {
             let (tau, qd) = actuator_efforts(robot, &ws.geometry, &s);
             (tau, tau, qd)
         }
@@ -355,6 +363,19 @@ pub fn run_workload(
     } else {
         None
     };
+    let capacity_path = dir.join("capacity.parquet");
+    let capacity_wanted = options.workspace && crate::capacity::has_capacity_loads(workload);
+    let capacity_models: Vec<CapacityModel> = if capacity_wanted {
+        robots.iter().map(CapacityModel::new).collect()
+    } else {
+        Vec::new()
+    };
+    let mut capacity = if capacity_wanted {
+        let schema = output::capacity_map_schema();
+        Some(TableWriter::create(&capacity_path, schema, &provenance)?)
+    } else {
+        None
+    };
     let samples_wanted = samples.is_some();
     let workspace_wanted = workspace.is_some();
     let mut envelopes = vec![CaseEnvelope::default(); plan.cases.len()];
@@ -366,7 +387,9 @@ pub fn run_workload(
         let envelopes = &mut envelopes;
         let samples = &mut samples;
         let workspace = &mut workspace;
+        let capacity = &mut capacity;
         let workspace_columns = &workspace_columns;
+        let capacity_models = &capacity_models;
         let consumer = scope.spawn(move || -> Result<(), RunError> {
             for results in rx {
                 for result in results {
@@ -380,6 +403,9 @@ pub fn run_workload(
                         w.write(rows)?;
                     }
                     if let (Some(w), Some(rows)) = (workspace.as_mut(), &result.workspace_rows) {
+                        w.write(rows)?;
+                    }
+                    if let (Some(w), Some(rows)) = (capacity.as_mut(), &result.capacity_rows) {
                         w.write(rows)?;
                     }
                 }
@@ -414,6 +440,12 @@ pub fn run_workload(
                     {
                         r.workspace_rows = Some(workspace_columns.batch(workload, plan, &r)?);
                     }
+                    if capacity_wanted
+                        && matches!(plan.jobs[chunk.job].source, Source::Workspace(_))
+                    {
+                        let c = sweep_capacity(workload, plan, chunk, capacity_models, ws);
+                        r.capacity_rows = Some(output::capacity_map_batch(workload, plan, chunk, &c)?);
+                    }
                     progress(chunk.len as u64);
                     Ok(r)
                 })
@@ -447,6 +479,10 @@ pub fn run_workload(
     if let Some(w) = workspace {
         w.finish()?;
         files.push(workspace_path);
+    }
+    if let Some(w) = capacity {
+        w.finish()?;
+        files.push(capacity_path);
     }
     let table = output::envelope_table(workload, &plan, &envelopes)?;
     crate::io::write_batch(&envelopes_path, &table, &provenance)?;

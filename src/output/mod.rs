@@ -3,10 +3,12 @@
 //! (`tables`), and the outputs of a workload run (`run`): envelopes,
 //! workspace maps and per-sample rows.
 
+mod capacity;
 mod run;
 mod simulation;
 mod tables;
 
+pub use capacity::{capacity_columns, capacity_map_batch, capacity_map_schema, capacity_table};
 pub use run::{envelope_table, run_provenance, samples_batch, samples_schema, WorkspaceColumns};
 pub use simulation::{simulation_batch, simulation_provenance, simulation_schema};
 pub use tables::{

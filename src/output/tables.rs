@@ -63,7 +63,7 @@ pub fn status_column(status: &[Status]) -> ArrayRef {
 }
 
 /// The input's columns, with `extra` appended; fails if a name repeats.
-fn append_columns(
+pub(super) fn append_columns(
     input: &RecordBatch,
     extra: Vec<(Field, ArrayRef)>,
 ) -> Result<RecordBatch, OutputError> {

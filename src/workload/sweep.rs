@@ -53,6 +53,16 @@ pub enum LoadKind {
         /// Largest angular acceleration, rad/s^2.
         angular: Real,
     },
+    /// A given twist and acceleration, like `Motion`, and at that state the
+    /// capacities (payload mass, acceleration scale, worst-direction
+    /// accelerations; see `dynamics::capacity`), written to
+    /// `capacity.parquet`.
+    Capacity {
+        /// `vx vy vz wx wy wz`.
+        twist: [Real; 6],
+        /// `ax ay az dwx dwy dwz`: the direction the acceleration scale follows.
+        acceleration: [Real; 6],
+    },
 }
 
 /// A named load case.
@@ -154,6 +164,10 @@ impl WorkspaceSweep {
                     twist: l.optional_numbers::<6>("twist")?.unwrap_or_default(),
                     acceleration: l.optional_numbers::<6>("acceleration")?.unwrap_or_default(),
                 },
+                "capacity" => LoadKind::Capacity {
+                    twist: l.optional_numbers::<6>("twist")?.unwrap_or_default(),
+                    acceleration: l.optional_numbers::<6>("acceleration")?.unwrap_or_default(),
+                },
                 "worst_acceleration" => {
                     let twist = l.optional_numbers::<6>("twist")?.unwrap_or_default();
                     let linear = l.non_negative_or_zero("linear")?;
@@ -168,7 +182,7 @@ impl WorkspaceSweep {
                     return Err(l.error(
                         "kind",
                         format!(
-                            "unknown load kind `{other}` (known: \"static\", \"motion\", \"worst_acceleration\")"
+                            "unknown load kind `{other}` (known: \"static\", \"motion\", \"worst_acceleration\", \"capacity\")"
                         ),
                     ))
                 }
