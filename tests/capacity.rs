@@ -265,3 +265,261 @@ fn infeasible_unbounded_and_no_payload_have_no_value() {
     let far = State::at_rest(Vec3::new(0.0, 0.0, 3.0), Vec3::zeros());
     assert_eq!(bare.evaluate(&mut ws, &far).status, Status::OutOfStroke);
 }
+
+fn root() -> std::path::PathBuf {
+    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn read_parquet(path: &Path) -> arrow::record_batch::RecordBatch {
+    let file = std::fs::File::open(path).expect("open");
+    let reader = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file)
+        .expect("parquet")
+        .build()
+        .expect("reader");
+    let batches: Vec<_> = reader.map(|b| b.expect("batch")).collect();
+    arrow::compute::concat_batches(&batches[0].schema(), &batches).expect("concat")
+}
+
+fn column<'a, T: 'static>(b: &'a arrow::record_batch::RecordBatch, name: &str) -> &'a T {
+    b.column_by_name(name)
+        .unwrap_or_else(|| panic!("column {name}"))
+        .as_any()
+        .downcast_ref::<T>()
+        .unwrap_or_else(|| panic!("type of {name}"))
+}
+
+fn value(b: &arrow::record_batch::RecordBatch, name: &str, row: usize) -> Option<Real> {
+    use arrow::array::Array;
+    let c = column::<arrow::array::Float64Array>(b, name);
+    c.is_valid(row).then(|| c.value(row))
+}
+
+fn text(b: &arrow::record_batch::RecordBatch, name: &str, row: usize) -> Option<String> {
+    use arrow::array::Array;
+    let c = column::<arrow::array::StringArray>(b, name);
+    c.is_valid(row).then(|| c.value(row).to_string())
+}
+
+fn actuator(b: &arrow::record_batch::RecordBatch, name: &str, row: usize) -> Option<usize> {
+    use arrow::array::Array;
+    let c = column::<arrow::array::UInt8Array>(b, name);
+    c.is_valid(row).then(|| c.value(row) as usize - 1)
+}
+
+/// Every capacity column of `row` against the library's answer.
+fn row_matches(
+    b: &arrow::record_batch::RecordBatch,
+    row: usize,
+    c: &pardyn::dynamics::CapacitySample,
+) {
+    assert_eq!(text(b, "status", row).as_deref(), Some(c.status.as_str()));
+    let ok = c.status == Status::Ok;
+    for (name, act, status, cap) in [
+        (
+            "payload_capacity",
+            "payload_limiting_actuator",
+            "payload_status",
+            c.payload,
+        ),
+        (
+            "accel_scale_capacity",
+            "accel_limiting_actuator",
+            "accel_scale_status",
+            c.accel_scale,
+        ),
+        (
+            "worst_dir_linear_accel",
+            "worst_dir_linear_actuator",
+            "worst_dir_linear_status",
+            c.linear.capacity,
+        ),
+        (
+            "worst_dir_angular_accel",
+            "worst_dir_angular_actuator",
+            "worst_dir_angular_status",
+            c.angular.capacity,
+        ),
+    ] {
+        assert_eq!(
+            value(b, name, row),
+            cap.value().filter(|_| ok),
+            "{name} row {row}"
+        );
+        assert_eq!(
+            actuator(b, act, row),
+            cap.actuator().filter(|_| ok),
+            "{act} row {row}"
+        );
+        assert_eq!(
+            text(b, status, row).as_deref(),
+            ok.then(|| cap.as_str()),
+            "{status} row {row}"
+        );
+    }
+    for (prefix, ball) in [
+        ("worst_dir_linear", c.linear),
+        ("worst_dir_angular", c.angular),
+    ] {
+        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+            let want = ball.direction.filter(|_| ok).map(|d| d[k]);
+            assert_eq!(value(b, &format!("{prefix}_{axis}"), row), want);
+        }
+    }
+}
+
+#[test]
+fn capacity_command_writes_the_closed_forms_row_by_row() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let industrial = std::fs::read_to_string(root().join("workloads/robots/industrial.toml"))
+        .expect("robot file");
+    let robot_path = dir.path().join("loaded.toml");
+    std::fs::write(
+        &robot_path,
+        format!(
+            "{industrial}\n[payload]\nmass = 1000.0\ncom = [0.0, 0.0, 0.30]\n\
+             inertia = [[113.333, 0, 0], [0, 113.333, 0], [0, 0, 166.667]]\n"
+        ),
+    )
+    .expect("write robot");
+    let states = dir.path().join("states.csv");
+    std::fs::write(
+        &states,
+        "x,y,z,roll,pitch,yaw,vx,vy,vz,wx,wy,wz,ax,ay,az,dwx,dwy,dwz,label\n\
+         0.05,-0.02,1.22,0.03,0,0.05,0.2,0,0.1,0,0.3,0,1,2,3,0.5,0,2,moving\n\
+         0,0,1.2,0,0,0,0,0,0,0,0,0,0,0,800,0,0,0,violent\n\
+         0,0,1.2,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,rest\n\
+         0,0,3.0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,far\n",
+    )
+    .expect("write states");
+    let out = dir.path().join("capacity.parquet");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_pardyn"))
+        .args(["capacity", "--robot"])
+        .arg(&robot_path)
+        .arg("--states")
+        .arg(&states)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .expect("run pardyn");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "one row out of stroke: {stderr}");
+    assert!(stderr.contains("1 out_of_stroke"), "{stderr}");
+    let b = read_parquet(&out);
+    assert_eq!(b.num_rows(), 4);
+    assert_eq!(
+        text(&b, "label", 1).as_deref(),
+        Some("violent"),
+        "inputs pass through"
+    );
+    let robot = Robot::from_file(&robot_path).expect("robot");
+    let model = CapacityModel::new(&robot);
+    let mut ws = Workspace::default();
+    let rows = [
+        [
+            0.05, -0.02, 1.22, 0.03, 0.0, 0.05, 0.2, 0.0, 0.1, 0.0, 0.3, 0.0, 1.0, 2.0, 3.0, 0.5,
+            0.0, 2.0,
+        ],
+        [
+            0.0, 0.0, 1.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 800.0, 0.0, 0.0,
+            0.0,
+        ],
+        [
+            0.0, 0.0, 1.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+            0.0,
+        ],
+        [
+            0.0, 0.0, 3.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+            0.0,
+        ],
+    ];
+    for (row, s) in rows.iter().enumerate() {
+        row_matches(&b, row, &model.evaluate(&mut ws, &State::from_array(s)));
+    }
+    assert_eq!(text(&b, "payload_status", 1).as_deref(), Some("infeasible"));
+    assert_eq!(
+        text(&b, "accel_scale_status", 2).as_deref(),
+        Some("unbounded")
+    );
+    assert_eq!(
+        text(&b, "payload_status", 3),
+        None,
+        "nothing for a pose out of stroke"
+    );
+    let unit = |name: &str| {
+        b.schema()
+            .field_with_name(name)
+            .expect("field")
+            .metadata()
+            .get("unit")
+            .cloned()
+    };
+    assert_eq!(unit("payload_capacity").as_deref(), Some("kg"));
+    assert_eq!(unit("worst_dir_linear_accel").as_deref(), Some("m/s^2"));
+    assert_eq!(unit("worst_dir_angular_accel").as_deref(), Some("rad/s^2"));
+}
+
+#[test]
+fn capacity_command_refuses_a_robot_without_force_limits() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let seed = std::fs::read_to_string(root().join("workloads/robots/seed.toml")).expect("seed");
+    let robot_path = dir.path().join("free.toml");
+    let free: String = seed
+        .lines()
+        .filter(|l| !l.starts_with("force_limit"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    std::fs::write(&robot_path, free).expect("write");
+    let out = dir.path().join("c.csv");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_pardyn"))
+        .args(["capacity", "-r"])
+        .arg(&robot_path)
+        .args(["-s", "workloads/states/seed-paper.csv", "-o"])
+        .arg(&out)
+        .current_dir(root())
+        .output()
+        .expect("run pardyn");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("free.toml") && stderr.contains("force_limit"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn capacity_map_rows_are_the_closed_forms_at_each_grid_pose() {
+    let mut w = pardyn::workload::Workload::from_file(&root().join("workloads/capacity-map.toml"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    // A smaller grid keeps the test quick.
+    w.workspaces[0].axes[0].steps = 3;
+    w.workspaces[0].axes[1].steps = 2;
+    let dir = tempfile::tempdir().expect("tempdir");
+    let options = pardyn::exec::RunOptions {
+        out_dir: dir.path().to_path_buf(),
+        chunk: 7,
+        samples: false,
+        workspace: true,
+        stop: None,
+    };
+    let files = pardyn::exec::run_workload(&w, &options, &|_| {})
+        .expect("run")
+        .files;
+    let path = dir.path().join("capacity.parquet");
+    assert!(files.contains(&path));
+    let b = read_parquet(&path);
+    let sweep = &w.workspaces[0];
+    let loads: Vec<_> = sweep.loads.iter().collect();
+    assert_eq!(b.num_rows() as u64, sweep.poses() * loads.len() as u64);
+    let robot = w.robot.with_payload(w.payloads[0].body);
+    let model = CapacityModel::new(&robot);
+    let mut ws = Workspace::default();
+    for row in 0..b.num_rows() {
+        let pose = sweep.pose((row / loads.len()) as u64);
+        let load = loads[row % loads.len()];
+        assert_eq!(text(&b, "load", row).as_deref(), Some(load.name.as_str()));
+        assert_eq!(value(&b, "x", row), Some(pose.position.x));
+        let state = pardyn::exec::load_state(&pose, &load.kind);
+        row_matches(&b, row, &model.evaluate(&mut ws, &state));
+    }
+}

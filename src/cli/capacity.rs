@@ -51,9 +51,8 @@ pub fn run(args: CapacityArgs) -> anyhow::Result<ExitCode> {
     let model = CapacityModel::new(&loaded.robot);
     let pool = thread_pool(args.run.threads)?;
     let bar = progress_bar(states.len() as u64, args.run.quiet);
-    let samples = pool.install(|| {
-        capacity_of_states(&model, states, args.run.chunk as usize, &|n| bar.inc(n))
-    });
+    let samples = pool
+        .install(|| capacity_of_states(&model, states, args.run.chunk as usize, &|n| bar.inc(n)));
     bar.finish_and_clear();
     let batch = output::capacity_table(&table.passthrough, &samples)
         .with_context(|| format!("{}", args.states.display()))?;

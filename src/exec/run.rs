@@ -9,7 +9,9 @@ use std::sync::mpsc::sync_channel;
 use std::sync::Arc;
 
 use crate::capacity::sweep_capacity;
-use crate::dynamics::{actuator_efforts, CapacityModel, inverse_dynamics_with, worst_case_efforts, Workspace};
+use crate::dynamics::{
+    actuator_efforts, inverse_dynamics_with, worst_case_efforts, CapacityModel, Workspace,
+};
 use crate::envelope::{CaseEnvelope, Demand, Place};
 use crate::io::{IoError, TableWriter};
 use crate::kinematics::robot_geometry_into;
@@ -444,7 +446,8 @@ pub fn run_workload(
                         && matches!(plan.jobs[chunk.job].source, Source::Workspace(_))
                     {
                         let c = sweep_capacity(workload, plan, chunk, capacity_models, ws);
-                        r.capacity_rows = Some(output::capacity_map_batch(workload, plan, chunk, &c)?);
+                        r.capacity_rows =
+                            Some(output::capacity_map_batch(workload, plan, chunk, &c)?);
                     }
                     progress(chunk.len as u64);
                     Ok(r)

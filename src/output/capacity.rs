@@ -22,28 +22,25 @@ use crate::workload::Workload;
 pub fn capacity_columns(samples: &[CapacitySample]) -> Vec<(Field, ArrayRef)> {
     let mut out = Vec::new();
     let ok = |s: &CapacitySample| s.status == Status::Ok;
-    let mut scalar = |prefix: &str, actuator: &str, unit: &str, get: fn(&CapacitySample) -> Capacity| {
-        push_capacity(&mut out, samples, prefix, actuator, unit, get);
-    };
-    scalar(
-        "payload_capacity",
-        "payload_limiting_actuator",
-        "kg",
-        |s| s.payload,
-    );
-    scalar(
-        "accel_scale_capacity",
-        "accel_limiting_actuator",
-        "",
-        |s| s.accel_scale,
-    );
+    let mut scalar =
+        |prefix: &str, actuator: &str, unit: &str, get: fn(&CapacitySample) -> Capacity| {
+            push_capacity(&mut out, samples, prefix, actuator, unit, get);
+        };
+    scalar("payload_capacity", "payload_limiting_actuator", "kg", |s| {
+        s.payload
+    });
+    scalar("accel_scale_capacity", "accel_limiting_actuator", "", |s| {
+        s.accel_scale
+    });
     for (name, unit, get) in [
         (
             "worst_dir_linear",
             "m/s^2",
             (|s: &CapacitySample| s.linear) as fn(&CapacitySample) -> BallCapacity,
         ),
-        ("worst_dir_angular", "rad/s^2", |s: &CapacitySample| s.angular),
+        ("worst_dir_angular", "rad/s^2", |s: &CapacitySample| {
+            s.angular
+        }),
     ] {
         let values: Vec<Real> = samples
             .iter()

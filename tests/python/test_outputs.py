@@ -39,7 +39,7 @@ PROVENANCE_KEYS = [
 # Files each run must have written.
 EXPECTED_FILES = {
     "seed-paper": ["envelopes.parquet", "workspace.parquet", "samples.parquet", "simulation.parquet"],
-    "workspace-map": ["envelopes.parquet", "workspace.parquet"],
+    "workspace-map": ["envelopes.parquet", "workspace.parquet", "capacity.parquet"],
 }
 # Units of the columns whose meaning is fixed by the file format.
 FIXED_UNITS = {
@@ -54,6 +54,9 @@ FIXED_UNITS = {
     "peak_x": "m", "peak_y": "m", "peak_z": "m",
     "peak_roll": "rad", "peak_pitch": "rad", "peak_yaw": "rad",
     "payload_mass": "kg",
+    "payload_capacity": "kg",
+    "worst_dir_linear_accel": "m/s^2",
+    "worst_dir_angular_accel": "rad/s^2",
 }
 RMS_RTOL = 1e-12
 LEGS = 6
