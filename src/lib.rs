@@ -6,6 +6,7 @@
 //! Jacobians (`kinematics`); those give actuator efforts (`dynamics`).
 
 pub mod capacity;
+pub mod drives;
 pub mod dynamics;
 pub mod envelope;
 pub mod exec;

@@ -4,6 +4,7 @@ mod alloc;
 mod bench_cli;
 mod capacity;
 mod cli;
+mod drives;
 mod identities;
 mod kernel;
 mod oracle;

@@ -5,6 +5,7 @@
 mod bench;
 mod capacity;
 mod check;
+mod drives;
 mod run;
 mod samples;
 mod simulate;

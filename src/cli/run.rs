@@ -31,6 +31,15 @@ pub struct RunArgs {
     /// Write no plots (PNG and SVG next to the Parquet files).
     #[arg(long)]
     no_plots: bool,
+    /// Drive catalogue (CSV, see docs/workload-format.md): choose per
+    /// actuator the smallest drive that covers the envelopes, into
+    /// drives.parquet (overrides the workload's [drives] catalogue).
+    #[arg(long, value_name = "CATALOGUE.csv")]
+    drives: Option<PathBuf>,
+    /// Margin above every requirement for drive selection, as a fraction
+    /// (0.2: 20 %) [default: the workload's, else 0].
+    #[arg(long, value_name = "FRACTION", value_parser = parse_margin)]
+    drive_margin: Option<f64>,
     #[command(flatten)]
     run: RunOptions,
 }
@@ -73,9 +82,10 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     };
     let workload = Workload::from_file(&path)?;
+    let drives = super::drives::selection(&workload, args.drives.as_deref(), args.drive_margin)?;
     let out_dir = args.out.unwrap_or_else(|| default_out_dir(&workload));
     let options = ExecOptions {
-        out_dir,
+        out_dir: out_dir.clone(),
         chunk: args.run.chunk as usize,
         samples: !args.envelopes_only && (args.samples || workload.output.samples),
         workspace: !args.envelopes_only && workload.output.workspace,
@@ -96,7 +106,20 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
     };
     if !args.run.quiet {
         print_sizing_table(&workload, &summary);
-        for f in summary.files.iter().chain(&plots) {
+    }
+    let mut files = summary.files.clone();
+    files.extend(plots);
+    if let Some(drives) = &drives {
+        files.push(super::drives::choose(
+            &workload,
+            &summary,
+            drives,
+            &out_dir,
+            args.run.quiet,
+        )?);
+    }
+    if !args.run.quiet {
+        for f in &files {
             eprintln!("wrote {}", f.display());
         }
     }
@@ -114,6 +137,16 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         })?;
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// A margin: a finite fraction, not negative.
+fn parse_margin(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
+        _ => Err(format!(
+            "expected a fraction >= 0 (0.2 for 20 %), found `{text}`"
+        )),
+    }
 }
 
 /// A flag that Ctrl-C sets, so that a run stops between windows and

@@ -4,11 +4,13 @@
 //! workspace maps and per-sample rows.
 
 mod capacity;
+mod drives;
 mod run;
 mod simulation;
 mod tables;
 
 pub use capacity::{capacity_columns, capacity_map_batch, capacity_map_schema, capacity_table};
+pub use drives::{drives_provenance, drives_table};
 pub use run::{envelope_table, run_provenance, samples_batch, samples_schema, WorkspaceColumns};
 pub use simulation::{simulation_batch, simulation_provenance, simulation_schema};
 pub use tables::{

@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 
 pub use sweep::{Axis, LoadCase, LoadKind, WorkspaceSweep};
 
+use crate::drives::{Catalogue, DriveError};
 use crate::math::{Mat3, Real};
 use crate::model::reader::TableReader;
 use crate::model::{ModelError, RigidBody, Robot};
@@ -22,6 +23,14 @@ pub enum WorkloadError {
     /// The workload file or a field of it.
     #[error(transparent)]
     Field(#[from] ModelError),
+    /// The drive catalogue it names.
+    #[error("{workload}: `drives.catalogue`: {error}")]
+    Drives {
+        /// The workload file.
+        workload: PathBuf,
+        /// What is wrong with the catalogue.
+        error: DriveError,
+    },
     /// The robot file it names.
     #[error("{workload}: `robot`: {error}")]
     Robot {
@@ -66,6 +75,15 @@ impl Default for OutputOptions {
     }
 }
 
+/// Drive selection asked for by `[drives]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DriveSelection {
+    /// The catalogue, read and validated.
+    pub catalogue: Catalogue,
+    /// Fraction above every requirement (0.2: 20 %).
+    pub margin: Real,
+}
+
 /// A validated workload.
 #[derive(Clone, Debug)]
 pub struct Workload {
@@ -91,6 +109,8 @@ pub struct Workload {
     pub output: OutputOptions,
     /// Simulations of the direct model (`[[simulations]]`).
     pub simulations: Vec<SimulationSpec>,
+    /// Drive selection from a catalogue, if asked for.
+    pub drives: Option<DriveSelection>,
 }
 
 impl Workload {
@@ -194,6 +214,20 @@ impl Workload {
             }
             None => OutputOptions::default(),
         };
+        let drives = match root.optional_table("drives")? {
+            Some(mut t) => {
+                let file = base_dir.join(t.string("catalogue")?);
+                let margin = t.non_negative_or_zero("margin")?;
+                t.finish()?;
+                let catalogue =
+                    Catalogue::from_file(&file).map_err(|error| WorkloadError::Drives {
+                        workload: path.to_path_buf(),
+                        error,
+                    })?;
+                Some(DriveSelection { catalogue, margin })
+            }
+            None => None,
+        };
         root.finish()?;
         Ok(Self {
             name,
@@ -207,6 +241,7 @@ impl Workload {
             workspaces,
             output,
             simulations,
+            drives,
         })
     }
 }
