@@ -17,6 +17,7 @@ pub mod lanes;
 pub mod math;
 pub mod model;
 pub mod output;
+pub mod payload_sweep;
 pub mod plan;
 pub mod plot;
 pub mod simulate;

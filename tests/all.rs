@@ -8,6 +8,7 @@ mod drives;
 mod identities;
 mod kernel;
 mod oracle;
+mod payload_sweep;
 mod run;
 mod simulate;
 mod ups;

@@ -7,6 +7,7 @@ pub mod capacity;
 pub mod direct;
 pub mod inverse;
 pub mod leg;
+pub mod payload_regressor;
 pub mod platform;
 pub mod ups;
 
