@@ -4,13 +4,14 @@
 //! efforts without payload `tau_0`, the 6x10 regressor `J_p^T Y`) is
 //! computed once; each variant's efforts are `tau_0 + J_p^T Y pi_v` (see
 //! `dynamics::payload_regressor`), reduced into its envelope at once.
-//! Variants' parameters and running envelopes are kept as structure of
-//! arrays (variants contiguous), so the per-variant work is a few
-//! vectorisable loops and nothing is allocated per sample.
+//! The shared part of a block of samples is kept, then each variant runs
+//! over the block with its statistics in registers; nothing is allocated
+//! per sample.
 
+use nalgebra::{DMatrix, SVector};
 use rayon::prelude::*;
 
-use crate::dynamics::payload_regressor::{actuator_regressor, inertial_parameters, Regressor};
+use crate::dynamics::payload_regressor::{inertial_parameters, wrench_regressor, Regressor};
 use crate::dynamics::{actuator_efforts, Workspace};
 use crate::envelope::{ActuatorEnvelope, CaseEnvelope, Place};
 use crate::exec::REDUCTION_BLOCK;
@@ -20,12 +21,25 @@ use crate::model::{RigidBody, Robot};
 use crate::state::{State, Status};
 
 /// A robot and the payload variants to evaluate it with.
+///
+/// The variants' parameter vectors are expressed in an orthonormal basis
+/// `W` (10 x r) of the space they span, `pi_v = W alpha_v`: a payload
+/// range of one shape spans one dimension, so each variant then costs one
+/// product per actuator instead of ten. Directions whose singular value is
+/// below `max(V, 10) eps sigma_max` are rounding noise and are dropped,
+/// which moves any `pi_v` by less than that.
 #[derive(Clone, Debug)]
 pub struct PayloadVariants {
     /// The robot without payload.
     bare: Robot,
-    /// `pi_v`, parameter-major: `pi[k][v]`.
-    pi: [Vec<Real>; 10],
+    /// `W`'s columns.
+    basis: Vec<[Real; 10]>,
+    /// `alpha_v`, variant-major, `width` numbers per variant (the rank, or
+    /// 10 padded with zeros above 3, so that the product has a constant
+    /// length).
+    alpha: Vec<Real>,
+    width: usize,
+    count: usize,
 }
 
 impl PayloadVariants {
@@ -35,57 +49,118 @@ impl PayloadVariants {
             .iter()
             .map(|p| inertial_parameters(p.as_ref()))
             .collect();
+        let basis = span(&params);
+        let width = if basis.len() <= 3 { basis.len() } else { 10 };
+        let mut alpha = vec![0.0; width * params.len()];
+        for (v, p) in params.iter().enumerate() {
+            for (s, w) in basis.iter().enumerate() {
+                alpha[v * width + s] = w.iter().zip(p).map(|(a, b)| a * b).sum();
+            }
+        }
         Self {
             bare: robot.with_payload(None),
-            pi: std::array::from_fn(|k| params.iter().map(|p| p[k]).collect()),
+            basis,
+            alpha,
+            width,
+            count: payloads.len(),
         }
     }
 
     /// Number of variants.
     pub fn len(&self) -> usize {
-        self.pi[0].len()
+        self.count
     }
 
     /// True if there are none.
     pub fn is_empty(&self) -> bool {
-        self.len() == 0
+        self.count == 0
+    }
+
+    /// Dimension of the space the variants' parameters span.
+    pub fn rank(&self) -> usize {
+        self.basis.len()
     }
 }
 
-/// Running envelopes of every variant of a sweep, structure of arrays:
-/// per actuator, one entry per variant. What does not depend on the
-/// payload (status counts, speeds, stroke used) is kept once.
+/// An orthonormal basis of the span of `params` (right singular vectors).
+fn span(params: &[[Real; 10]]) -> Vec<[Real; 10]> {
+    if params.is_empty() {
+        return Vec::new();
+    }
+    let m = DMatrix::from_fn(params.len(), 10, |v, j| params[v][j]);
+    let svd = m.svd(false, true);
+    let Some(vt) = svd.v_t else {
+        return Vec::new();
+    };
+    let sigma = svd.singular_values;
+    let tol = sigma.max() * params.len().max(10) as Real * Real::EPSILON;
+    (0..sigma.len())
+        .filter(|&s| sigma[s] > tol)
+        .map(|s| std::array::from_fn(|j| vt[(s, j)]))
+        .collect()
+}
+
+/// What a sample gives every variant: `tau_0`, `|qd|` and `R W`.
+#[derive(Clone, Copy, Debug)]
+struct Shared {
+    k: Real,
+    tau0: [Real; LEGS],
+    aqd: [Real; LEGS],
+    /// Column s of `R W` (the first `rank` are used).
+    rw: [[Real; LEGS]; 10],
+}
+
+/// One variant's running statistics, per actuator.
+#[derive(Clone, Copy, Debug)]
+struct Running {
+    min_tau: [Real; LEGS],
+    max_tau: [Real; LEGS],
+    peak_abs_tau: [Real; LEGS],
+    /// Sample number where `peak_abs_tau` first occurs; negative: none.
+    peak_at: [Real; LEGS],
+    sum_sq_tau: [Real; LEGS],
+    peak_power: [Real; LEGS],
+}
+
+type Vector<const N: usize> = SVector<Real, N>;
+
+/// Samples whose shared part is kept before the variants are updated:
+/// each variant's statistics then stay in registers over the block.
+const BLOCK: usize = 32;
+
+/// Running envelopes of every variant of a sweep. What does not depend on
+/// the payload (status counts, speeds, stroke used) is kept once; the
+/// variants are updated a block of samples at a time, each variant over
+/// the block in sample order, so every sum is taken in sample order.
 #[derive(Clone, Debug)]
 pub struct VariantEnvelopes {
-    min_tau: [Vec<Real>; LEGS],
-    max_tau: [Vec<Real>; LEGS],
-    peak_abs_tau: [Vec<Real>; LEGS],
-    /// Sample number where `peak_abs_tau` first occurs (`u64::MAX`: none).
-    peak_at: [Vec<u64>; LEGS],
-    sum_sq_tau: [Vec<Real>; LEGS],
-    peak_power: [Vec<Real>; LEGS],
+    running: Vec<Running>,
     counts: [u64; 7],
     peak_abs_qd: [Real; LEGS],
     q_min: [Real; LEGS],
     q_max: [Real; LEGS],
+    block: Vec<Shared>,
 }
 
 impl VariantEnvelopes {
     /// Empty envelopes for `variants` variants.
     pub fn new(variants: usize) -> Self {
         let e = ActuatorEnvelope::default();
-        let filled = |x: Real| std::array::from_fn(|_| vec![x; variants]);
+        let r = Running {
+            min_tau: [e.min_tau; LEGS],
+            max_tau: [e.max_tau; LEGS],
+            peak_abs_tau: [e.peak_abs_tau; LEGS],
+            peak_at: [-1.0; LEGS],
+            sum_sq_tau: [e.sum_sq_tau; LEGS],
+            peak_power: [e.peak_power; LEGS],
+        };
         Self {
-            min_tau: filled(e.min_tau),
-            max_tau: filled(e.max_tau),
-            peak_abs_tau: filled(e.peak_abs_tau),
-            peak_at: std::array::from_fn(|_| vec![u64::MAX; variants]),
-            sum_sq_tau: filled(e.sum_sq_tau),
-            peak_power: filled(e.peak_power),
+            running: vec![r; variants],
             counts: [0; 7],
             peak_abs_qd: [e.peak_abs_qd; LEGS],
             q_min: [e.q_min; LEGS],
             q_max: [e.q_max; LEGS],
+            block: Vec::with_capacity(BLOCK),
         }
     }
 
@@ -94,6 +169,9 @@ impl VariantEnvelopes {
     pub fn add(&mut self, variants: &PayloadVariants, ws: &mut Workspace, k: u64, state: &State) {
         let status = self.sample(variants, ws, k, state);
         self.counts[status as usize] += 1;
+        if self.block.len() == BLOCK {
+            self.flush(variants);
+        }
     }
 
     fn sample(
@@ -112,48 +190,68 @@ impl VariantEnvelopes {
             return status;
         }
         let (tau0, qd) = actuator_efforts(robot, &ws.geometry, state);
-        let r: Regressor = actuator_regressor(&ws.geometry, state, &robot.gravity);
-        // Finite tau_0, rates and regressor with finite parameters give
-        // finite efforts for every variant (short of overflow).
-        if !(tau0.iter().chain(&qd).all(|x| x.is_finite()) && r.iter().all(|x| x.is_finite())) {
+        let y: Regressor = wrench_regressor(&ws.geometry.rotation, state, &robot.gravity);
+        // R W with R = J_p^T Y: as J_p^T (Y W) for a low rank (fewer
+        // products), as (J_p^T Y) W otherwise.
+        let jt = ws.geometry.jacobian.transpose();
+        let mut rw = [[0.0; LEGS]; 10];
+        if variants.basis.len() <= 3 {
+            for (column, w) in rw.iter_mut().zip(&variants.basis) {
+                *column = (jt * (y * Vector::<10>::from(*w))).into();
+            }
+        } else {
+            let r: Regressor = jt * y;
+            for (column, w) in rw.iter_mut().zip(&variants.basis) {
+                *column = (r * Vector::<10>::from(*w)).into();
+            }
+        }
+        // Finite tau_0, rates and R W with finite coordinates give finite
+        // efforts for every variant (short of overflow).
+        if !(tau0
+            .iter()
+            .chain(&qd)
+            .chain(rw.iter().flatten())
+            .all(|x| x.is_finite()))
+        {
             return Status::NonFinite;
         }
-        let n = variants.len();
-        let pi: [&[Real]; 10] = std::array::from_fn(|j| &variants.pi[j][..n]);
+        let aqd: [Real; LEGS] = std::array::from_fn(|i| qd[i].abs());
         for i in 0..LEGS {
-            let c: [Real; 10] = std::array::from_fn(|j| r[(i, j)]);
-            let aqd = qd[i].abs();
-            let min = &mut self.min_tau[i][..n];
-            let max = &mut self.max_tau[i][..n];
-            let peak = &mut self.peak_abs_tau[i][..n];
-            let at = &mut self.peak_at[i][..n];
-            let sum = &mut self.sum_sq_tau[i][..n];
-            let power = &mut self.peak_power[i][..n];
-            for v in 0..n {
-                let mut t = tau0[i];
-                for j in 0..10 {
-                    t += c[j] * pi[j][v];
-                }
-                let a = t.abs();
-                // Selects rather than `min`/`max`, so that the loop vectorises.
-                min[v] = if t < min[v] { t } else { min[v] };
-                max[v] = if t > max[v] { t } else { max[v] };
-                let higher = a > peak[v];
-                peak[v] = if higher { a } else { peak[v] };
-                at[v] = if higher { k } else { at[v] };
-                sum[v] += a * a;
-                let p = a * aqd;
-                power[v] = if p > power[v] { p } else { power[v] };
-            }
-            self.peak_abs_qd[i] = self.peak_abs_qd[i].max(aqd);
+            self.peak_abs_qd[i] = self.peak_abs_qd[i].max(aqd[i]);
             self.q_min[i] = self.q_min[i].min(q[i]);
             self.q_max[i] = self.q_max[i].max(q[i]);
         }
+        self.block.push(Shared {
+            k: k as Real,
+            tau0,
+            aqd,
+            rw,
+        });
         Status::Ok
     }
 
+    /// Brings every variant up to date with the block's samples.
+    fn flush(&mut self, variants: &PayloadVariants) {
+        let (running, block) = (&mut self.running, &self.block);
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            unsafe { flush_avx2(running, block, variants) };
+            self.block.clear();
+            return;
+        }
+        flush_width(running, block, variants);
+        self.block.clear();
+    }
+
     /// Variant `v`'s envelope; `place` gives where sample `k` is.
-    pub fn envelope(&self, v: usize, place: impl Fn(u64) -> Place) -> CaseEnvelope {
+    pub fn envelope(
+        &mut self,
+        variants: &PayloadVariants,
+        v: usize,
+        place: impl Fn(u64) -> Place,
+    ) -> CaseEnvelope {
+        self.flush(variants);
         let mut e = CaseEnvelope {
             counts: self.counts,
             ..CaseEnvelope::default()
@@ -161,15 +259,20 @@ impl VariantEnvelopes {
         if self.counts[Status::Ok as usize] == 0 {
             return e;
         }
+        let r = &self.running[v];
         for (i, a) in e.actuators.iter_mut().enumerate() {
             *a = ActuatorEnvelope {
-                min_tau: self.min_tau[i][v],
-                max_tau: self.max_tau[i][v],
-                peak_abs_tau: self.peak_abs_tau[i][v],
-                peak_place: place(self.peak_at[i][v]),
-                sum_sq_tau: self.sum_sq_tau[i][v],
+                min_tau: r.min_tau[i],
+                max_tau: r.max_tau[i],
+                peak_abs_tau: r.peak_abs_tau[i],
+                peak_place: if r.peak_at[i] < 0.0 {
+                    ActuatorEnvelope::default().peak_place
+                } else {
+                    place(r.peak_at[i] as u64)
+                },
+                sum_sq_tau: r.sum_sq_tau[i],
                 peak_abs_qd: self.peak_abs_qd[i],
-                peak_power: self.peak_power[i][v],
+                peak_power: r.peak_power[i],
                 q_min: self.q_min[i],
                 q_max: self.q_max[i],
             };
@@ -197,7 +300,7 @@ pub fn payload_variant_envelopes(
                 acc.add(variants, ws, k, &state);
             }
             (0..variants.len())
-                .map(|v| acc.envelope(v, |k| place_of(&motion, k)))
+                .map(|v| acc.envelope(variants, v, |k| motion(k).0))
                 .collect()
         })
         .collect();
@@ -210,10 +313,59 @@ pub fn payload_variant_envelopes(
     out
 }
 
-fn place_of(motion: &impl Fn(u64) -> (Place, State), k: u64) -> Place {
-    if k == u64::MAX {
-        ActuatorEnvelope::default().peak_place
-    } else {
-        motion(k).0
+/// [`flush_width`] compiled for AVX2: the same operations in the same
+/// order (no fused multiply-adds), four lanes wide.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn flush_avx2(running: &mut [Running], block: &[Shared], variants: &PayloadVariants) {
+    flush_width(running, block, variants);
+}
+
+/// [`update`] at the variants' width, a constant so that the products
+/// unroll.
+#[inline(always)]
+fn flush_width(running: &mut [Running], block: &[Shared], variants: &PayloadVariants) {
+    match variants.width {
+        0 => update::<0>(running, block, &variants.alpha),
+        1 => update::<1>(running, block, &variants.alpha),
+        2 => update::<2>(running, block, &variants.alpha),
+        3 => update::<3>(running, block, &variants.alpha),
+        _ => update::<10>(running, block, &variants.alpha),
+    }
+}
+
+/// Every variant over a block of samples, in sample order. The six
+/// actuators of a variant are updated side by side (independent chains,
+/// short vectors), with selects rather than branches.
+#[inline(always)]
+fn update<const W: usize>(running: &mut [Running], block: &[Shared], alpha: &[Real]) {
+    for (v, acc) in running.iter_mut().enumerate() {
+        let alpha: [Real; W] = std::array::from_fn(|s| alpha[v * W + s]);
+        let mut r = *acc;
+        for sh in block {
+            // tau_0 + R W alpha_v = tau_0 + R pi_v.
+            let mut t = sh.tau0;
+            for (column, a) in sh.rw[..W].iter().zip(alpha) {
+                for (t, c) in t.iter_mut().zip(column) {
+                    *t += c * a;
+                }
+            }
+            for (i, &t) in t.iter().enumerate() {
+                let a = t.abs();
+                r.min_tau[i] = if t < r.min_tau[i] { t } else { r.min_tau[i] };
+                r.max_tau[i] = if t > r.max_tau[i] { t } else { r.max_tau[i] };
+                let higher = a > r.peak_abs_tau[i];
+                r.peak_abs_tau[i] = if higher { a } else { r.peak_abs_tau[i] };
+                r.peak_at[i] = if higher { sh.k } else { r.peak_at[i] };
+                r.sum_sq_tau[i] += a * a;
+                let p = a * sh.aqd[i];
+                r.peak_power[i] = if p > r.peak_power[i] {
+                    p
+                } else {
+                    r.peak_power[i]
+                };
+            }
+        }
+        *acc = r;
     }
 }

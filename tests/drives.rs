@@ -106,10 +106,10 @@ fn the_chosen_drive_is_the_lightest_that_covers_the_envelopes_with_the_margin() 
         .collect();
     let margin = 1.2;
     let criteria = ["peak_force", "continuous_force", "max_speed", "stroke"];
-    for i in 0..6 {
+    for (i, need) in need.iter().enumerate() {
         let fits: Vec<&(String, [f64; 5])> = catalogue
             .iter()
-            .filter(|(_, d)| (0..4).all(|k| need[i][k] * margin <= d[k]))
+            .filter(|(_, d)| (0..4).all(|k| need[k] * margin <= d[k]))
             .collect();
         let lightest = fits
             .iter()
@@ -120,7 +120,7 @@ fn the_chosen_drive_is_the_lightest_that_covers_the_envelopes_with_the_margin() 
             .expect("the example catalogue fits the example robot");
         assert_eq!(col::<StringArray>(&drives, "drive").value(i), lightest.0);
         let (k, u) = (0..4)
-            .map(|k| (k, need[i][k] * margin / lightest.1[k]))
+            .map(|k| (k, need[k] * margin / lightest.1[k]))
             .fold((0, 0.0), |m, x| if x.1 > m.1 { x } else { m });
         assert_eq!(col::<StringArray>(&drives, "binding").value(i), criteria[k]);
         let got = col::<Float64Array>(&drives, "utilisation").value(i);
@@ -136,8 +136,9 @@ fn the_chosen_drive_is_the_lightest_that_covers_the_envelopes_with_the_margin() 
         assert!(line.contains(criteria[k]), "{line}");
         assert_eq!(col::<StringArray>(&drives, "status").value(i), "ok");
         assert!(col::<StringArray>(&drives, "reason").is_null(i));
-        assert!(
-            (col::<Float64Array>(&drives, "need_peak_abs_tau").value(i) - need[i][0]).abs() == 0.0
+        assert_eq!(
+            col::<Float64Array>(&drives, "need_peak_abs_tau").value(i),
+            need[0]
         );
     }
     let unit = |n: &str| {
@@ -179,10 +180,10 @@ fn no_drive_fits_says_why_in_the_table_and_the_file() {
     let stdout = String::from_utf8_lossy(&o.stdout);
     let drives = read(&out.join("drives.parquet"));
     let need = needs(&read(&out.join("envelopes.parquet")));
-    for i in 0..6 {
+    for (i, need) in need.iter().enumerate() {
         // Every actuator needs more than 9 kN peak (hand-checked against the
         // envelopes: 9.06 to 9.24 kN), the strongest drive here gives 9 kN.
-        assert!(need[i][0] > 9000.0);
+        assert!(need[0] > 9000.0);
         assert_eq!(col::<StringArray>(&drives, "status").value(i), "no_fit");
         assert!(col::<StringArray>(&drives, "drive").is_null(i));
         let why = col::<StringArray>(&drives, "reason").value(i);

@@ -16,21 +16,32 @@ fn workload() -> Workload {
     Workload::from_file(&path).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// Twelve payloads: none, centred blocks, off-centre ones with full
-/// (non-diagonal) inertia.
+/// Twelve payloads: none, and blocks of every shape (centres of mass and
+/// full, non-diagonal inertias all different).
 fn payloads() -> Vec<Option<RigidBody>> {
     let mut out = vec![None];
     for k in 1..12 {
+        let x = k as Real / 11.0;
         let m = 90.0 * k as Real;
-        let off = if k % 2 == 0 {
-            0.0
-        } else {
-            0.05 * k as Real / 11.0
-        };
-        let i = Mat3::new(0.12, 0.01, -0.02, 0.01, 0.13, 0.015, -0.02, 0.015, 0.16) * m;
+        let (s3, c11) = ((3.0 * x).sin(), (11.0 * x).cos());
+        let i = Mat3::new(
+            0.12 + 0.05 * x,
+            0.01 * s3,
+            -0.02 * x,
+            0.01 * s3,
+            0.13 - 0.04 * x * x,
+            0.015 * c11,
+            -0.02 * x,
+            0.015 * c11,
+            0.16 + 0.03 * (2.0 * x).sin(),
+        ) * m;
         out.push(Some(RigidBody {
             mass: m,
-            com: Vec3::new(off, -0.5 * off, 0.3),
+            com: Vec3::new(
+                0.1 * (7.0 * x).sin(),
+                0.1 * (5.0 * x).cos(),
+                0.2 + 0.2 * x * x,
+            ),
             inertia: i,
         }));
     }
@@ -115,13 +126,19 @@ fn variants_of_a_trajectory_equal_each_variant_on_its_own() {
         )
     };
     let n = trajectory.sample_count() as u64;
-    let payloads = payloads();
-    let together = payload_variant_envelopes(&PayloadVariants::new(&w.robot, &payloads), n, motion);
-    assert_eq!(together.len(), payloads.len());
-    for (v, p) in payloads.iter().enumerate() {
-        let alone = one_by_one(&w.robot, *p, n, &motion);
-        assert!(alone.ok() == n && alone.actuators[0].peak_abs_tau > 0.0);
-        assert_same(&together[v], &alone, &format!("variant {v}"));
+    // Of every shape (full rank), the workload's range of one shape (rank
+    // 1, with an empty platform among them), and no payload at all (rank 0).
+    let range: Vec<Option<RigidBody>> = w.payloads.iter().map(|p| p.body).collect();
+    for (payloads, rank) in [(payloads(), 10), (range, 1), (vec![None, None], 0)] {
+        let variants = PayloadVariants::new(&w.robot, &payloads);
+        assert_eq!(variants.rank(), rank);
+        let together = payload_variant_envelopes(&variants, n, motion);
+        assert_eq!(together.len(), payloads.len());
+        for (v, p) in payloads.iter().enumerate() {
+            let alone = one_by_one(&w.robot, *p, n, &motion);
+            assert!(alone.ok() == n && alone.actuators[0].peak_abs_tau > 0.0);
+            assert_same(&together[v], &alone, &format!("rank {rank}, variant {v}"));
+        }
     }
 }
 

@@ -11,7 +11,6 @@
 
 use nalgebra::SMatrix;
 
-use crate::kinematics::RobotGeometry;
 use crate::math::{Mat3, Real, Vec3};
 use crate::model::{LinkInertia, RigidBody};
 use crate::state::State;
@@ -67,12 +66,6 @@ pub fn wrench_regressor(rotation: &Mat3, state: &State, gravity: &Vec3) -> Regre
     y.fixed_view_mut::<3, 6>(3, 4)
         .copy_from(&(rotation * (inertia_action(&u) + wp.cross_matrix() * inertia_action(&wp))));
     y
-}
-
-/// `J_p^T Y`: the payload's efforts per unit of each inertial parameter,
-/// at the pose whose geometry is `geometry`.
-pub fn actuator_regressor(geometry: &RobotGeometry, state: &State, gravity: &Vec3) -> Regressor {
-    geometry.jacobian.transpose() * wrench_regressor(&geometry.rotation, state, gravity)
 }
 
 #[cfg(test)]
