@@ -445,7 +445,8 @@ pub fn run_workload(
                     if capacity_wanted
                         && matches!(plan.jobs[chunk.job].source, Source::Workspace(_))
                     {
-                        let c = sweep_capacity(workload, plan, chunk, capacity_models, ws);
+                        let c =
+                            sweep_capacity(workload, plan, chunk, capacity_models, &mut scratch.ws);
                         r.capacity_rows =
                             Some(output::capacity_map_batch(workload, plan, chunk, &c)?);
                     }
