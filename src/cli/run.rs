@@ -69,10 +69,14 @@ into results/<name>/ (or --out):
                      and power, stroke used, margins, samples by status
   workspace.parquet  per grid pose of the sweeps: status, condition number and
                      per load case the largest |tau| and its actuator
+  capacity.parquet   per grid pose and `capacity` load: payload, acceleration-scale
+                     and worst-direction capacity with the limiting actuators
   samples.parquet    per sample (with --samples or [output] samples = true)
+  drives.parquet     per actuator, the smallest catalogue drive (with --drives
+                     CATALOGUE.csv or [drives] in the workload)
   envelopes.png/svg, workspace-<sweep>-<load>.png/svg   plots (unless --no-plots)
   simulation.parquet and plots, when the workload has [[simulations]]
-and prints a sizing table.";
+and prints a sizing table (and the drive choices).";
 
 /// `pardyn run`.
 pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {

@@ -442,6 +442,25 @@ def map_checks(folder: Path) -> None:
 
     check("workspace-map: per load, the map's max |tau| and ok count equal the envelopes'", maxima_match_envelopes)
 
+    def capacity_map():
+        path = folder / "capacity.parquet"
+        expect(path.is_file(), f"{path} missing")
+        capacity_loads = [l["name"] for w in workload["workspaces"] for l in w["loads"] if l["kind"] == "capacity"]
+        rows = duck("SELECT count(*) FROM read_parquet(?)", str(path)).fetchall()[0][0]
+        expect(rows == ws.height * len(capacity_loads), f"{rows} rows for {ws.height} poses x {capacity_loads}")
+        # A value exactly where its status is ok; the seed robot has no payload.
+        bad = duck(
+            """SELECT count(*) FROM read_parquet(?) WHERE
+                 (accel_scale_capacity IS NULL) <> (coalesce(accel_scale_status, '') <> 'ok')
+              OR (worst_dir_linear_accel IS NULL) <> (coalesce(worst_dir_linear_status, '') <> 'ok')
+              OR (status = 'ok' AND payload_status <> 'no_payload')
+              OR (status <> 'ok' AND payload_status IS NOT NULL)""",
+            str(path),
+        ).fetchall()[0][0]
+        expect(bad == 0, f"{bad} rows with a capacity value and status that disagree")
+
+    check("workspace-map: capacity.parquet has one row per pose and capacity load, values where ok", capacity_map)
+
 
 # --------------------------------------------------------------------------
 
