@@ -331,15 +331,15 @@ fn why_nothing_fits(catalogue: &Catalogue, need: &Requirement, factor: Real) -> 
     let mut beyond = Vec::new();
     for c in Criterion::ALL {
         let Some(x) = c.need(need) else { continue };
-        let (best, rating) = catalogue
-            .drives
-            .iter()
-            .map(|d| (d, c.rating(d)))
-            .fold(None, |m: Option<(&Drive, Real)>, (d, r)| match m {
+        let Some((best, rating)) = catalogue.drives.iter().map(|d| (d, c.rating(d))).fold(
+            None,
+            |m: Option<(&Drive, Real)>, (d, r)| match m {
                 Some((_, mr)) if mr >= r => m,
                 _ => Some((d, r)),
-            })
-            .expect("a catalogue has drives");
+            },
+        ) else {
+            return "the catalogue lists no drive".into();
+        };
         if x * factor > rating {
             beyond.push(format!(
                 "{} needs {:.6} x {factor} = {:.6} but the largest is {:.6} (`{}`)",
@@ -362,15 +362,15 @@ fn why_nothing_fits(catalogue: &Catalogue, need: &Requirement, factor: Real) -> 
             .filter_map(|c| c.need(need).map(|x| (*c, x * factor / c.rating(d))))
             .fold((Criterion::Peak, 0.0), |m, x| if x.1 > m.1 { x } else { m })
     };
-    let (d, (c, u)) = catalogue
-        .drives
-        .iter()
-        .map(|d| (d, worst(d)))
-        .fold(None, |m: Option<(&Drive, (Criterion, Real))>, x| match m {
+    let Some((d, (c, u))) = catalogue.drives.iter().map(|d| (d, worst(d))).fold(
+        None,
+        |m: Option<(&Drive, (Criterion, Real))>, x| match m {
             Some(b) if b.1 .1 <= x.1 .1 => Some(b),
             _ => Some(x),
-        })
-        .expect("a catalogue has drives");
+        },
+    ) else {
+        return "the catalogue lists no drive".into();
+    };
     format!(
         "no drive fits: each criterion is met by some drive but none meets all; closest `{}` \
          needs {:.1} % of its {}",

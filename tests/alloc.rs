@@ -70,3 +70,50 @@ fn the_counter_counts() {
     assert_eq!(v.len(), 3);
     assert!(allocations() > before);
 }
+
+/// States near the industrial hexapod's home, moving.
+fn industrial_states() -> (Robot, Vec<State>) {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("workloads/robots/industrial.toml");
+    let robot = Robot::from_file(&path).expect("robot");
+    let payload = pardyn::model::RigidBody {
+        mass: 500.0,
+        com: Vec3::new(0.0, 0.0, 0.3),
+        inertia: pardyn::math::Mat3::identity() * 40.0,
+    };
+    let states = (0..1000)
+        .map(|k| {
+            let f = k as f64 / 1000.0;
+            let mut s = State::at_rest(
+                Vec3::new(0.05 * f, -0.05 * f, 1.2),
+                Vec3::new(0.02 * f, 0.0, 0.0),
+            );
+            s.velocity = Vec3::new(0.1, -0.05, 0.02);
+            s.acceleration = Vec3::new(1.0, 0.5, 2.0);
+            s.angular_acceleration = Vec3::new(0.5, 0.2, -0.3);
+            s
+        })
+        .collect();
+    (robot.with_payload(Some(payload)), states)
+}
+
+#[test]
+fn capacities_and_payload_sweeps_allocate_nothing_per_sample() {
+    use pardyn::dynamics::capacity::CapacityModel;
+    use pardyn::payload_sweep::{PayloadVariants, VariantEnvelopes};
+    let (robot, states) = industrial_states();
+    let model = CapacityModel::new(&robot);
+    let variants = PayloadVariants::new(&robot, &[robot.payload, None, robot.payload]);
+    let mut acc = VariantEnvelopes::new(variants.len());
+    let mut ws = Workspace::default();
+    let before = allocations();
+    let mut sum = 0.0;
+    for (k, s) in states.iter().enumerate() {
+        let c = model.evaluate(&mut ws, s);
+        assert_eq!(c.status, pardyn::Status::Ok);
+        sum += c.payload.value().unwrap_or(0.0);
+        acc.add(&variants, &mut ws, k as u64, s);
+    }
+    assert!(sum > 0.0);
+    assert_eq!(allocations() - before, 0, "allocations in 1000 samples");
+}

@@ -34,7 +34,9 @@ File formats, frames and output columns: docs/robot-format.md.
 Examples:
   pardyn check workloads/robots/seed.toml
   pardyn inverse --robot workloads/robots/seed.toml --states tests/data/seed-states.csv --out results/forces.csv
-  pardyn simulate workloads/seed-paper.toml --only error-closed-loop";
+  pardyn simulate workloads/seed-paper.toml --only error-closed-loop
+  pardyn capacity --robot workloads/robots/seed.toml --states workloads/states/seed-paper.csv --out results/capacity.csv
+  pardyn run workloads/sizing-industrial.toml --drives workloads/drives/example-catalogue.csv --drive-margin 0.2";
 
 /// Inverse and direct dynamics of parallel robots (Gough-Stewart hexapods,
 /// 6-RUS, 6-PUS) in bulk, by Khalil's structural decomposition.
