@@ -1,5 +1,7 @@
 //! How much 100 payload variants of one trajectory cost against one, on one
-//! thread: `cargo run --release --example payload_variants [REPEATS]`.
+//! thread: `cargo run --release --example payload_variants [REPEATS]`. One
+//! variant is timed through the scalar full model (what the sweep's shared
+//! part is built on) and through the batched SIMD kernel.
 //!
 //! The trajectory is `pick-and-place` of `workloads/sizing-industrial.toml`
 //! (1,201 samples), its states generated beforehand so that only the
@@ -13,6 +15,8 @@ use std::time::Instant;
 
 use pardyn::dynamics::{inverse_dynamics_with, Workspace};
 use pardyn::envelope::{CaseEnvelope, Demand, Place};
+use pardyn::exec::BatchScratch;
+use pardyn::kernel::UpsModel;
 use pardyn::math::{Mat3, Real, Vec3, LEGS};
 use pardyn::model::RigidBody;
 use pardyn::payload_sweep::{PayloadVariants, VariantEnvelopes};
@@ -89,6 +93,35 @@ fn each_alone(robots: &[Robot], states: &[State]) -> Real {
     check
 }
 
+/// One variant through the batched SIMD kernel (what `pardyn run` uses for
+/// 6-UPS trajectories), in chunks of 1,024 as `run` does.
+fn batched_one(model: &UpsModel, states: &[State]) -> Real {
+    let mut batch = BatchScratch::default();
+    let mut e = CaseEnvelope::default();
+    for (c, chunk) in states.chunks(1024).enumerate() {
+        batch.resize(chunk.len());
+        for (row, s) in chunk.iter().enumerate() {
+            batch.set(row, s);
+        }
+        batch.run(model);
+        let o = &batch.out;
+        for row in 0..chunk.len() {
+            let d: [Demand; LEGS] = std::array::from_fn(|i| Demand {
+                q: o.q[i][row],
+                qd: o.qd[i][row],
+                tau_lo: o.tau[i][row],
+                tau_hi: o.tau[i][row],
+            });
+            let place = Place {
+                t: (c * 1024 + row) as Real,
+                pose: [0.0; 6],
+            };
+            e.add(o.status[row], &d, &place);
+        }
+    }
+    e.actuators[0].peak_abs_tau
+}
+
 /// The payload sweep: shared part once per sample, each variant a 6x10 product.
 fn together(variants: &PayloadVariants, states: &[State]) -> Real {
     let mut ws = Workspace::default();
@@ -133,16 +166,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let v1 = PayloadVariants::new(&w.robot, &one);
     let v100 = PayloadVariants::new(&w.robot, &hundred);
     let v100_general = PayloadVariants::new(&w.robot, &payloads_of_every_shape(100));
-    let mut times: [Vec<Real>; 5] = Default::default();
+    let kernel = UpsModel::new(&robots_one[0]).ok_or("the industrial robot is a 6-UPS")?;
+    let mut times: [Vec<Real>; 6] = Default::default();
     for _ in 0..repeats {
         times[0].push(seconds(|| each_alone(&robots_one, &states)));
         times[1].push(seconds(|| together(&v1, &states)));
         times[2].push(seconds(|| together(&v100, &states)));
         times[3].push(seconds(|| each_alone(&robots_hundred, &states)));
         times[4].push(seconds(|| together(&v100_general, &states)));
+        times[5].push(seconds(|| batched_one(&kernel, &states)));
     }
     let n = states.len() as Real;
-    let [a, b, c, d, e] = times.map(summary);
+    let [a, b, c, d, e, f] = times.map(summary);
     println!(
         "{} samples, {repeats} repeats, one thread; fastest / median:",
         states.len(),
@@ -155,6 +190,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         )
     };
     println!("  1 variant, full model       {}", ns(a));
+    println!("  1 variant, batched kernel   {}", ns(f));
     println!("  1 variant, payload sweep    {}", ns(b));
     println!("  100 variants, payload sweep {}", ns(c));
     println!("  100 variants, full model    {}", ns(d));

@@ -34,10 +34,11 @@ pub struct PayloadVariants {
     bare: Robot,
     /// `W`'s columns.
     basis: Vec<[Real; 10]>,
-    /// `alpha_v`, variant-major, `width` numbers per variant (the rank, or
-    /// 10 padded with zeros above 3, so that the product has a constant
-    /// length).
-    alpha: Vec<Real>,
+    /// `alpha_v` by groups of [`LANES`] variants: entry `g * width + s` holds
+    /// coordinate s of group g's variants (zero past the last variant).
+    /// `width` is the rank, or 10 padded with zeros above 3, so that the
+    /// products have a constant length.
+    alpha: Vec<[Real; LANES]>,
     width: usize,
     count: usize,
 }
@@ -51,10 +52,10 @@ impl PayloadVariants {
             .collect();
         let basis = span(&params);
         let width = if basis.len() <= 3 { basis.len() } else { 10 };
-        let mut alpha = vec![0.0; width * params.len()];
+        let mut alpha = vec![[0.0; LANES]; width * params.len().div_ceil(LANES)];
         for (v, p) in params.iter().enumerate() {
             for (s, w) in basis.iter().enumerate() {
-                alpha[v * width + s] = w.iter().zip(p).map(|(a, b)| a * b).sum();
+                alpha[v / LANES * width + s][v % LANES] = w.iter().zip(p).map(|(a, b)| a * b).sum();
             }
         }
         Self {
@@ -110,16 +111,20 @@ struct Shared {
     rw: [[Real; LEGS]; 10],
 }
 
-/// One variant's running statistics, per actuator.
+/// Variants side by side: the statistics of one actuator for a group of
+/// variants are short arrays, updated lane by lane (vector operations).
+const LANES: usize = 4;
+
+/// One actuator's running statistics for a group of [`LANES`] variants.
 #[derive(Clone, Copy, Debug)]
 struct Running {
-    min_tau: [Real; LEGS],
-    max_tau: [Real; LEGS],
-    peak_abs_tau: [Real; LEGS],
+    min_tau: [Real; LANES],
+    max_tau: [Real; LANES],
+    peak_abs_tau: [Real; LANES],
     /// Sample number where `peak_abs_tau` first occurs; negative: none.
-    peak_at: [Real; LEGS],
-    sum_sq_tau: [Real; LEGS],
-    peak_power: [Real; LEGS],
+    peak_at: [Real; LANES],
+    sum_sq_tau: [Real; LANES],
+    peak_power: [Real; LANES],
 }
 
 type Vector<const N: usize> = SVector<Real, N>;
@@ -134,6 +139,7 @@ const BLOCK: usize = 32;
 /// the block in sample order, so every sum is taken in sample order.
 #[derive(Clone, Debug)]
 pub struct VariantEnvelopes {
+    /// Entry `g * LEGS + i`: actuator i of variant group g.
     running: Vec<Running>,
     counts: [u64; 7],
     peak_abs_qd: [Real; LEGS],
@@ -147,15 +153,15 @@ impl VariantEnvelopes {
     pub fn new(variants: usize) -> Self {
         let e = ActuatorEnvelope::default();
         let r = Running {
-            min_tau: [e.min_tau; LEGS],
-            max_tau: [e.max_tau; LEGS],
-            peak_abs_tau: [e.peak_abs_tau; LEGS],
-            peak_at: [-1.0; LEGS],
-            sum_sq_tau: [e.sum_sq_tau; LEGS],
-            peak_power: [e.peak_power; LEGS],
+            min_tau: [e.min_tau; LANES],
+            max_tau: [e.max_tau; LANES],
+            peak_abs_tau: [e.peak_abs_tau; LANES],
+            peak_at: [-1.0; LANES],
+            sum_sq_tau: [e.sum_sq_tau; LANES],
+            peak_power: [e.peak_power; LANES],
         };
         Self {
-            running: vec![r; variants],
+            running: vec![r; variants.div_ceil(LANES) * LEGS],
             counts: [0; 7],
             peak_abs_qd: [e.peak_abs_qd; LEGS],
             q_min: [e.q_min; LEGS],
@@ -259,20 +265,21 @@ impl VariantEnvelopes {
         if self.counts[Status::Ok as usize] == 0 {
             return e;
         }
-        let r = &self.running[v];
+        let (g, l) = (v / LANES, v % LANES);
         for (i, a) in e.actuators.iter_mut().enumerate() {
+            let r = &self.running[g * LEGS + i];
             *a = ActuatorEnvelope {
-                min_tau: r.min_tau[i],
-                max_tau: r.max_tau[i],
-                peak_abs_tau: r.peak_abs_tau[i],
-                peak_place: if r.peak_at[i] < 0.0 {
+                min_tau: r.min_tau[l],
+                max_tau: r.max_tau[l],
+                peak_abs_tau: r.peak_abs_tau[l],
+                peak_place: if r.peak_at[l] < 0.0 {
                     ActuatorEnvelope::default().peak_place
                 } else {
-                    place(r.peak_at[i] as u64)
+                    place(r.peak_at[l] as u64)
                 },
-                sum_sq_tau: r.sum_sq_tau[i],
+                sum_sq_tau: r.sum_sq_tau[l],
                 peak_abs_qd: self.peak_abs_qd[i],
-                peak_power: r.peak_power[i],
+                peak_power: r.peak_power[l],
                 q_min: self.q_min[i],
                 q_max: self.q_max[i],
             };
@@ -313,17 +320,66 @@ pub fn payload_variant_envelopes(
     out
 }
 
-/// [`flush_width`] compiled for AVX2: the same operations in the same
-/// order (no fused multiply-adds), four lanes wide.
+/// [`update`] written with AVX2 intrinsics: each [`LANES`]-wide array is
+/// one register. The same operations in the same order (`minpd` is
+/// `a < b ? a : b` as the selects are; no fused multiply-adds), so the same
+/// results as the portable path.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn flush_avx2(running: &mut [Running], block: &[Shared], variants: &PayloadVariants) {
-    flush_width(running, block, variants);
+    match variants.width {
+        0 => update_avx2::<0>(running, block, &variants.alpha),
+        1 => update_avx2::<1>(running, block, &variants.alpha),
+        2 => update_avx2::<2>(running, block, &variants.alpha),
+        3 => update_avx2::<3>(running, block, &variants.alpha),
+        _ => update_avx2::<10>(running, block, &variants.alpha),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn update_avx2<const W: usize>(
+    running: &mut [Running],
+    block: &[Shared],
+    alpha: &[[Real; LANES]],
+) {
+    use std::arch::x86_64::*;
+    let sign = _mm256_set1_pd(-0.0);
+    for (g, group) in running.chunks_exact_mut(LEGS).enumerate() {
+        let a: [__m256d; W] = std::array::from_fn(|s| _mm256_loadu_pd(alpha[g * W + s].as_ptr()));
+        for (i, acc) in group.iter_mut().enumerate() {
+            let mut min = _mm256_loadu_pd(acc.min_tau.as_ptr());
+            let mut max = _mm256_loadu_pd(acc.max_tau.as_ptr());
+            let mut peak = _mm256_loadu_pd(acc.peak_abs_tau.as_ptr());
+            let mut at = _mm256_loadu_pd(acc.peak_at.as_ptr());
+            let mut sum = _mm256_loadu_pd(acc.sum_sq_tau.as_ptr());
+            let mut power = _mm256_loadu_pd(acc.peak_power.as_ptr());
+            for sh in block {
+                let mut t = _mm256_set1_pd(sh.tau0[i]);
+                for (column, a) in sh.rw[..W].iter().zip(&a) {
+                    t = _mm256_add_pd(t, _mm256_mul_pd(_mm256_set1_pd(column[i]), *a));
+                }
+                let abs = _mm256_andnot_pd(sign, t);
+                min = _mm256_min_pd(t, min);
+                max = _mm256_max_pd(t, max);
+                let higher = _mm256_cmp_pd::<_CMP_GT_OQ>(abs, peak);
+                peak = _mm256_blendv_pd(peak, abs, higher);
+                at = _mm256_blendv_pd(at, _mm256_set1_pd(sh.k), higher);
+                sum = _mm256_add_pd(sum, _mm256_mul_pd(abs, abs));
+                power = _mm256_max_pd(_mm256_mul_pd(abs, _mm256_set1_pd(sh.aqd[i])), power);
+            }
+            _mm256_storeu_pd(acc.min_tau.as_mut_ptr(), min);
+            _mm256_storeu_pd(acc.max_tau.as_mut_ptr(), max);
+            _mm256_storeu_pd(acc.peak_abs_tau.as_mut_ptr(), peak);
+            _mm256_storeu_pd(acc.peak_at.as_mut_ptr(), at);
+            _mm256_storeu_pd(acc.sum_sq_tau.as_mut_ptr(), sum);
+            _mm256_storeu_pd(acc.peak_power.as_mut_ptr(), power);
+        }
+    }
 }
 
 /// [`update`] at the variants' width, a constant so that the products
 /// unroll.
-#[inline(always)]
 fn flush_width(running: &mut [Running], block: &[Shared], variants: &PayloadVariants) {
     match variants.width {
         0 => update::<0>(running, block, &variants.alpha),
@@ -334,38 +390,99 @@ fn flush_width(running: &mut [Running], block: &[Shared], variants: &PayloadVari
     }
 }
 
-/// Every variant over a block of samples, in sample order. The six
-/// actuators of a variant are updated side by side (independent chains,
-/// short vectors), with selects rather than branches.
-#[inline(always)]
-fn update<const W: usize>(running: &mut [Running], block: &[Shared], alpha: &[Real]) {
-    for (v, acc) in running.iter_mut().enumerate() {
-        let alpha: [Real; W] = std::array::from_fn(|s| alpha[v * W + s]);
-        let mut r = *acc;
-        for sh in block {
-            // tau_0 + R W alpha_v = tau_0 + R pi_v.
-            let mut t = sh.tau0;
-            for (column, a) in sh.rw[..W].iter().zip(alpha) {
-                for (t, c) in t.iter_mut().zip(column) {
-                    *t += c * a;
+/// Every variant over a block of samples, in sample order: per actuator
+/// and group of [`LANES`] variants, the statistics stay in registers over
+/// the block and each sample is a few lane-wise operations (selects rather
+/// than branches).
+fn update<const W: usize>(running: &mut [Running], block: &[Shared], alpha: &[[Real; LANES]]) {
+    for (g, group) in running.chunks_exact_mut(LEGS).enumerate() {
+        let a: [[Real; LANES]; W] = std::array::from_fn(|s| alpha[g * W + s]);
+        for (i, acc) in group.iter_mut().enumerate() {
+            let mut r = *acc;
+            for sh in block {
+                // tau_0 + R W alpha_v = tau_0 + R pi_v.
+                let mut t = [sh.tau0[i]; LANES];
+                for (column, a) in sh.rw[..W].iter().zip(&a) {
+                    let c = column[i];
+                    for (t, a) in t.iter_mut().zip(a) {
+                        *t += c * a;
+                    }
+                }
+                let aqd = sh.aqd[i];
+                for (l, &t) in t.iter().enumerate() {
+                    let a = t.abs();
+                    r.min_tau[l] = if t < r.min_tau[l] { t } else { r.min_tau[l] };
+                    r.max_tau[l] = if t > r.max_tau[l] { t } else { r.max_tau[l] };
+                    let higher = a > r.peak_abs_tau[l];
+                    r.peak_abs_tau[l] = if higher { a } else { r.peak_abs_tau[l] };
+                    r.peak_at[l] = if higher { sh.k } else { r.peak_at[l] };
+                    r.sum_sq_tau[l] += a * a;
+                    let p = a * aqd;
+                    r.peak_power[l] = if p > r.peak_power[l] {
+                        p
+                    } else {
+                        r.peak_power[l]
+                    };
                 }
             }
-            for (i, &t) in t.iter().enumerate() {
-                let a = t.abs();
-                r.min_tau[i] = if t < r.min_tau[i] { t } else { r.min_tau[i] };
-                r.max_tau[i] = if t > r.max_tau[i] { t } else { r.max_tau[i] };
-                let higher = a > r.peak_abs_tau[i];
-                r.peak_abs_tau[i] = if higher { a } else { r.peak_abs_tau[i] };
-                r.peak_at[i] = if higher { sh.k } else { r.peak_at[i] };
-                r.sum_sq_tau[i] += a * a;
-                let p = a * sh.aqd[i];
-                r.peak_power[i] = if p > r.peak_power[i] {
-                    p
-                } else {
-                    r.peak_power[i]
-                };
+            *acc = r;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The AVX2 path gives the portable path's results bit for bit.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx2_update_equals_the_portable_one_bit_for_bit() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        let x = |k: usize| ((k * 7919) % 1000) as Real / 100.0 - 5.0;
+        let block: Vec<Shared> = (0..BLOCK)
+            .map(|k| Shared {
+                k: k as Real,
+                tau0: std::array::from_fn(|i| x(k * 6 + i) * 100.0),
+                aqd: std::array::from_fn(|i| x(k + i).abs()),
+                rw: std::array::from_fn(|s| std::array::from_fn(|i| x(k * 60 + s * 6 + i))),
+            })
+            .collect();
+        let e = VariantEnvelopes::new(9);
+        for width in [1, 2, 3, 10] {
+            let variants = PayloadVariants {
+                bare: industrial(),
+                basis: Vec::new(),
+                alpha: (0..3 * width)
+                    .map(|k| std::array::from_fn(|l| x(k * 4 + l) * 50.0))
+                    .collect(),
+                width,
+                count: 9,
+            };
+            let (mut a, mut b) = (e.running.clone(), e.running.clone());
+            flush_width(&mut a, &block, &variants);
+            // SAFETY: AVX2 checked above.
+            unsafe { flush_avx2(&mut b, &block, &variants) };
+            for (p, q) in a.iter().zip(&b) {
+                for (u, v) in [
+                    (p.min_tau, q.min_tau),
+                    (p.max_tau, q.max_tau),
+                    (p.peak_abs_tau, q.peak_abs_tau),
+                    (p.peak_at, q.peak_at),
+                    (p.sum_sq_tau, q.sum_sq_tau),
+                    (p.peak_power, q.peak_power),
+                ] {
+                    assert_eq!(u.map(Real::to_bits), v.map(Real::to_bits), "width {width}");
+                }
             }
         }
-        *acc = r;
+    }
+
+    fn industrial() -> Robot {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("workloads/robots/industrial.toml");
+        Robot::from_file(&path).expect("robot")
     }
 }
