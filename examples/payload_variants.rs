@@ -209,6 +209,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ratio(c, b)
     );
     println!(
+        "100 variants (sweep) / 1 variant (batched kernel): {}",
+        ratio(c, f)
+    );
+    println!(
+        "100 variants of every shape (sweep) / 1 variant (batched kernel): {}",
+        ratio(e, f)
+    );
+    println!(
         "100 variants: full model / sweep:              {}",
         ratio(d, c)
     );
