@@ -240,3 +240,30 @@ fn a_bad_catalogue_stops_the_run_before_anything_is_written() {
         "{stderr}"
     );
 }
+
+#[test]
+fn a_margin_without_a_catalogue_is_an_error() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("out");
+    let o = pardyn(&[
+        "run",
+        "workloads/seed-paper.toml",
+        "--out",
+        out.to_str().expect("utf8"),
+        "--drive-margin",
+        "0.1",
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("--drive-margin needs a catalogue"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+    let o = pardyn(&["run", "workloads/seed-paper.toml", "--drive-margin", "-1"]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "a negative margin is a bad command line"
+    );
+}
