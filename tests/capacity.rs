@@ -522,4 +522,22 @@ fn capacity_map_rows_are_the_closed_forms_at_each_grid_pose() {
         let state = pardyn::exec::load_state(&pose, &load.kind);
         row_matches(&b, row, &model.evaluate(&mut ws, &state));
     }
+    // The heatmap slices (x, y at the middle z) hold the same capacities.
+    let slices = pardyn::plot::capacity_slices(&w, &path).expect("slices");
+    assert_eq!(slices.len(), 2 * loads.len(), "payload and linear per load");
+    let (stem, slice) = &slices[0];
+    assert_eq!(stem, "capacity-box-at_rest-payload");
+    // The two axes with the most steps: x (3) and z (5); y held at its middle.
+    assert_eq!(slice.axes, [0, 2]);
+    let (nx, nz) = (sweep.axes[0].steps, sweep.axes[2].steps);
+    for j in 0..nz {
+        for i in 0..nx {
+            let mut pose = sweep.pose(0);
+            pose.position.x = sweep.axes[0].value(i);
+            pose.position.y = sweep.axes[1].value(sweep.axes[1].steps / 2);
+            pose.position.z = sweep.axes[2].value(j);
+            let c = model.evaluate(&mut ws, &pardyn::exec::load_state(&pose, &loads[0].kind));
+            assert_eq!(slice.cells[j * nx + i], c.payload.value(), "cell {i}, {j}");
+        }
+    }
 }

@@ -44,8 +44,8 @@ pub struct RunArgs {
     run: RunOptions,
 }
 
-/// The envelope bar chart and, when workspace.parquet was written, a
-/// heatmap slice per sweep and load case.
+/// The envelope bar chart and, when workspace.parquet (capacity.parquet)
+/// was written, a heatmap slice per sweep and load case (and capacity).
 fn sizing_plots(
     workload: &Workload,
     out_dir: &Path,
@@ -57,6 +57,10 @@ fn sizing_plots(
         files.extend(pardyn::plot::workspace_plots(
             out_dir, workload, &workspace,
         )?);
+    }
+    let capacity = out_dir.join("capacity.parquet");
+    if summary.files.contains(&capacity) {
+        files.extend(pardyn::plot::capacity_plots(out_dir, workload, &capacity)?);
     }
     Ok(files)
 }
@@ -74,7 +78,8 @@ into results/<name>/ (or --out):
   samples.parquet    per sample (with --samples or [output] samples = true)
   drives.parquet     per actuator, the smallest catalogue drive (with --drives
                      CATALOGUE.csv or [drives] in the workload)
-  envelopes.png/svg, workspace-<sweep>-<load>.png/svg   plots (unless --no-plots)
+  envelopes.png/svg, workspace-<sweep>-<load>.png/svg,
+  capacity-<sweep>-<load>-payload/-linear.png/svg      plots (unless --no-plots)
   simulation.parquet and plots, when the workload has [[simulations]]
 and prints a sizing table (and the drive choices).";
 

@@ -15,8 +15,8 @@ use super::{text, write_figure, Figure, PlotError};
 use crate::math::Real;
 use crate::workload::{Workload, WorkspaceSweep};
 
-const AXES: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
-const UNITS: [&str; 6] = ["m", "m", "m", "rad", "rad", "rad"];
+pub(super) const AXES: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
+pub(super) const UNITS: [&str; 6] = ["m", "m", "m", "rad", "rad", "rad"];
 
 /// One slice of a sweep, ready to draw.
 #[derive(Clone, Debug)]
@@ -30,6 +30,8 @@ pub struct HeatmapSlice {
     /// `cells[j * nx + i]`: the value at `(values[0][i], values[1][j])`;
     /// `None` where the pose or load was not computed.
     pub cells: Vec<Option<Real>>,
+    /// What the cells are (the colour bar's caption, before the unit).
+    pub quantity: String,
     /// Unit of the cell values.
     pub unit: String,
 }
@@ -44,7 +46,7 @@ struct Wanted {
 }
 
 /// The two axes with the most steps (more than one each), in axis order.
-fn slice_axes(sweep: &WorkspaceSweep) -> Option<[usize; 2]> {
+pub(super) fn slice_axes(sweep: &WorkspaceSweep) -> Option<[usize; 2]> {
     let mut order: Vec<usize> = (0..6).filter(|&k| sweep.axes[k].steps > 1).collect();
     order.sort_by_key(|&k| std::cmp::Reverse(sweep.axes[k].steps));
     let mut two = [*order.first()?, *order.get(1)?];
@@ -53,7 +55,7 @@ fn slice_axes(sweep: &WorkspaceSweep) -> Option<[usize; 2]> {
 }
 
 /// `pose_index` of grid indices `idx` (`x` slowest, `yaw` fastest).
-fn pose_index(sweep: &WorkspaceSweep, idx: &[usize; 6]) -> u64 {
+pub(super) fn pose_index(sweep: &WorkspaceSweep, idx: &[usize; 6]) -> u64 {
     (0..6).fold(0, |acc, k| acc * sweep.axes[k].steps as u64 + idx[k] as u64)
 }
 
@@ -132,7 +134,7 @@ impl Figure for HeatmapSlice {
             .margin_bottom(50)
             .margin_right(10)
             .y_label_area_size(70)
-            .caption(format!("max |tau| ({})", self.unit), text(13))
+            .caption(format!("{} ({})", self.quantity, self.unit), text(13))
             .build_cartesian_2d(0.0..1.0, lo..hi)
             .map_err(|e| e.to_string())?;
         b.configure_mesh()
@@ -311,6 +313,7 @@ pub fn workspace_slices(
                 (0..axis.steps).map(|k| axis.value(k)).collect()
             }),
             cells,
+            quantity: "max |tau|".to_string(),
             unit: unit.to_string(),
         };
         slices_out.push((format!("workspace-{}-{load}", sweep.name), slice));

@@ -1,7 +1,7 @@
 //! Plots next to the outputs, each as PNG and SVG, drawn with plotters:
 //! time series of a simulation (`series`), the envelope bar chart of a
-//! sizing run (`bars`) and a heatmap slice of a workspace sweep
-//! (`heatmap`).
+//! sizing run (`bars`), a heatmap slice of a workspace sweep
+//! (`heatmap`) and slices of its capacity map (`capacity`).
 //!
 //! Text is drawn with the DejaVu Sans font bundled in `assets/fonts/`
 //! (registered with plotters' ab_glyph text renderer), so the figures look
@@ -9,6 +9,7 @@
 //! hidden temporary name and renamed when complete.
 
 mod bars;
+mod capacity;
 mod heatmap;
 mod series;
 
@@ -19,6 +20,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 pub use bars::envelope_plot;
+pub use capacity::{capacity_plots, capacity_slices};
 pub use heatmap::{workspace_plots, workspace_slices, HeatmapSlice};
 pub use series::{simulation_plots, Chart, Series};
 
