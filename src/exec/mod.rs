@@ -81,24 +81,6 @@ pub struct InverseColumns {
 }
 
 impl InverseColumns {
-    fn with_capacity(n: usize) -> Self {
-        Self {
-            status: Vec::with_capacity(n),
-            q: std::array::from_fn(|_| Vec::with_capacity(n)),
-            qd: std::array::from_fn(|_| Vec::with_capacity(n)),
-            tau: std::array::from_fn(|_| Vec::with_capacity(n)),
-        }
-    }
-
-    fn append(&mut self, other: Self) {
-        self.status.extend(other.status);
-        for i in 0..LEGS {
-            self.q[i].extend(&other.q[i]);
-            self.qd[i].extend(&other.qd[i]);
-            self.tau[i].extend(&other.tau[i]);
-        }
-    }
-
     /// Number of samples.
     pub fn len(&self) -> usize {
         self.status.len()
@@ -183,41 +165,73 @@ pub fn inverse_columns(
     chunk: usize,
     progress: Progress<'_>,
 ) -> InverseColumns {
+    let n = states.len();
+    let chunk = chunk.max(1);
+    let mut out = InverseColumns {
+        status: vec![Status::Ok; n],
+        q: std::array::from_fn(|_| vec![0.0; n]),
+        qd: std::array::from_fn(|_| vec![0.0; n]),
+        tau: std::array::from_fn(|_| vec![0.0; n]),
+    };
+    // Each chunk writes its own rows of the output, in place.
+    let mut status = out.status.chunks_mut(chunk);
+    let mut q = out.q.each_mut().map(|c| c.chunks_mut(chunk));
+    let mut qd = out.qd.each_mut().map(|c| c.chunks_mut(chunk));
+    let mut tau = out.tau.each_mut().map(|c| c.chunks_mut(chunk));
+    let mut pieces = Vec::with_capacity(n.div_ceil(chunk));
+    fn next<'a>(it: &mut std::slice::ChunksMut<'a, Real>) -> &'a mut [Real] {
+        it.next().unwrap_or_default()
+    }
+    for start in (0..n).step_by(chunk) {
+        pieces.push(RowsOut {
+            start,
+            status: status.next().unwrap_or_default(),
+            q: q.each_mut().map(next),
+            qd: qd.each_mut().map(next),
+            tau: tau.each_mut().map(next),
+        });
+    }
     let model = UpsModel::new(robot);
-    let parts: Vec<InverseColumns> = chunks(states.len(), chunk)
-        .map(|rows| {
-            if let Some(model) = &model {
-                let mut out = KernelOutput::default();
-                let columns = states.columns().map(|c| &c[rows.clone()]);
-                model.inverse(kernel_isa(), columns, &mut out);
-                progress(rows.len() as u64);
-                return InverseColumns {
-                    status: out.status,
-                    q: out.q,
-                    qd: out.qd,
-                    tau: out.tau,
-                };
-            }
-            let mut part = InverseColumns::with_capacity(rows.len());
-            let mut ws = Workspace::default();
-            for row in rows.clone() {
-                let s = inverse_dynamics_with(robot, &mut ws, &states.state(row));
-                part.status.push(s.status);
-                for i in 0..LEGS {
-                    part.q[i].push(s.q[i]);
-                    part.qd[i].push(s.qd[i]);
-                    part.tau[i].push(s.tau[i]);
+    pieces.into_par_iter().for_each_init(
+        || (KernelOutput::default(), Workspace::default()),
+        |(scratch, ws), piece| {
+            let rows = piece.start..piece.start + piece.status.len();
+            match &model {
+                Some(model) => {
+                    let columns = states.columns().map(|c| &c[rows.clone()]);
+                    model.inverse(kernel_isa(), columns, scratch);
+                    piece.status.copy_from_slice(&scratch.status);
+                    for i in 0..LEGS {
+                        piece.q[i].copy_from_slice(&scratch.q[i]);
+                        piece.qd[i].copy_from_slice(&scratch.qd[i]);
+                        piece.tau[i].copy_from_slice(&scratch.tau[i]);
+                    }
+                }
+                None => {
+                    for (k, row) in rows.clone().enumerate() {
+                        let s = inverse_dynamics_with(robot, ws, &states.state(row));
+                        piece.status[k] = s.status;
+                        for i in 0..LEGS {
+                            piece.q[i][k] = s.q[i];
+                            piece.qd[i][k] = s.qd[i];
+                            piece.tau[i][k] = s.tau[i];
+                        }
+                    }
                 }
             }
             progress(rows.len() as u64);
-            part
-        })
-        .collect();
-    let mut out = InverseColumns::with_capacity(states.len());
-    for part in parts {
-        out.append(part);
-    }
+        },
+    );
     out
+}
+
+/// One chunk's rows of an [`InverseColumns`], to be filled in place.
+struct RowsOut<'a> {
+    start: usize,
+    status: &'a mut [Status],
+    q: [&'a mut [Real]; LEGS],
+    qd: [&'a mut [Real]; LEGS],
+    tau: [&'a mut [Real]; LEGS],
 }
 
 /// [`crate::dynamics::direct_dynamics`] with the actuator-space model from
