@@ -7,6 +7,7 @@
 
 pub mod capacity;
 pub mod drives;
+pub mod checkpoint;
 pub mod dynamics;
 pub mod envelope;
 pub mod exec;
@@ -14,14 +15,18 @@ pub mod io;
 pub mod kernel;
 pub mod kinematics;
 pub mod lanes;
+pub mod manifest;
 pub mod math;
+pub mod merge;
 pub mod model;
 pub mod output;
 pub mod payload_sweep;
 pub mod plan;
 pub mod plot;
 pub mod simulate;
+pub mod shard;
 pub mod state;
+pub mod stripes;
 pub mod trajectory;
 pub mod workload;
 

@@ -6,8 +6,10 @@ mod bench;
 mod capacity;
 mod check;
 mod drives;
+mod merge;
 mod run;
 mod samples;
+mod shard;
 mod simulate;
 
 use std::io::IsTerminal;
@@ -78,6 +80,9 @@ enum Command {
     /// Integrate the direct model under the force programs of a workload's
     /// `[[simulations]]`: simulation.parquet and plots.
     Simulate(simulate::SimulateArgs),
+    /// Combine the shards of a run (`pardyn run --shard K/N`) into the
+    /// files an unsharded run writes.
+    Merge(merge::MergeArgs),
     /// Throughput in ns per sample: the scalar kernel on one thread, the
     /// batched path across threads (today the chunked scalar kernel; a SIMD
     /// kernel will replace it), and a workspace sweep end to end.
@@ -94,6 +99,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Command::Capacity(args) => capacity::run(args),
         Command::Run(args) => run::run(args),
         Command::Simulate(args) => simulate::run(args),
+        Command::Merge(args) => merge::run(args),
         Command::Bench(args) => bench::run(args),
     }
 }

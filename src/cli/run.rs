@@ -11,6 +11,7 @@ use pardyn::exec::{default_out_dir, run_workload, RunOptions as ExecOptions, Run
 use pardyn::plan::Source;
 use pardyn::workload::Workload;
 
+use super::shard::{run_in_segments, ShardArgs};
 use super::{progress_bar, thread_pool, RunOptions};
 
 /// Arguments of `pardyn run`.
@@ -40,6 +41,8 @@ pub struct RunArgs {
     /// (0.2: 20 %) [default: the workload's, else 0].
     #[arg(long, value_name = "FRACTION", value_parser = parse_margin)]
     drive_margin: Option<f64>,
+    #[command(flatten)]
+    shard: ShardArgs,
     #[command(flatten)]
     run: RunOptions,
 }
@@ -92,6 +95,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
     };
     let workload = Workload::from_file(&path)?;
     let drives = super::drives::selection(&workload, args.drives.as_deref(), args.drive_margin)?;
+    let shard = args.shard.resolve()?;
     let out_dir = args.out.unwrap_or_else(|| default_out_dir(&workload));
     let options = ExecOptions {
         out_dir: out_dir.clone(),
@@ -101,6 +105,9 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         stop: Some(stop_on_ctrl_c()),
     };
     let pool = thread_pool(args.run.threads)?;
+    if shard.is_some() || args.shard.resumable {
+        return run_in_segments(&path, &workload, &options, shard, &args.shard, &pool, args.run.quiet);
+    }
     let plan_samples = pardyn::plan::Plan::new(&workload).total_samples;
     let bar = progress_bar(plan_samples, args.run.quiet);
     let summary = pool
@@ -207,7 +214,7 @@ fn list_workloads(dir: &Path) {
 
 /// Per actuator, over every case: the peak effort and where, the largest
 /// RMS, peak speed and power, and the smallest force margin.
-fn print_sizing_table(workload: &Workload, summary: &RunSummary) {
+pub(crate) fn print_sizing_table(workload: &Workload, summary: &RunSummary) {
     let robot = &workload.robot;
     let case_name = |c: usize| {
         let case = &summary.plan.cases[c];

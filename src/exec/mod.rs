@@ -11,6 +11,8 @@ pub use run::{
     default_out_dir, load_state, run_workload, ChunkResult, RunError, RunOptions, RunSummary,
     REDUCTION_BLOCK,
 };
+// Sharded and resumable runs (crate::shard) drive the engine range by range.
+pub use run::{create_out_dir, run_ranges, ChunkSinks, SampleRange};
 
 use crate::dynamics::{
     direct_dynamics_with, inverse_dynamics_with, solve_for_acceleration, DirectSample, Workspace,

@@ -13,6 +13,7 @@ use crate::dynamics::{
     actuator_efforts, inverse_dynamics_with, worst_case_efforts, CapacityModel, Workspace,
 };
 use crate::envelope::{CaseEnvelope, Demand, Place};
+use crate::stripes::{CaseTotals, StripeEnvelope, StripeReducer};
 use crate::io::{IoError, TableWriter};
 use crate::kinematics::robot_geometry_into;
 use arrow::record_batch::RecordBatch;
@@ -337,17 +338,8 @@ pub fn run_workload(
     progress: Progress<'_>,
 ) -> Result<RunSummary, RunError> {
     let plan = Plan::new(workload);
-    let robots: Vec<Robot> = workload
-        .payloads
-        .iter()
-        .map(|p| workload.robot.with_payload(p.body))
-        .collect();
-    let kernels: Vec<Option<UpsModel>> = robots.iter().map(UpsModel::new).collect();
     let dir = &options.out_dir;
-    std::fs::create_dir_all(dir).map_err(|error| RunError::OutputDir {
-        path: dir.clone(),
-        error,
-    })?;
+    create_out_dir(dir)?;
     let provenance = output::run_provenance(workload);
     let samples_path = dir.join("samples.parquet");
     let workspace_path = dir.join("workspace.parquet");
@@ -358,47 +350,149 @@ pub fn run_workload(
     } else {
         None
     };
-    let workspace_columns = output::WorkspaceColumns::new(workload);
     let mut workspace = if options.workspace && !workload.workspaces.is_empty() {
-        let schema = workspace_columns.schema();
+        let schema = output::WorkspaceColumns::new(workload).schema();
         Some(TableWriter::create(&workspace_path, schema, &provenance)?)
     } else {
         None
     };
     let capacity_path = dir.join("capacity.parquet");
-    let capacity_wanted = options.workspace && crate::capacity::has_capacity_loads(workload);
-    let capacity_models: Vec<CapacityModel> = if capacity_wanted {
-        robots.iter().map(CapacityModel::new).collect()
-    } else {
-        Vec::new()
-    };
-    let mut capacity = if capacity_wanted {
+    let mut capacity = if options.workspace && crate::capacity::has_capacity_loads(workload) {
         let schema = output::capacity_map_schema();
         Some(TableWriter::create(&capacity_path, schema, &provenance)?)
     } else {
         None
     };
+    let ranges: Vec<SampleRange> = plan
+        .jobs
+        .iter()
+        .enumerate()
+        .map(|(job, j)| SampleRange {
+            job,
+            start: 0,
+            end: j.samples,
+        })
+        .collect();
+    let mut totals = CaseTotals::new(&plan);
+    let sinks = ChunkSinks {
+        samples: samples.as_mut(),
+        workspace: workspace.as_mut(),
+        capacity: capacity.as_mut(),
+    };
+    run_ranges(
+        workload,
+        &plan,
+        options,
+        &ranges,
+        sinks,
+        &mut |stripe| totals.add(&plan, &stripe),
+        progress,
+    )?;
+    let mut files = Vec::new();
+    if let Some(w) = samples {
+        w.finish()?;
+        files.push(samples_path);
+    }
+    if let Some(w) = workspace {
+        w.finish()?;
+        files.push(workspace_path);
+    }
+    if let Some(w) = capacity {
+        w.finish()?;
+        files.push(capacity_path);
+    }
+    let envelopes = totals.envelopes;
+    let table = output::envelope_table(workload, &plan, &envelopes)?;
+    crate::io::write_batch(&envelopes_path, &table, &provenance)?;
+    files.push(envelopes_path);
+    Ok(RunSummary {
+        plan,
+        envelopes,
+        files,
+    })
+}
+
+/// Creates an output folder (and its parents).
+pub fn create_out_dir(dir: &Path) -> Result<(), RunError> {
+    std::fs::create_dir_all(dir).map_err(|error| RunError::OutputDir {
+        path: dir.to_path_buf(),
+        error,
+    })
+}
+
+/// Consecutive samples `start..end` of one job of a plan.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SampleRange {
+    /// Job index.
+    pub job: usize,
+    /// First sample; a multiple of [`REDUCTION_BLOCK`].
+    pub start: u64,
+    /// One past the last sample.
+    pub end: u64,
+}
+
+/// The open tables the rows of computed chunks go to.
+#[derive(Debug, Default)]
+pub struct ChunkSinks<'a> {
+    /// `samples` rows, if written.
+    pub samples: Option<&'a mut TableWriter>,
+    /// `workspace` rows (sweep jobs only), if written.
+    pub workspace: Option<&'a mut TableWriter>,
+    /// `capacity` rows (sweeps with capacity loads), if written.
+    pub capacity: Option<&'a mut TableWriter>,
+}
+
+/// Computes the samples of `ranges` (in order) chunk by chunk, writes their
+/// rows to `sinks` in sample order and hands every completed stripe of
+/// envelopes to `on_stripe`, in order. Ranges must start on a block
+/// boundary, so that blocks, and so sums, are those of the whole run.
+pub fn run_ranges(
+    workload: &Workload,
+    plan: &Plan,
+    options: &RunOptions,
+    ranges: &[SampleRange],
+    sinks: ChunkSinks<'_>,
+    on_stripe: &mut (dyn FnMut(StripeEnvelope) + Send),
+    progress: Progress<'_>,
+) -> Result<(), RunError> {
+    let robots: Vec<Robot> = workload
+        .payloads
+        .iter()
+        .map(|p| workload.robot.with_payload(p.body))
+        .collect();
+    let kernels: Vec<Option<UpsModel>> = robots.iter().map(UpsModel::new).collect();
+    let workspace_columns = output::WorkspaceColumns::new(workload);
+    let ChunkSinks {
+        mut samples,
+        mut workspace,
+        mut capacity,
+    } = sinks;
     let samples_wanted = samples.is_some();
     let workspace_wanted = workspace.is_some();
-    let mut envelopes = vec![CaseEnvelope::default(); plan.cases.len()];
+    let capacity_wanted = capacity.is_some();
+    let capacity_models: Vec<CapacityModel> = if capacity_wanted {
+        robots.iter().map(CapacityModel::new).collect()
+    } else {
+        Vec::new()
+    };
     let window = rayon::current_num_threads().max(1) * 16;
 
     std::thread::scope(|scope| -> Result<(), RunError> {
         let (tx, rx) = sync_channel::<Vec<ChunkResult>>(1);
-        let plan = &plan;
-        let envelopes = &mut envelopes;
         let samples = &mut samples;
         let workspace = &mut workspace;
         let capacity = &mut capacity;
         let workspace_columns = &workspace_columns;
         let capacity_models = &capacity_models;
         let consumer = scope.spawn(move || -> Result<(), RunError> {
+            let mut reducer = StripeReducer::new();
             for results in rx {
                 for result in results {
-                    let job = &plan.jobs[result.chunk.job];
-                    for block in &result.blocks {
-                        for (e, partial) in envelopes[job.first_case..].iter_mut().zip(block) {
-                            e.merge(partial);
+                    let chunk = result.chunk;
+                    for (b, block) in result.blocks.iter().enumerate() {
+                        let start = chunk.start + (b * REDUCTION_BLOCK) as u64;
+                        if let Some(stripe) = reducer.add_block(chunk.job, start, block) {
+                            on_stripe(stripe);
                         }
                     }
                     if let (Some(w), Some(rows)) = (samples.as_mut(), &result.samples_rows) {
@@ -412,12 +506,21 @@ pub fn run_workload(
                     }
                 }
             }
+            if let Some(stripe) = reducer.finish() {
+                on_stripe(stripe);
+            }
             Ok(())
         });
         // Whole blocks per chunk: the sums then depend on the block size
         // alone, never on the chunk size or the threads.
         let chunk = options.chunk.max(1).div_ceil(REDUCTION_BLOCK) * REDUCTION_BLOCK;
-        let mut chunks = plan.chunks(chunk);
+        let mut chunks = ranges.iter().flat_map(|r| {
+            (r.start..r.end).step_by(chunk).map(move |start| Chunk {
+                job: r.job,
+                start,
+                len: (chunk as u64).min(r.end - start) as usize,
+            })
+        });
         let mut failure: Option<OutputError> = None;
         let mut interrupted = false;
         loop {
@@ -473,28 +576,6 @@ pub fn run_workload(
             return Err(RunError::Interrupted);
         }
         failure.map_or(Ok(()), |e| Err(e.into()))
-    })?;
-
-    let mut files = Vec::new();
-    if let Some(w) = samples {
-        w.finish()?;
-        files.push(samples_path);
-    }
-    if let Some(w) = workspace {
-        w.finish()?;
-        files.push(workspace_path);
-    }
-    if let Some(w) = capacity {
-        w.finish()?;
-        files.push(capacity_path);
-    }
-    let table = output::envelope_table(workload, &plan, &envelopes)?;
-    crate::io::write_batch(&envelopes_path, &table, &provenance)?;
-    files.push(envelopes_path);
-    Ok(RunSummary {
-        plan,
-        envelopes,
-        files,
     })
 }
 

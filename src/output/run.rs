@@ -37,7 +37,7 @@ pub fn run_provenance(workload: &Workload) -> Provenance {
 }
 
 /// A unit shared by every actuator, or a pointer to the `unit` column.
-fn effort_unit(robot: &Robot, unit: fn(Actuator) -> &'static str) -> String {
+pub(super) fn effort_unit(robot: &Robot, unit: fn(Actuator) -> &'static str) -> String {
     let first = unit(robot.legs[0].kind.actuator());
     if robot.legs.iter().all(|l| unit(l.kind.actuator()) == first) {
         first.to_string()
