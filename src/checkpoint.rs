@@ -9,7 +9,9 @@ use std::path::PathBuf;
 
 use crate::exec::{create_out_dir, run_ranges, ChunkSinks, Progress, RunError, RunOptions};
 use crate::io::{IoError, Provenance, TableWriter};
-use crate::manifest::{file_sha256, verified, FileRecord, Layout, Manifest, ManifestError, SegmentRecord};
+use crate::manifest::{
+    file_sha256, verified, FileRecord, Layout, Manifest, ManifestError, SegmentRecord,
+};
 use crate::output::{self, OutputError};
 use crate::plan::Plan;
 use crate::shard::{sample_ranges, Shard};
@@ -95,7 +97,8 @@ pub fn run_shard(
     let manifest_path = layout.manifest(shard.index);
     let mut manifest = match Manifest::load(&manifest_path)? {
         Some(mut old) if old.same_work(&fresh) => {
-            old.done.retain(|s| s.segment < segments && verified(&layout, s));
+            old.done
+                .retain(|s| s.segment < segments && verified(&layout, s));
             old.pardyn_version = fresh.pardyn_version.clone();
             old.workload = fresh.workload.clone();
             old
@@ -103,6 +106,14 @@ pub fn run_shard(
         _ => fresh,
     };
     manifest.save(&manifest_path)?;
+    for table in &manifest.tables {
+        remove_temporaries(
+            &layout
+                .root
+                .join(table)
+                .join(format!("shard={}", shard.index)),
+        );
+    }
     let reused = manifest.done.len() as u64;
     let fail_at = std::env::var(FAIL_SEGMENT_VAR)
         .ok()
@@ -190,6 +201,21 @@ pub fn run_shard(
         computed_samples,
         manifest: manifest_path,
     })
+}
+
+/// Removes what a killed run left under temporary names (`.NAME.tmp-PID`,
+/// see [`TableWriter`]) in a shard's part folder; a run that is still
+/// alive would be writing another shard, whose folder this is not.
+fn remove_temporaries(dir: &std::path::Path) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if name.starts_with('.') && name.contains(".parquet.tmp-") {
+            let _ = std::fs::remove_file(entry.path());
+        }
+    }
 }
 
 /// The error a full disk gives, for the test of that path; the writer is

@@ -150,7 +150,12 @@ fn complete_split(dir: &Path) -> Result<Vec<(PathBuf, Manifest)>, MergeError> {
             dir: dir.to_path_buf(),
         });
     };
-    let mut seen = vec![false; usize::try_from(first.shards).unwrap_or(usize::MAX).min(1 << 20)];
+    let mut seen = vec![
+        false;
+        usize::try_from(first.shards)
+            .unwrap_or(usize::MAX)
+            .min(1 << 20)
+    ];
     for (k, path, m) in &found {
         let foreign = |detail: String| MergeError::Foreign {
             path: path.clone(),
@@ -269,7 +274,11 @@ impl<'a> Fold<'a> {
             .get(row.case as usize)
             .ok_or_else(|| format!("case_id {} is not a case of the workload", row.case))?;
         let key = (case.job, row.stripe);
-        if self.open.as_ref().is_some_and(|(s, _)| (s.job, s.stripe) != key) {
+        if self
+            .open
+            .as_ref()
+            .is_some_and(|(s, _)| (s.job, s.stripe) != key)
+        {
             self.close()?;
         }
         if self.open.is_none() {
@@ -367,7 +376,9 @@ pub fn merge(dir: &Path, out: &Path, workload: Option<&Path>) -> Result<MergeSum
     let workload_path = workload.map_or_else(|| PathBuf::from(&first.workload), Path::to_path_buf);
     let workload = Workload::from_file(&workload_path)?;
     let expected = Manifest::describe(&workload);
-    if expected.workload_sha256 != first.workload_sha256 || expected.robot_sha256 != first.robot_sha256 {
+    if expected.workload_sha256 != first.workload_sha256
+        || expected.robot_sha256 != first.robot_sha256
+    {
         return Err(MergeError::Foreign {
             path: first_path.clone(),
             detail: format!(
@@ -408,7 +419,12 @@ pub fn merge(dir: &Path, out: &Path, workload: Option<&Path>) -> Result<MergeSum
             if s.files.len() != m.tables.len() {
                 return Err(MergeError::Foreign {
                     path: path.clone(),
-                    detail: format!("segment {} lists {} files for {} tables", s.segment, s.files.len(), m.tables.len()),
+                    detail: format!(
+                        "segment {} lists {} files for {} tables",
+                        s.segment,
+                        s.files.len(),
+                        m.tables.len()
+                    ),
                 });
             }
             for f in &s.files {

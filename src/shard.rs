@@ -165,8 +165,14 @@ mod tests {
     #[test]
     fn shards_parse_and_refuse_nonsense() {
         assert_eq!("2/4".parse(), Ok(Shard { index: 2, count: 4 }));
-        assert!(matches!("4/4".parse::<Shard>(), Err(ShardError::OutOfRange { .. })));
-        assert!(matches!("0/0".parse::<Shard>(), Err(ShardError::OutOfRange { .. })));
+        assert!(matches!(
+            "4/4".parse::<Shard>(),
+            Err(ShardError::OutOfRange { .. })
+        ));
+        assert!(matches!(
+            "0/0".parse::<Shard>(),
+            Err(ShardError::OutOfRange { .. })
+        ));
         assert!(matches!("2".parse::<Shard>(), Err(ShardError::Syntax(_))));
         assert!(matches!("a/4".parse::<Shard>(), Err(ShardError::Syntax(_))));
     }
@@ -186,15 +192,33 @@ mod tests {
             ("SLURM_ARRAY_TASK_MIN", "1"),
             ("SLURM_ARRAY_TASK_COUNT", "4"),
         ]);
-        assert_eq!(Shard::from_env(&slurm, None), Ok(Some(Shard { index: 2, count: 4 })));
+        assert_eq!(
+            Shard::from_env(&slurm, None),
+            Ok(Some(Shard { index: 2, count: 4 }))
+        );
         let k8s = env(&[("JOB_COMPLETION_INDEX", "1")]);
-        assert_eq!(Shard::from_env(&k8s, Some(3)), Ok(Some(Shard { index: 1, count: 3 })));
-        assert_eq!(Shard::from_env(&k8s, None), Err(ShardError::MissingCount(1)));
+        assert_eq!(
+            Shard::from_env(&k8s, Some(3)),
+            Ok(Some(Shard { index: 1, count: 3 }))
+        );
+        assert_eq!(
+            Shard::from_env(&k8s, None),
+            Err(ShardError::MissingCount(1))
+        );
         assert_eq!(Shard::from_env(env(&[]), Some(3)), Ok(None));
         let bad = env(&[("JOB_COMPLETION_INDEX", "x")]);
-        assert!(matches!(Shard::from_env(&bad, Some(3)), Err(ShardError::Env { .. })));
-        let beyond = env(&[("SLURM_ARRAY_TASK_ID", "4"), ("SLURM_ARRAY_TASK_COUNT", "4")]);
-        assert!(matches!(Shard::from_env(&beyond, None), Err(ShardError::OutOfRange { .. })));
+        assert!(matches!(
+            Shard::from_env(&bad, Some(3)),
+            Err(ShardError::Env { .. })
+        ));
+        let beyond = env(&[
+            ("SLURM_ARRAY_TASK_ID", "4"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ]);
+        assert!(matches!(
+            Shard::from_env(&beyond, None),
+            Err(ShardError::OutOfRange { .. })
+        ));
     }
 
     #[test]

@@ -10,6 +10,7 @@ mod kernel;
 mod oracle;
 mod payload_sweep;
 mod run;
+mod shard;
 mod simulate;
 mod ups;
 mod validation;

@@ -106,7 +106,15 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
     };
     let pool = thread_pool(args.run.threads)?;
     if shard.is_some() || args.shard.resumable {
-        return run_in_segments(&path, &workload, &options, shard, &args.shard, &pool, args.run.quiet);
+        return run_in_segments(
+            &path,
+            &workload,
+            &options,
+            shard,
+            &args.shard,
+            &pool,
+            args.run.quiet,
+        );
     }
     let plan_samples = pardyn::plan::Plan::new(&workload).total_samples;
     let bar = progress_bar(plan_samples, args.run.quiet);

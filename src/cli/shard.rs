@@ -72,7 +72,11 @@ pub fn run_in_segments(
     let shard = shard.unwrap_or_else(Shard::whole);
     let bar = progress_bar(plan.total_samples, quiet);
     let summary = pool
-        .install(|| run_shard(workload, options, shard, args.segment_stripes, &|n| bar.inc(n)))
+        .install(|| {
+            run_shard(workload, options, shard, args.segment_stripes, &|n| {
+                bar.inc(n)
+            })
+        })
         .with_context(|| format!("running {} (shard {shard})", path.display()))?;
     bar.finish_and_clear();
     if summary.reused > 0 {
@@ -95,7 +99,8 @@ pub fn run_in_segments(
         }
         return Ok(ExitCode::SUCCESS);
     }
-    let merged = merge(dir, dir, Some(path)).with_context(|| format!("merging {}", dir.display()))?;
+    let merged =
+        merge(dir, dir, Some(path)).with_context(|| format!("merging {}", dir.display()))?;
     remove_parts(dir).with_context(|| format!("removing the part files in {}", dir.display()))?;
     if !quiet {
         let summary = RunSummary {

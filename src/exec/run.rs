@@ -13,9 +13,9 @@ use crate::dynamics::{
     actuator_efforts, inverse_dynamics_with, worst_case_efforts, CapacityModel, Workspace,
 };
 use crate::envelope::{CaseEnvelope, Demand, Place};
-use crate::stripes::{CaseTotals, StripeEnvelope, StripeReducer};
 use crate::io::{IoError, TableWriter};
 use crate::kinematics::robot_geometry_into;
+use crate::stripes::{CaseTotals, StripeEnvelope, StripeReducer};
 use arrow::record_batch::RecordBatch;
 
 use crate::math::{Real, Vec3, LEGS};
