@@ -180,3 +180,71 @@ fn python_tools_read_the_run_outputs() {
         "{report}"
     );
 }
+
+/// The part files of a sharded run, read as one dataset per table by
+/// pyarrow, polars and DuckDB (`tests/python/test_shards.py`).
+#[test]
+fn python_tools_read_the_shards_as_one_dataset() {
+    if let Err(why) = python_has("pyarrow, polars, duckdb") {
+        skip(
+            "tests/python/test_shards.py",
+            &format!("{why} (needs pyarrow, polars, duckdb)"),
+        );
+        return;
+    }
+    let tmp = tempfile::Builder::new()
+        .prefix("pardyn-python-shards-")
+        .tempdir()
+        .expect("temporary folder");
+    // 252 150 poses: four stripes of 65 536, so each of three shards has some.
+    let robot = root().join("workloads/robots/seed.toml");
+    let workload = tmp.path().join("sweep.toml");
+    std::fs::write(
+        &workload,
+        format!(
+            "name = \"shards\"\nrobot = {robot:?}\n[[workspaces]]\nname = \"g\"\n\
+             x = [-0.1, 0.1, 41]\ny = [-0.1, 0.1, 41]\nz = [0.45, 0.6, 5]\nyaw = [-0.2, 0.2, 30]\n\
+             [[workspaces.loads]]\nname = \"static\"\nkind = \"static\"\n"
+        ),
+    )
+    .expect("write the workload");
+    let out = tmp.path().join("out");
+    for k in 0..3 {
+        let output = Command::new(env!("CARGO_BIN_EXE_pardyn"))
+            .arg("run")
+            .arg(&workload)
+            .arg("--out")
+            .arg(&out)
+            .args(["--shard", &format!("{k}/3"), "--segment-stripes", "1", "-q"])
+            .output()
+            .expect("start pardyn");
+        assert!(
+            output.status.success(),
+            "{}",
+            describe("pardyn run --shard", &output)
+        );
+    }
+    let output = Command::new(env!("CARGO_BIN_EXE_pardyn"))
+        .arg("merge")
+        .arg(&out)
+        .arg("-q")
+        .output()
+        .expect("start pardyn");
+    assert!(
+        output.status.success(),
+        "{}",
+        describe("pardyn merge", &output)
+    );
+    let checks = python(
+        &root().join("tests/python/test_shards.py"),
+        &[&out, Path::new("3")],
+        tmp.path(),
+    );
+    let report = describe("tests/python/test_shards.py", &checks);
+    assert!(checks.status.success(), "{report}");
+    let stdout = String::from_utf8_lossy(&checks.stdout);
+    assert!(
+        stdout.lines().last() == Some("3 passed, 0 failed"),
+        "{report}"
+    );
+}

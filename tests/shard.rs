@@ -116,7 +116,11 @@ fn assert_same_table(a: &Path, b: &Path) {
             assert_eq!(cx, cy, "{} of {}", field.name(), b.display());
         }
     }
-    for key in ["pardyn.workload_sha256", "pardyn.robot_sha256", "pardyn.command"] {
+    for key in [
+        "pardyn.workload_sha256",
+        "pardyn.robot_sha256",
+        "pardyn.command",
+    ] {
         assert_eq!(mx.get(key), my.get(key), "{key}");
         assert!(mx.contains_key(key), "{key} missing");
     }
