@@ -85,6 +85,9 @@ pub struct WorkspaceSweep {
     pub loads: Vec<LoadCase>,
 }
 
+/// Most poses in one sweep.
+pub const MAX_POSES: u64 = 1_000_000_000_000_000;
+
 const AXES: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
 
 impl WorkspaceSweep {
@@ -145,6 +148,18 @@ impl WorkspaceSweep {
         }; 6];
         for (k, key) in AXES.iter().enumerate() {
             axes[k] = axis(&mut t, key, home[k])?;
+        }
+        // Products of steps could wrap around silently; no run ever gets
+        // near this many (30 years at a million poses per second).
+        let poses = axes
+            .iter()
+            .try_fold(1u64, |n, a| n.checked_mul(a.steps as u64))
+            .filter(|&n| n <= MAX_POSES);
+        if poses.is_none() {
+            return Err(t.error(
+                "x",
+                format!("the grid x y z roll pitch yaw has more than {MAX_POSES:e} poses"),
+            ));
         }
         let mut loads = Vec::new();
         for mut l in t.tables("loads")? {
