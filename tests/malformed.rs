@@ -121,6 +121,7 @@ fn cases() -> Vec<Case> {
         workload("workload unknown load kind", edit(&w, "kind = \"static\"", "kind = \"dynamic\""), &["`workspaces[1].loads[1].kind`", "unknown load kind"]),
         workload("workload missing robot", edit(&w, &format!("{:?}", robot_path("seed.toml")), "\"nope.toml\""), &["`robot`", "nope.toml"]),
         workload("workload bad robot", edit(&w, "seed.toml", "no-such-robot.toml"), &["`robot`", "no-such-robot.toml"]),
+        workload("workload rotation too fast to integrate", format!("{w}[[trajectories]]\nname = \"t\"\nkind = \"segments\"\nrate = 10.0\nstart = [0.0, 0.0, 0.533, 0.0, 0.0, 0.0]\n[[trajectories.segments]]\nduration = 1.0\nacceleration = [0.0, 0.0, 0.0, 0.0, 0.0, 0.1]\n[[trajectories.segments]]\nduration = 1.0\nacceleration = [0.0, 0.0, 0.0, 0.0, 0.0, 1e308]\n"), &["`trajectories[1].segments[2].acceleration`", "too fast to integrate"]),
         workload("workload not TOML", "name = = 3".to_string(), &["not a valid TOML file"]),
         state("states truncated", "seed.toml", states[..states.len() / 3].to_string(), 1, &["fields, the header has 19"]),
         state("states ragged row", "seed.toml", row3(&|l| format!("{l},1.0")), 1, &["row 3 has 20 fields"]),

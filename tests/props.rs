@@ -2,13 +2,16 @@
 //! workload and state-file parsers on randomly damaged files never panic,
 //! and the per-sample kernels on arbitrary states (NaN, infinities, huge
 //! values, unreachable poses) never panic and give a finite result
-//! whenever they report `ok` (and none otherwise).
+//! whenever they report `ok` (and none otherwise); the batched kernel
+//! computes the samples the per-sample kernel computes.
 
 use std::path::{Path, PathBuf};
 
 use proptest::prelude::*;
 
 use pardyn::dynamics::{direct_dynamics_with, inverse_dynamics_with, Workspace};
+use pardyn::exec::BatchScratch;
+use pardyn::kernel::UpsModel;
 use pardyn::workload::Workload;
 use pardyn::{Robot, State, Status};
 
@@ -168,9 +171,13 @@ fn robots() -> Vec<Robot> {
         .collect()
 }
 
+/// 256 cases each in CI; `PROPTEST_CASES=N` for a longer run.
 fn config() -> ProptestConfig {
     ProptestConfig {
-        cases: 256,
+        cases: std::env::var("PROPTEST_CASES")
+            .ok()
+            .and_then(|n| n.parse().ok())
+            .unwrap_or(256),
         failure_persistence: None,
         ..ProptestConfig::default()
     }
@@ -225,6 +232,40 @@ proptest! {
                     "{}: ok with {direct:?} at {s:?}, tau {tau:?}", robot.name);
             } else {
                 prop_assert!(direct.acceleration.iter().all(|x| x.is_nan()));
+            }
+        }
+    }
+
+    #[test]
+    fn the_batched_kernel_gives_finite_results_or_a_status(states in prop::collection::vec(state(), 1..19)) {
+        // 1 to 18 states: whole and partial SIMD lanes of every width.
+        let mut batch = BatchScratch::default();
+        for robot in robots() {
+            let Some(model) = UpsModel::new(&robot) else {
+                continue;
+            };
+            batch.resize(states.len());
+            for (row, s) in states.iter().enumerate() {
+                batch.set(row, &State::from_array(s));
+            }
+            batch.run(&model);
+            let o = &batch.out;
+            for (row, s) in states.iter().enumerate() {
+                let values = (0..6).flat_map(|i| [o.q[i][row], o.qd[i][row], o.tau[i][row]]);
+                if o.status[row] == Status::Ok {
+                    prop_assert!(values.clone().all(f64::is_finite) && o.condition[row].is_finite(),
+                        "{}: ok with a non-finite result at {s:?}", robot.name);
+                } else {
+                    prop_assert!((0..6).all(|i| o.tau[i][row].is_nan()),
+                        "{}: {:?} with efforts at {s:?}", robot.name, o.status[row]);
+                }
+                // Both kernels compute the same samples. (Which reason they
+                // give for one they cannot compute may differ at absurd
+                // poses: at x = 1e300 the scalar kernel says
+                // singular_ujoint and the batched one singular_jacobian.)
+                let scalar = pardyn::inverse_dynamics(&robot, &State::from_array(s));
+                prop_assert_eq!(scalar.status == Status::Ok, o.status[row] == Status::Ok,
+                    "{}: {:?} and {:?} at {:?}", robot.name, scalar.status, o.status[row], s);
             }
         }
     }

@@ -151,7 +151,8 @@ impl Segments {
             })?;
             pieces.push((duration, acceleration));
             let dw = vec3_pair(&acceleration).1;
-            steps += step_count(&w, &dw, duration);
+            // Saturating: a sum that wrapped around would pass the check below.
+            steps = step_count(&w, &dw, duration).saturating_add(steps);
             w += dw * duration;
             if steps > MAX_STEPS {
                 return Err(s.error(
