@@ -107,13 +107,18 @@ pub fn run_shard(
     };
     manifest.save(&manifest_path)?;
     for table in &manifest.tables {
-        remove_temporaries(
-            &layout
-                .root
-                .join(table)
-                .join(format!("shard={}", shard.index)),
-        );
+        let dir = layout
+            .root
+            .join(table)
+            .join(format!("shard={}", shard.index));
+        remove_temporaries(&dir, |name| {
+            name.starts_with('.') && name.contains(".parquet.tmp-")
+        });
     }
+    let stale_manifest = format!("shard={}.toml.tmp-", shard.index);
+    remove_temporaries(&layout.manifests(), |name| {
+        name.starts_with(&stale_manifest)
+    });
     let reused = manifest.done.len() as u64;
     let fail_at = std::env::var(FAIL_SEGMENT_VAR)
         .ok()
@@ -203,16 +208,15 @@ pub fn run_shard(
     })
 }
 
-/// Removes what a killed run left under temporary names (`.NAME.tmp-PID`,
-/// see [`TableWriter`]) in a shard's part folder; a run that is still
-/// alive would be writing another shard, whose folder this is not.
-fn remove_temporaries(dir: &std::path::Path) {
+/// Removes what a killed run left under temporary names in one of this
+/// shard's folders (`.NAME.tmp-PID` from [`TableWriter`], the manifest's
+/// `shard=K.toml.tmp-PID`): no other live run writes there.
+fn remove_temporaries(dir: &std::path::Path, temporary: impl Fn(&str) -> bool) {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;
     };
     for entry in entries.flatten() {
-        let name = entry.file_name().to_string_lossy().into_owned();
-        if name.starts_with('.') && name.contains(".parquet.tmp-") {
+        if temporary(&entry.file_name().to_string_lossy()) {
             let _ = std::fs::remove_file(entry.path());
         }
     }

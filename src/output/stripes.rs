@@ -230,8 +230,10 @@ mod tests {
         let workload = Workload::from_file(&path).expect("workload");
         let plan = Plan::new(&workload);
         let job = &plan.jobs[0];
-        let mut e = CaseEnvelope::default();
-        e.counts = [3, 0, 1, 0, 0, 0, 2];
+        let mut e = CaseEnvelope {
+            counts: [3, 0, 1, 0, 0, 0, 2],
+            ..CaseEnvelope::default()
+        };
         e.actuators[2].sum_sq_tau = 0.1 + 0.2;
         e.actuators[4].peak_place.pose[5] = -0.25;
         let stripe = StripeEnvelope {
