@@ -172,6 +172,14 @@ pub fn run_shard(
             &mut |stripe| done.push(stripe),
             progress,
         )?;
+        // The envelope part last: the segment's other parts are complete
+        // once it is in place (and only the manifest makes a segment count).
+        if let Some(w) = workspace_writer {
+            w.finish()?;
+        }
+        if let Some(w) = samples_writer {
+            w.finish()?;
+        }
         let batch = output::stripe_batch(workload, &plan, &done)?;
         let mut envelopes = create("envelopes", batch.schema())?;
         envelopes.write(&batch)?;
@@ -179,12 +187,6 @@ pub fn run_shard(
             return Err(injected_disk_full(&envelopes).into());
         }
         envelopes.finish()?;
-        if let Some(w) = workspace_writer {
-            w.finish()?;
-        }
-        if let Some(w) = samples_writer {
-            w.finish()?;
-        }
         let mut files = Vec::new();
         for table in &manifest.tables {
             let path = part(table);
