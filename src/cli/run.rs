@@ -49,7 +49,7 @@ pub struct RunArgs {
 
 /// The envelope bar chart and, when workspace.parquet (capacity.parquet)
 /// was written, a heatmap slice per sweep and load case (and capacity).
-fn sizing_plots(
+pub(crate) fn sizing_plots(
     workload: &Workload,
     out_dir: &Path,
     summary: &RunSummary,
@@ -105,8 +105,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         stop: Some(stop_on_ctrl_c()),
     };
     let pool = thread_pool(args.run.threads)?;
-    if shard.is_some() || args.shard.resumable {
-        return run_in_segments(
+    let summary = if shard.is_some() || args.shard.resumable {
+        let merged = run_in_segments(
             &path,
             &workload,
             &options,
@@ -114,14 +114,21 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
             &args.shard,
             &pool,
             args.run.quiet,
-        );
-    }
-    let plan_samples = pardyn::plan::Plan::new(&workload).total_samples;
-    let bar = progress_bar(plan_samples, args.run.quiet);
-    let summary = pool
-        .install(|| run_workload(&workload, &options, &|n| bar.inc(n)))
-        .with_context(|| format!("running {}", path.display()))?;
-    bar.finish_and_clear();
+        )?;
+        // A shard writes part files only: plots and simulations come with the merge.
+        let Some(summary) = merged else {
+            return Ok(ExitCode::SUCCESS);
+        };
+        summary
+    } else {
+        let plan_samples = pardyn::plan::Plan::new(&workload).total_samples;
+        let bar = progress_bar(plan_samples, args.run.quiet);
+        let summary = pool
+            .install(|| run_workload(&workload, &options, &|n| bar.inc(n)))
+            .with_context(|| format!("running {}", path.display()))?;
+        bar.finish_and_clear();
+        summary
+    };
     // --envelopes-only writes envelopes.parquet alone: no plots, no simulations.
     let plots = if args.no_plots || args.envelopes_only {
         Vec::new()

@@ -2,7 +2,6 @@
 //! segments, one shard of a cluster job or the whole run.
 
 use std::path::Path;
-use std::process::ExitCode;
 
 use anyhow::Context;
 
@@ -14,7 +13,6 @@ use pardyn::shard::Shard;
 use pardyn::workload::Workload;
 
 use super::progress_bar;
-use super::run::print_sizing_table;
 
 /// Options of sharded and resumable runs.
 #[derive(clap::Args, Debug)]
@@ -56,8 +54,8 @@ impl ShardArgs {
     }
 }
 
-/// Runs one shard, or (`--resumable`) the whole run as one shard merged
-/// into the usual files.
+/// Runs one shard (`None`), or (`--resumable`) the whole run as one shard
+/// merged into the usual files (what they hold).
 pub fn run_in_segments(
     path: &Path,
     workload: &Workload,
@@ -66,7 +64,7 @@ pub fn run_in_segments(
     args: &ShardArgs,
     pool: &rayon::ThreadPool,
     quiet: bool,
-) -> anyhow::Result<ExitCode> {
+) -> anyhow::Result<Option<RunSummary>> {
     let plan = pardyn::plan::Plan::new(workload);
     let shard_given = shard.is_some();
     let shard = shard.unwrap_or_else(Shard::whole);
@@ -97,23 +95,16 @@ pub fn run_in_segments(
                 dir.display()
             );
         }
-        return Ok(ExitCode::SUCCESS);
+        return Ok(None);
     }
     let merged =
         merge(dir, dir, Some(path)).with_context(|| format!("merging {}", dir.display()))?;
     remove_parts(dir).with_context(|| format!("removing the part files in {}", dir.display()))?;
-    if !quiet {
-        let summary = RunSummary {
-            plan: merged.plan,
-            envelopes: merged.envelopes,
-            files: merged.files,
-        };
-        print_sizing_table(workload, &summary);
-        for f in &summary.files {
-            eprintln!("wrote {}", f.display());
-        }
-    }
-    Ok(ExitCode::SUCCESS)
+    Ok(Some(RunSummary {
+        plan: merged.plan,
+        envelopes: merged.envelopes,
+        files: merged.files,
+    }))
 }
 
 /// Removes the segments of a merged resumable run: its files are now in
