@@ -6,8 +6,8 @@
 //! Jacobians (`kinematics`); those give actuator efforts (`dynamics`).
 
 pub mod capacity;
-pub mod drives;
 pub mod checkpoint;
+pub mod drives;
 pub mod dynamics;
 pub mod envelope;
 pub mod exec;
