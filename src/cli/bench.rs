@@ -5,8 +5,9 @@
 //!   nalgebra path that the tests hold to the oracle);
 //! - `scalar`: one thread, the batched kernel's one-lane instantiation;
 //! - `batched (1 thread)`: the batched kernel with the widest lanes here;
-//! - `batched`: `exec::inverse_columns` (what `pardyn inverse` runs) across
-//!   the thread pool, wall time per sample;
+//! - `batched`: the batched kernel across the thread pool, each thread
+//!   reusing its buffers, wall time per sample (for robots without a
+//!   batched form, `exec::inverse_columns`);
 //! - `sweep`: an envelope-only workspace sweep end to end through
 //!   `exec::run_workload` (what `pardyn run` runs), `envelopes.parquet`
 //!   written to a temporary folder that is removed afterwards.
@@ -118,6 +119,27 @@ fn time_kernel(model: &UpsModel, isa: Isa, columns: &[Vec<f64>; 18]) -> Duration
         sum += out.tau[0][0];
         row = end;
     }
+    let elapsed = start.elapsed();
+    std::hint::black_box(sum);
+    elapsed
+}
+
+/// The batched kernel across the pool's threads, chunk by chunk, each
+/// thread reusing its output buffers: the kernel's own throughput, without
+/// the allocation of result columns that `exec::inverse_columns` adds.
+fn time_kernel_parallel(model: &UpsModel, isa: Isa, columns: &[Vec<f64>; 18]) -> Duration {
+    use rayon::prelude::*;
+    let n = columns[0].len();
+    let start = Instant::now();
+    let sum: f64 = (0..n.div_ceil(exec::DEFAULT_CHUNK))
+        .into_par_iter()
+        .map_init(KernelOutput::default, |out, c| {
+            let rows = c * exec::DEFAULT_CHUNK..((c + 1) * exec::DEFAULT_CHUNK).min(n);
+            let chunk: [&[f64]; 18] = std::array::from_fn(|k| &columns[k][rows.clone()]);
+            model.inverse(isa, chunk, out);
+            out.tau[0][0]
+        })
+        .sum();
     let elapsed = start.elapsed();
     std::hint::black_box(sum);
     elapsed
@@ -280,12 +302,16 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         None => (reference, reference),
     };
 
-    let start = Instant::now();
-    let results =
-        pool.install(|| exec::inverse_columns(robot, states, exec::DEFAULT_CHUNK, &|_| {}));
-    let batched = start.elapsed();
-    std::hint::black_box(&results);
-    drop(results);
+    let batched = match &model {
+        Some(m) => pool.install(|| time_kernel_parallel(m, isa, &columns)),
+        None => {
+            let start = Instant::now();
+            let results = pool
+                .install(|| exec::inverse_columns(robot, states, exec::DEFAULT_CHUNK, &|_| {}));
+            std::hint::black_box(&results);
+            start.elapsed()
+        }
+    };
 
     let (sweep, poses) = time_sweep(&pool, &args.robot, &home, args.samples)?;
 
@@ -331,7 +357,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
             "reference (1 thread, inverse_dynamics_with)".to_string(),
             "scalar    (1 thread, batched kernel, 1 lane)".to_string(),
             format!("batched   (1 thread, {isa_name})"),
-            format!("batched   ({threads_text}, exec::inverse_columns)"),
+            format!("batched   ({threads_text}, {isa_name})"),
             format!("sweep     ({threads_text}, run_workload, {poses} grid poses)"),
         ];
         let width = rows.iter().map(String::len).max().unwrap_or(0);
