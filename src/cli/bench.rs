@@ -306,8 +306,8 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         Some(m) => pool.install(|| time_kernel_parallel(m, isa, &columns)),
         None => {
             let start = Instant::now();
-            let results = pool
-                .install(|| exec::inverse_columns(robot, states, exec::DEFAULT_CHUNK, &|_| {}));
+            let results =
+                pool.install(|| exec::inverse_columns(robot, states, exec::DEFAULT_CHUNK, &|_| {}));
             std::hint::black_box(&results);
             start.elapsed()
         }

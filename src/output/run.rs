@@ -5,7 +5,7 @@
 use std::sync::Arc;
 
 use arrow::array::{ArrayRef, Float64Array, StringArray, UInt32Array, UInt64Array, UInt8Array};
-use arrow::datatypes::{DataType, Schema, SchemaRef};
+use arrow::datatypes::{DataType, Field, Schema, SchemaRef};
 use arrow::record_batch::RecordBatch;
 
 use super::tables::{nullable_column, per_leg, robot_provenance, status_column, OutputError};
@@ -59,16 +59,11 @@ fn finite_or_nan(x: Real) -> Real {
     }
 }
 
-/// Schema of `samples.parquet`.
-pub fn samples_schema(robot: &Robot) -> SchemaRef {
-    let mut fields = vec![
-        field_with_unit("case_id", DataType::UInt32, false, ""),
-        field_with_unit("t", DataType::Float64, true, "s"),
-    ];
-    for (name, unit) in State::COLUMNS.iter().zip(State::UNITS) {
-        fields.push(field_with_unit(name, DataType::Float64, false, unit));
-    }
+/// `q_i`, `qd_i`, `tau_i` for every actuator, nullable, with the units of
+/// each leg's drive (linear or rotary).
+pub fn joint_fields(robot: &Robot) -> Vec<Field> {
     let kinds: Vec<Actuator> = robot.legs.iter().map(|l| l.kind.actuator()).collect();
+    let mut fields = Vec::with_capacity(3 * kinds.len());
     for (names, unit) in [
         (
             per_leg("q"),
@@ -81,6 +76,19 @@ pub fn samples_schema(robot: &Robot) -> SchemaRef {
             fields.push(field_with_unit(name, DataType::Float64, true, unit(*kind)));
         }
     }
+    fields
+}
+
+/// Schema of `samples.parquet`.
+pub fn samples_schema(robot: &Robot) -> SchemaRef {
+    let mut fields = vec![
+        field_with_unit("case_id", DataType::UInt32, false, ""),
+        field_with_unit("t", DataType::Float64, true, "s"),
+    ];
+    for (name, unit) in State::COLUMNS.iter().zip(State::UNITS) {
+        fields.push(field_with_unit(name, DataType::Float64, false, unit));
+    }
+    fields.extend(joint_fields(robot));
     fields.push(field_with_unit("status", DataType::Utf8, false, ""));
     Arc::new(Schema::new(fields))
 }

@@ -8,10 +8,10 @@ use arrow::datatypes::{DataType, Schema, SchemaRef};
 use arrow::record_batch::RecordBatch;
 
 use super::run::run_provenance;
-use super::tables::{nullable_column, per_leg, OutputError};
+use super::tables::{nullable_column, OutputError};
 use crate::io::{field_with_unit, Provenance};
 use crate::math::{Real, LEGS};
-use crate::model::{Actuator, Robot};
+use crate::model::Robot;
 use crate::simulate::{Record, SimulationSpec};
 use crate::state::State;
 use crate::workload::Workload;
@@ -25,19 +25,7 @@ pub fn simulation_schema(robot: &Robot) -> SchemaRef {
     for (name, unit) in State::COLUMNS.iter().zip(State::UNITS) {
         fields.push(field_with_unit(name, DataType::Float64, true, unit));
     }
-    let kinds: Vec<Actuator> = robot.legs.iter().map(|l| l.kind.actuator()).collect();
-    for (names, unit) in [
-        (
-            per_leg("q"),
-            Actuator::position_unit as fn(Actuator) -> &'static str,
-        ),
-        (per_leg("qd"), Actuator::speed_unit),
-        (per_leg("tau"), Actuator::effort_unit),
-    ] {
-        for (name, kind) in names.iter().zip(&kinds) {
-            fields.push(field_with_unit(name, DataType::Float64, true, unit(*kind)));
-        }
-    }
+    fields.extend(super::run::joint_fields(robot));
     fields.push(field_with_unit("status", DataType::Utf8, false, ""));
     Arc::new(Schema::new(fields))
 }
