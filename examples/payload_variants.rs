@@ -15,11 +15,11 @@ use std::time::Instant;
 
 use pardyn::dynamics::{inverse_dynamics_with, Workspace};
 use pardyn::envelope::{CaseEnvelope, Demand, Place};
+use pardyn::exec::payload_sweep::{PayloadVariants, VariantEnvelopes};
 use pardyn::exec::BatchScratch;
 use pardyn::kernel::UpsModel;
 use pardyn::math::{Mat3, Real, Vec3, LEGS};
 use pardyn::model::RigidBody;
-use pardyn::payload_sweep::{PayloadVariants, VariantEnvelopes};
 use pardyn::workload::Workload;
 use pardyn::{Robot, State};
 
@@ -156,7 +156,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         None => 21,
     };
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("workloads/sizing-industrial.toml");
-    let w = Workload::from_file(&path)?;
+    let w = Workload::from_file(&path, &pardyn::io::TableFiles)?;
     let t = &w.trajectories[0];
     let states: Vec<State> = (0..t.sample_count()).map(|k| t.sample(k).1).collect();
     let one = payloads(1);

@@ -1,34 +1,35 @@
 //! pardyn: inverse and direct dynamics of parallel robots (Gough-Stewart
 //! hexapods and their kin) in bulk, by Khalil's structural decomposition.
 //!
-//! Data flows one way: a robot file is read and validated into a
-//! [`Robot`] (`model`); a platform [`State`] gives each leg's geometry and
-//! Jacobians (`kinematics`); those give actuator efforts (`dynamics`).
+//! The model lives in the `pardyn-core` crate, re-exported here module by
+//! module ([`model`], [`kinematics`], [`dynamics`], [`kernel`], ...), so
+//! `pardyn::model::Robot` and `pardyn_core::model::Robot` are one type.
+//! This crate adds what runs it in bulk and writes it down:
+//!
+//! - [`exec`]: the run engine: a plan's chunks across rayon's threads
+//!   through the batched kernel (the scalar engine only where it must),
+//!   reduced in blocks and stripes, handed to a sink.
+//! - [`scale`]: scale-out: shards, checkpointed segments and their
+//!   manifest, the exact merge.
+//! - [`io`]: reading state files (CSV, Parquet) and writing tables
+//!   atomically with units and provenance.
+//! - [`output`]: the run's tables (envelopes, workspace, samples, capacity,
+//!   drives, simulations) as Arrow schemas and batches.
+//! - [`plot`]: PNG and SVG figures of those tables.
+//!
+//! The command line (`src/main.rs`, `src/cli/`) is a thin layer over these.
+//! `ARCHITECTURE.md` at the repository's root maps the whole.
 
-pub mod capacity;
-pub mod checkpoint;
-pub mod drives;
-pub mod dynamics;
-pub mod envelope;
+pub use pardyn_core::{
+    drives, dynamics, envelope, files, kernel, kinematics, lanes, math, model, plan, simulate,
+    sizing, state, trajectory, workload,
+};
+
 pub mod exec;
 pub mod io;
-pub mod kernel;
-pub mod kinematics;
-pub mod lanes;
-pub mod manifest;
-pub mod math;
-pub mod merge;
-pub mod model;
 pub mod output;
-pub mod payload_sweep;
-pub mod plan;
 pub mod plot;
-pub mod shard;
-pub mod simulate;
-pub mod state;
-pub mod stripes;
-pub mod trajectory;
-pub mod workload;
+pub mod scale;
 
 pub use dynamics::{direct_dynamics, inverse_dynamics, DirectSample, InverseSample};
 pub use model::{ModelError, Robot};

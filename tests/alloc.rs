@@ -100,7 +100,7 @@ fn industrial_states() -> (Robot, Vec<State>) {
 #[test]
 fn capacities_and_payload_sweeps_allocate_nothing_per_sample() {
     use pardyn::dynamics::capacity::CapacityModel;
-    use pardyn::payload_sweep::{PayloadVariants, VariantEnvelopes};
+    use pardyn::exec::payload_sweep::{PayloadVariants, VariantEnvelopes};
     let (robot, states) = industrial_states();
     let model = CapacityModel::new(&robot);
     let variants = PayloadVariants::new(&robot, &[robot.payload, None, robot.payload]);

@@ -489,8 +489,11 @@ fn capacity_command_refuses_a_robot_without_force_limits() {
 
 #[test]
 fn capacity_map_rows_are_the_closed_forms_at_each_grid_pose() {
-    let mut w = pardyn::workload::Workload::from_file(&root().join("workloads/capacity-map.toml"))
-        .unwrap_or_else(|e| panic!("{e}"));
+    let mut w = pardyn::workload::Workload::from_file(
+        &root().join("workloads/capacity-map.toml"),
+        &pardyn::io::TableFiles,
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
     // A smaller grid keeps the test quick.
     w.workspaces[0].axes[0].steps = 3;
     w.workspaces[0].axes[1].steps = 2;

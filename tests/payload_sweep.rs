@@ -5,15 +5,15 @@
 use std::path::Path;
 
 use pardyn::envelope::{CaseEnvelope, Demand, Place};
+use pardyn::exec::payload_sweep::{payload_variant_envelopes, PayloadVariants};
 use pardyn::math::{Mat3, Real, Vec3, LEGS};
 use pardyn::model::RigidBody;
-use pardyn::payload_sweep::{payload_variant_envelopes, PayloadVariants};
 use pardyn::workload::Workload;
 use pardyn::{inverse_dynamics, Robot, State};
 
 fn workload() -> Workload {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("workloads/sizing-industrial.toml");
-    Workload::from_file(&path).unwrap_or_else(|e| panic!("{e}"))
+    Workload::from_file(&path, &pardyn::io::TableFiles).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Twelve payloads: none, and blocks of every shape (centres of mass and

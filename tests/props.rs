@@ -198,7 +198,7 @@ proptest! {
         let path = root().join("workloads/damaged.toml");
         for name in ["workspace-map", "seed-paper", "sizing-industrial"] {
             let text = damaged(&shipped(&format!("workloads/{name}.toml")), &damages);
-            let _ = Workload::from_toml_str(&text, &path);
+            let _ = Workload::from_toml_str(&text, &path, &pardyn::io::TableFiles);
         }
     }
 

@@ -15,7 +15,7 @@ fn workload(name: &str) -> Workload {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("workloads")
         .join(name);
-    Workload::from_file(&path).unwrap_or_else(|e| panic!("{e}"))
+    Workload::from_file(&path, &pardyn::io::TableFiles).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn run(w: &Workload, dir: &Path, threads: usize, chunk: usize) -> Vec<PathBuf> {

@@ -410,7 +410,7 @@ fn a_full_disk_stops_the_run_cleanly_and_keeps_what_was_done() {
     ];
     let o = pardyn()
         .args(args)
-        .env(pardyn::checkpoint::FAIL_SEGMENT_VAR, "2")
+        .env(pardyn::scale::checkpoint::FAIL_SEGMENT_VAR, "2")
         .output()
         .expect("start pardyn");
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));

@@ -31,7 +31,11 @@ fn seed() -> Robot {
 }
 
 fn paper() -> Workload {
-    Workload::from_file(&root().join("workloads/seed-paper.toml")).unwrap_or_else(|e| panic!("{e}"))
+    Workload::from_file(
+        &root().join("workloads/seed-paper.toml"),
+        &pardyn::io::TableFiles,
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn home() -> State {
@@ -280,8 +284,11 @@ fn fig3_forces_with_a_feedback_that_does_nothing_give_fig2_over_four_seconds() {
 #[test]
 fn the_shipped_fig3_table_is_the_inverse_model_of_the_paper_trajectory() {
     let w = paper();
-    let table = ForceTable::from_file(&root().join("workloads/forces/seed-paper-fig3.csv"))
-        .expect("force table");
+    let table = ForceTable::from_file(
+        &root().join("workloads/forces/seed-paper-fig3.csv"),
+        &pardyn::io::TableFiles,
+    )
+    .expect("force table");
     assert_eq!(table.time.len(), 401);
     for (t, tau) in table.time.iter().zip(&table.tau) {
         let s = inverse_dynamics(&w.robot, &w.trajectories[0].state_at(*t));
@@ -408,7 +415,8 @@ trajectory = "too-high"
 "#,
         root().join("workloads/robots/seed.toml").display()
     );
-    let w = Workload::from_toml_str(&text, Path::new("far.toml")).unwrap_or_else(|e| panic!("{e}"));
+    let w = Workload::from_toml_str(&text, Path::new("far.toml"), &pardyn::io::TableFiles)
+        .unwrap_or_else(|e| panic!("{e}"));
     let r = w.simulations[0].run().expect("runs");
     assert_eq!(r.outcome, Outcome::Reference(Status::OutOfStroke));
     assert_eq!(r.outcome.as_str(), "reference_out_of_stroke");
@@ -573,7 +581,7 @@ fn a_bad_simulation_table_names_file_and_field() {
         assert!(text.contains(from), "{from}");
         let path = dir.path().join("bad.toml");
         std::fs::write(&path, text.replacen(from, to, 1)).expect("write");
-        let e = Workload::from_file(&path).expect_err("rejected").to_string();
+        let e = Workload::from_file(&path, &pardyn::io::TableFiles).expect_err("rejected").to_string();
         assert!(e.contains("bad.toml") && e.contains(field), "{field}: {e}");
     }
 }
@@ -695,7 +703,11 @@ fn pardyn_run_draws_envelopes_and_a_heatmap_slice_of_the_right_poses() {
             );
         }
     }
-    let w = Workload::from_file(&root().join("workloads/workspace-map.toml")).expect("workload");
+    let w = Workload::from_file(
+        &root().join("workloads/workspace-map.toml"),
+        &pardyn::io::TableFiles,
+    )
+    .expect("workload");
     let slices =
         pardyn::plot::workspace_slices(&w, &dir.path().join("workspace.parquet")).expect("slices");
     let (stem, s) = &slices[0];
@@ -756,8 +768,8 @@ trajectory = "wobble"
 "#,
         root().join("workloads/robots/seed.toml").display()
     );
-    let w =
-        Workload::from_toml_str(&text, Path::new("turning.toml")).unwrap_or_else(|e| panic!("{e}"));
+    let w = Workload::from_toml_str(&text, Path::new("turning.toml"), &pardyn::io::TableFiles)
+        .unwrap_or_else(|e| panic!("{e}"));
     let r = w.simulations[0].run().expect("runs");
     assert_eq!(r.outcome, Outcome::Ok);
     let mut largest_angle: f64 = 0.0;

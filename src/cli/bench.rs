@@ -246,7 +246,7 @@ fn time_sweep(
     let text = sweep_workload(&absolute, home, n);
     std::fs::write(&path, &text)
         .with_context(|| format!("cannot write the sweep's workload {}", path.display()))?;
-    let workload = Workload::from_toml_str(&text, &path)
+    let workload = Workload::from_toml_str(&text, &path, &pardyn::io::TableFiles)
         .context("building the sweep's workload (a pardyn bug)")?;
     let poses = pardyn::plan::Plan::new(&workload).total_samples;
     let options = exec::RunOptions {

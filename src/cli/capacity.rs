@@ -6,8 +6,8 @@ use std::process::ExitCode;
 
 use anyhow::Context;
 
-use pardyn::capacity::capacity_of_states;
 use pardyn::dynamics::capacity::CapacityModel;
+use pardyn::exec::capacity::capacity_of_states;
 use pardyn::exec::{status_counts, StateColumns};
 use pardyn::io::{self, Provenance};
 use pardyn::math::Real;

@@ -5,10 +5,11 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
-use pardyn::drives::{requirements, select, Catalogue, Choice};
+use pardyn::drives::{select, Catalogue, Choice};
 use pardyn::exec::RunSummary;
 use pardyn::io;
 use pardyn::output;
+use pardyn::sizing::requirements;
 use pardyn::workload::{DriveSelection, Workload};
 
 /// The catalogue and margin to use: the command line's over the workload's.

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 
 use pardyn::exec::RunSummary;
-use pardyn::merge::merge;
+use pardyn::scale::merge::merge;
 
 use super::run::{print_sizing_table, sizing_plots};
 

@@ -93,7 +93,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         list_workloads(Path::new("workloads"));
         return Ok(ExitCode::SUCCESS);
     };
-    let workload = Workload::from_file(&path)?;
+    let workload = Workload::from_file(&path, &pardyn::io::TableFiles)?;
     let drives = super::drives::selection(&workload, args.drives.as_deref(), args.drive_margin)?;
     let shard = args.shard.resolve()?;
     let out_dir = args.out.unwrap_or_else(|| default_out_dir(&workload));

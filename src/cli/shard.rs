@@ -5,11 +5,11 @@ use std::path::Path;
 
 use anyhow::Context;
 
-use pardyn::checkpoint::{run_shard, DEFAULT_SEGMENT_STRIPES};
 use pardyn::exec::{RunOptions as ExecOptions, RunSummary};
-use pardyn::manifest::Layout;
-use pardyn::merge::merge;
-use pardyn::shard::Shard;
+use pardyn::scale::checkpoint::{run_shard, DEFAULT_SEGMENT_STRIPES};
+use pardyn::scale::manifest::Layout;
+use pardyn::scale::merge::merge;
+use pardyn::scale::shard::Shard;
 use pardyn::workload::Workload;
 
 use super::progress_bar;

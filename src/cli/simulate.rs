@@ -40,7 +40,7 @@ pub struct SimulateArgs {
 
 /// `pardyn simulate`.
 pub fn run(args: SimulateArgs) -> anyhow::Result<ExitCode> {
-    let workload = Workload::from_file(&args.workload)?;
+    let workload = Workload::from_file(&args.workload, &pardyn::io::TableFiles)?;
     for name in &args.only {
         if !workload.simulations.iter().any(|s| &s.name == name) {
             anyhow::bail!(

@@ -3,6 +3,8 @@
 //! runs. Chunks are reduced in order, so results do not depend on the
 //! number of threads or the chunk size.
 
+pub mod capacity;
+pub mod payload_sweep;
 mod run;
 
 use rayon::prelude::*;
@@ -11,7 +13,7 @@ pub use run::{
     default_out_dir, load_state, run_workload, ChunkResult, RunError, RunOptions, RunSummary,
     REDUCTION_BLOCK,
 };
-// Sharded and resumable runs (crate::shard) drive the engine range by range.
+// Sharded and resumable runs (crate::scale::shard) drive the engine range by range.
 pub use run::{create_out_dir, run_ranges, ChunkSinks, SampleRange};
 
 use crate::dynamics::{

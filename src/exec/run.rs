@@ -8,14 +8,14 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::sync_channel;
 use std::sync::Arc;
 
-use crate::capacity::sweep_capacity;
 use crate::dynamics::{
     actuator_efforts, inverse_dynamics_with, worst_case_efforts, CapacityModel, Workspace,
 };
 use crate::envelope::{CaseEnvelope, Demand, Place};
+use crate::exec::capacity::sweep_capacity;
 use crate::io::{IoError, TableWriter};
 use crate::kinematics::robot_geometry_into;
-use crate::stripes::{CaseTotals, StripeEnvelope, StripeReducer};
+use crate::scale::stripes::{CaseTotals, StripeEnvelope, StripeReducer};
 use arrow::record_batch::RecordBatch;
 
 use crate::math::{Real, Vec3, LEGS};
@@ -357,7 +357,7 @@ pub fn run_workload(
         None
     };
     let capacity_path = dir.join("capacity.parquet");
-    let mut capacity = if options.workspace && crate::capacity::has_capacity_loads(workload) {
+    let mut capacity = if options.workspace && crate::exec::capacity::has_capacity_loads(workload) {
         let schema = output::capacity_map_schema();
         Some(TableWriter::create(&capacity_path, schema, &provenance)?)
     } else {

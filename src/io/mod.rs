@@ -18,13 +18,36 @@ mod states;
 mod writer;
 
 pub use error::IoError;
+pub use pardyn_core::files::NumericLayout;
 pub use states::{
-    read_numeric, read_states, read_states_with, NumericLayout, NumericTable, StateTable,
-    STATE_COLUMNS, STATE_UNITS, TIME_COLUMN, TIME_UNIT,
+    read_numeric, read_states, read_states_with, NumericTable, StateTable, STATE_COLUMNS,
+    STATE_UNITS, TIME_COLUMN, TIME_UNIT,
 };
 pub use writer::{field_with_unit, sha256_hex, write_batch, Provenance, TableWriter, UNIT_KEY};
 
 use std::path::Path;
+
+use pardyn_core::files::{DataFileError, DataFiles, NumericColumns};
+
+/// The data files of workloads read as CSV or Parquet by [`read_numeric`]:
+/// what pardyn hands the core when it parses a workload.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct TableFiles;
+
+impl DataFiles for TableFiles {
+    fn read_numeric(
+        &self,
+        path: &Path,
+        layout: &NumericLayout,
+    ) -> Result<NumericColumns, DataFileError> {
+        let table = read_numeric(path, layout)?;
+        Ok(NumericColumns {
+            rows: table.rows,
+            columns: table.columns,
+            time: table.time,
+        })
+    }
+}
 
 /// A table file format, chosen by extension.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

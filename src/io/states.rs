@@ -16,6 +16,7 @@ use parquet::errors::ParquetError;
 use super::error::IoError;
 use super::writer::{field_with_unit, UNIT_KEY};
 use super::Format;
+use crate::files::NumericLayout;
 use crate::state::State;
 
 /// The 18 state columns in contract order.
@@ -29,58 +30,6 @@ pub const TIME_COLUMN: &str = "t";
 
 /// The unit of the time column.
 pub const TIME_UNIT: &str = "s";
-
-/// Which numeric columns a table file must, or may, have.
-#[derive(Debug, Clone)]
-pub struct NumericLayout {
-    /// Column names.
-    pub names: Vec<String>,
-    /// Unit of each column, written to field metadata of passed-through columns.
-    pub units: Vec<String>,
-    /// The first `required` names must be present; the others default to 0.
-    pub required: usize,
-    /// What such a file is, for messages ("a state file").
-    pub what: &'static str,
-    /// Read empty cells and nulls of the layout's columns as NaN (an
-    /// effort file written by `pardyn inverse` has null efforts where a
-    /// sample failed) instead of refusing them.
-    pub missing_as_nan: bool,
-}
-
-impl NumericLayout {
-    /// The contract's state file: all 18 state columns.
-    pub fn states() -> Self {
-        Self::new(&STATE_COLUMNS, &STATE_UNITS, 18, "a state file")
-    }
-
-    /// A state file for direct dynamics: pose and twist required, the
-    /// acceleration columns (which are then outputs) optional.
-    pub fn motion_states() -> Self {
-        Self::new(
-            &STATE_COLUMNS,
-            &STATE_UNITS,
-            12,
-            "a state file for direct dynamics",
-        )
-    }
-
-    /// A layout of the given columns.
-    pub fn new(names: &[&str], units: &[&str], required: usize, what: &'static str) -> Self {
-        Self {
-            names: names.iter().map(|s| s.to_string()).collect(),
-            units: units.iter().map(|s| s.to_string()).collect(),
-            required,
-            what,
-            missing_as_nan: false,
-        }
-    }
-
-    /// The same layout with empty cells and nulls read as NaN.
-    pub fn missing_as_nan(mut self) -> Self {
-        self.missing_as_nan = true;
-        self
-    }
-}
 
 /// A table file's numeric columns, read into memory.
 #[derive(Debug, Clone)]

@@ -177,7 +177,7 @@ pub fn capacity_map_schema() -> SchemaRef {
 }
 
 /// The rows of `capacity.parquet` for one workspace chunk, from the
-/// capacities [`crate::capacity::sweep_capacity`] gave (pose-major).
+/// capacities [`crate::exec::capacity::sweep_capacity`] gave (pose-major).
 pub fn capacity_map_batch(
     workload: &Workload,
     plan: &Plan,
@@ -189,7 +189,7 @@ pub fn capacity_map_batch(
         return Ok(RecordBatch::new_empty(capacity_map_schema()));
     };
     let sweep = &workload.workspaces[w];
-    let loads: Vec<&str> = crate::capacity::capacity_loads(sweep)
+    let loads: Vec<&str> = crate::exec::capacity::capacity_loads(sweep)
         .map(|(_, l)| l.name.as_str())
         .collect();
     let n = chunk.len * loads.len();

@@ -17,8 +17,8 @@ use crate::io::field_with_unit;
 use crate::math::{Real, LEGS};
 use crate::model::Actuator;
 use crate::plan::Plan;
+use crate::scale::stripes::StripeEnvelope;
 use crate::state::{State, Status};
-use crate::stripes::StripeEnvelope;
 use crate::workload::Workload;
 
 /// The float statistics of a row, in column order, with how to read and
@@ -227,7 +227,7 @@ mod tests {
     #[test]
     fn stripes_survive_a_round_trip_through_a_table() {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("workloads/seed-paper.toml");
-        let workload = Workload::from_file(&path).expect("workload");
+        let workload = Workload::from_file(&path, &crate::io::TableFiles).expect("workload");
         let plan = Plan::new(&workload);
         let job = &plan.jobs[0];
         let mut e = CaseEnvelope {

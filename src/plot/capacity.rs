@@ -11,7 +11,7 @@ use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
 use super::heatmap::{pose_index, slice_axes, AXES, UNITS};
 use super::{write_figure, HeatmapSlice, PlotError};
-use crate::capacity::capacity_loads;
+use crate::exec::capacity::capacity_loads;
 use crate::math::Real;
 use crate::workload::Workload;
 

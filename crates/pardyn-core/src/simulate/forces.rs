@@ -7,7 +7,7 @@
 use std::path::Path;
 
 use crate::dynamics::{actuator_space_model, inverse_dynamics_with, Workspace};
-use crate::io::{read_numeric, IoError, NumericLayout};
+use crate::files::{DataFileError, DataFiles, NumericLayout};
 use crate::kinematics::RobotGeometry;
 use crate::math::{Real, Vec6, LEGS};
 use crate::model::Robot;
@@ -58,7 +58,7 @@ pub trait Actuation {
 pub enum ForceFileError {
     /// The file could not be read as a table with `t, tau_1 .. tau_6`.
     #[error(transparent)]
-    Read(#[from] IoError),
+    Read(DataFileError),
     /// It has no `t` column.
     #[error("{path}: a force file needs a `t` column (s)")]
     NoTime {
@@ -88,13 +88,16 @@ pub struct ForceTable {
 }
 
 impl ForceTable {
-    /// Reads a CSV or Parquet file with columns `t` and `tau_1 .. tau_6`
-    /// (other columns are ignored: the output of `pardyn inverse` serves).
-    pub fn from_file(path: &Path) -> Result<Self, ForceFileError> {
+    /// Reads a table file (through `files`) with columns `t` and
+    /// `tau_1 .. tau_6` (other columns are ignored: the output of
+    /// `pardyn inverse` serves).
+    pub fn from_file(path: &Path, files: &dyn DataFiles) -> Result<Self, ForceFileError> {
         let names: Vec<String> = (1..=LEGS).map(|i| format!("tau_{i}")).collect();
         let names: Vec<&str> = names.iter().map(String::as_str).collect();
         let layout = NumericLayout::new(&names, &["N"; LEGS], LEGS, "a force file");
-        let table = read_numeric(path, &layout)?;
+        let table = files
+            .read_numeric(path, &layout)
+            .map_err(ForceFileError::Read)?;
         let time = table.time.ok_or_else(|| ForceFileError::NoTime {
             path: path.to_path_buf(),
         })?;

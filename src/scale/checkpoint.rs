@@ -9,13 +9,13 @@ use std::path::PathBuf;
 
 use crate::exec::{create_out_dir, run_ranges, ChunkSinks, Progress, RunError, RunOptions};
 use crate::io::{IoError, Provenance, TableWriter};
-use crate::manifest::{
-    file_sha256, verified, FileRecord, Layout, Manifest, ManifestError, SegmentRecord,
-};
 use crate::output::{self, OutputError};
 use crate::plan::Plan;
-use crate::shard::{sample_ranges, Shard};
-use crate::stripes::StripeEnvelope;
+use crate::scale::manifest::{
+    file_sha256, verified, FileRecord, Layout, Manifest, ManifestError, SegmentRecord,
+};
+use crate::scale::shard::{sample_ranges, Shard};
+use crate::scale::stripes::StripeEnvelope;
 use crate::workload::Workload;
 
 /// Stripes per segment unless told otherwise: 16 stripes, about a million

@@ -1,12 +1,11 @@
 //! `[[simulations]]` tables of a workload file (docs/workload-format.md),
 //! read and validated into everything a run needs.
 
-use std::path::Path;
-
 use super::{
     forces::{ForceProgram, ForceTable, Gains, Program},
     simulate, Method, Record, Settings, SimulateError,
 };
+use crate::files::DataDir;
 use crate::math::{Mat3, Real, Vec3, LEGS};
 use crate::model::reader::TableReader;
 use crate::model::{ModelError, RigidBody, Robot};
@@ -71,12 +70,12 @@ pub struct SimulationSpec {
 
 impl SimulationSpec {
     /// Reads one `[[simulations]]` table; `trajectories` are the workload's
-    /// (a program names one), `base_dir` resolves a force file's path.
+    /// (a program names one), `dir` resolves and reads a force file.
     pub(crate) fn from_table(
         mut t: TableReader<'_>,
         robot: &Robot,
         trajectories: &[Trajectory],
-        base_dir: &Path,
+        dir: &DataDir<'_>,
     ) -> Result<Self, ModelError> {
         let name = t.string("name")?.to_string();
         if name.is_empty()
@@ -198,9 +197,9 @@ impl SimulationSpec {
                 None,
             ),
             "file" => {
-                let path = base_dir.join(f.string("path")?);
-                let table =
-                    ForceTable::from_file(&path).map_err(|e| f.error("path", e.to_string()))?;
+                let path = dir.join(f.string("path")?);
+                let table = ForceTable::from_file(&path, dir.files)
+                    .map_err(|e| f.error("path", e.to_string()))?;
                 (ProgramKind::File, Program::File(table), None)
             }
             "computed_torque" => {

@@ -1,8 +1,8 @@
 //! `kind = "file"`: the states are given, one per row of a state file (CSV
-//! or Parquet, the contract's columns, read by [`crate::io::read_states`]).
+//! or Parquet, the contract's columns, read by the workload's
+//! [`DataFiles`](crate::files::DataFiles)).
 
-use std::path::Path;
-
+use crate::files::{DataDir, NumericLayout};
 use crate::math::Real;
 use crate::model::reader::TableReader;
 use crate::model::ModelError;
@@ -18,14 +18,14 @@ pub(crate) struct FileStates {
 }
 
 impl FileStates {
-    /// Reads `path` (relative to `base_dir`) and `rate` (required when the
+    /// Reads `path` (relative to the workload's folder) and `rate` (required when the
     /// file has no `t` column, unused otherwise). Returns the states and the
     /// rate: the given one, else the mean rate of the `t` column
     /// `(rows - 1) / (t_last - t_first)` (0 if that is not a positive finite
     /// number).
     pub(crate) fn from_table(
         t: &mut TableReader<'_>,
-        base_dir: &Path,
+        dir: &DataDir<'_>,
     ) -> Result<(Self, Real), ModelError> {
         let relative = t.string("path")?;
         let rate = t.optional_number("rate")?;
@@ -34,8 +34,11 @@ impl FileStates {
                 return Err(t.error("rate", format!("must be positive, found {r}")));
             }
         }
-        let path = base_dir.join(relative);
-        let table = crate::io::read_states(&path).map_err(|e| t.error("path", e.to_string()))?;
+        let path = dir.join(relative);
+        let table = dir
+            .files
+            .read_numeric(&path, &NumericLayout::states())
+            .map_err(|e| t.error("path", e.to_string()))?;
         let states: Vec<State> = (0..table.rows)
             .map(|row| State::from_array(&std::array::from_fn(|c| table.columns[c][row])))
             .collect();

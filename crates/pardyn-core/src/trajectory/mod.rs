@@ -43,10 +43,9 @@ mod quintic;
 mod segments;
 mod sinusoid;
 
-use std::path::Path;
-
 pub use angular::{angular_motion, rpy_from_rotation};
 
+use crate::files::DataDir;
 use crate::math::{Real, Vec3};
 use crate::model::reader::TableReader;
 use crate::model::ModelError;
@@ -88,13 +87,13 @@ const KINDS: [&str; 5] = ["segments", "quintic", "circle", "sinusoid", "file"];
 impl Trajectory {
     /// Reads one `[[trajectories]]` table of a workload file. `start` is the
     /// default start pose `[x, y, z, roll, pitch, yaw]` (the robot's home)
-    /// used where the table gives none; `base_dir` resolves a `file`
+    /// used where the table gives none; `dir` resolves and reads a `file`
     /// trajectory's relative `path`. Every error names the field
     /// (`trajectories[1].segments[2].duration`); unknown keys are errors.
     pub(crate) fn from_table(
         mut t: TableReader<'_>,
         start: Option<[f64; 6]>,
-        base_dir: &Path,
+        dir: &DataDir<'_>,
     ) -> Result<Self, ModelError> {
         let name = t.string("name")?.to_string();
         if name.trim().is_empty() {
@@ -111,7 +110,7 @@ impl Trajectory {
             ));
         }
         let (motion, rate) = if kind == "file" {
-            let (states, rate) = FileStates::from_table(&mut t, base_dir)?;
+            let (states, rate) = FileStates::from_table(&mut t, dir)?;
             (Motion::File(states), rate)
         } else {
             let rate = t.positive("rate")?;
@@ -321,6 +320,7 @@ fn state_from_pose_derivatives(q: &[Real; 6], dq: &[Real; 6], ddq: &[Real; 6]) -
 pub(crate) mod tests {
     use super::*;
     use crate::math::skew;
+    use std::path::Path;
 
     /// Central finite differences (step 1e-5 s) of the state function `f` at
     /// `t` against its velocity, acceleration, angular velocity (from
@@ -393,7 +393,10 @@ pub(crate) mod tests {
         Trajectory::from_table(
             TableReader::new(file, "trajectories[1]".into(), &table),
             start,
-            dir,
+            &DataDir {
+                base: dir,
+                files: &crate::files::CsvFiles,
+            },
         )
     }
 
@@ -594,7 +597,7 @@ pub(crate) mod tests {
 
     #[test]
     fn the_papers_segments_reproduce_its_state_file() {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("workloads");
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../workloads");
         let text = "name = \"paper-file\"\nkind = \"file\"\npath = \"states/seed-paper.csv\"";
         let file = parse_in(text, None, &dir).unwrap();
         let segments = parse(PAPER).unwrap();

@@ -1,7 +1,7 @@
 //! `pardyn merge`: the shards of a run combined into the files an
 //! unsharded run writes. Envelopes are rebuilt by folding the shards'
 //! stripe envelopes in run order, which replays the unsharded reduction
-//! addition for addition (see [`crate::stripes`]); workspace and sample
+//! addition for addition (see [`crate::scale::stripes`]); workspace and sample
 //! rows are concatenated in run order. Every shard must be there once,
 //! complete, of the same workload and robot, with its files as written.
 
@@ -11,12 +11,12 @@ use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
 use crate::envelope::CaseEnvelope;
 use crate::io::{IoError, TableWriter};
-use crate::manifest::{file_sha256, Layout, Manifest, ManifestError};
 use crate::math::LEGS;
 use crate::output::{self, OutputError, StripeRow};
 use crate::plan::Plan;
-use crate::shard::Shard;
-use crate::stripes::{stripes_of, CaseTotals, StripeEnvelope, STRIPE_SAMPLES};
+use crate::scale::manifest::{file_sha256, Layout, Manifest, ManifestError};
+use crate::scale::shard::Shard;
+use crate::scale::stripes::{stripes_of, CaseTotals, StripeEnvelope, STRIPE_SAMPLES};
 use crate::workload::{Workload, WorkloadError};
 
 /// Why shards cannot be merged.
@@ -374,7 +374,7 @@ pub fn merge(dir: &Path, out: &Path, workload: Option<&Path>) -> Result<MergeSum
     let split = complete_split(dir)?;
     let (first_path, first) = &split[0];
     let workload_path = workload.map_or_else(|| PathBuf::from(&first.workload), Path::to_path_buf);
-    let workload = Workload::from_file(&workload_path)?;
+    let workload = Workload::from_file(&workload_path, &crate::io::TableFiles)?;
     let expected = Manifest::describe(&workload);
     if expected.workload_sha256 != first.workload_sha256
         || expected.robot_sha256 != first.robot_sha256

@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 pub use sweep::{Axis, LoadCase, LoadKind, WorkspaceSweep};
 
 use crate::drives::{Catalogue, DriveError};
+use crate::files::{DataDir, DataFiles};
 use crate::math::{Mat3, Real};
 use crate::model::reader::TableReader;
 use crate::model::{ModelError, RigidBody, Robot};
@@ -114,19 +115,29 @@ pub struct Workload {
 }
 
 impl Workload {
-    /// Reads and validates a workload file and the robot file it names.
-    pub fn from_file(path: &Path) -> Result<Self, WorkloadError> {
+    /// Reads and validates a workload file and the robot file it names;
+    /// `files` reads the data files it names (state and force files).
+    pub fn from_file(path: &Path, files: &dyn DataFiles) -> Result<Self, WorkloadError> {
         let text = std::fs::read_to_string(path).map_err(|error| ModelError::Read {
             path: path.to_path_buf(),
             error,
         })?;
-        Self::from_toml_str(&text, path)
+        Self::from_toml_str(&text, path, files)
     }
 
-    /// Validates workload text; `path` names the file and anchors relative paths.
-    pub fn from_toml_str(text: &str, path: &Path) -> Result<Self, WorkloadError> {
+    /// Validates workload text; `path` names the file and anchors relative
+    /// paths, `files` reads the data files it names.
+    pub fn from_toml_str(
+        text: &str,
+        path: &Path,
+        files: &dyn DataFiles,
+    ) -> Result<Self, WorkloadError> {
         let table = crate::model::reader::parse_toml(text, path)?;
         let base_dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
+        let dir = DataDir {
+            base: &base_dir,
+            files,
+        };
         let mut root = TableReader::new(path, String::new(), &table);
         let name = root.string("name")?.to_string();
         if name.is_empty()
@@ -164,7 +175,7 @@ impl Workload {
         let trajectories = match root.optional_tables("trajectories")? {
             Some(tables) => tables
                 .into_iter()
-                .map(|t| Trajectory::from_table(t, start, &base_dir))
+                .map(|t| Trajectory::from_table(t, start, &dir))
                 .collect::<Result<Vec<_>, _>>()?,
             None => Vec::new(),
         };
@@ -196,7 +207,7 @@ impl Workload {
         let simulations = match root.optional_tables("simulations")? {
             Some(tables) => tables
                 .into_iter()
-                .map(|t| SimulationSpec::from_table(t, &robot, &trajectories, &base_dir))
+                .map(|t| SimulationSpec::from_table(t, &robot, &trajectories, &dir))
                 .collect::<Result<Vec<_>, _>>()?,
             None => Vec::new(),
         };

@@ -10,9 +10,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::envelope::CaseEnvelope;
-use crate::math::{Real, LEGS};
-use crate::plan::{Plan, Source};
+use crate::math::Real;
 
 /// Why a catalogue cannot be used.
 #[derive(Debug, thiserror::Error)]
@@ -238,40 +236,6 @@ impl Requirement {
     pub fn get(&self, criterion: Criterion) -> Option<Real> {
         criterion.need(self)
     }
-}
-
-/// Each actuator's requirement over the cases of `plan`; `None` for an
-/// actuator no sample of any case was computed for.
-pub fn requirements(plan: &Plan, envelopes: &[CaseEnvelope]) -> [Option<Requirement>; LEGS] {
-    std::array::from_fn(|i| {
-        let mut r: Option<Requirement> = None;
-        let (mut lo, mut hi) = (Real::INFINITY, Real::NEG_INFINITY);
-        for (case, env) in plan.cases.iter().zip(envelopes) {
-            if env.ok() == 0 {
-                continue;
-            }
-            let e = &env.actuators[i];
-            let rms = matches!(case.source, Source::Trajectory(_)).then(|| env.rms(i));
-            let x = r.get_or_insert(Requirement {
-                peak: 0.0,
-                rms: None,
-                speed: 0.0,
-                stroke: 0.0,
-            });
-            x.peak = x.peak.max(e.peak_abs_tau);
-            x.speed = x.speed.max(e.peak_abs_qd);
-            x.rms = match (x.rms, rms) {
-                (Some(a), Some(b)) => Some(a.max(b)),
-                (a, b) => a.or(b),
-            };
-            lo = lo.min(e.q_min);
-            hi = hi.max(e.q_max);
-        }
-        r.map(|mut x| {
-            x.stroke = hi - lo;
-            x
-        })
-    })
 }
 
 /// The outcome for one actuator.
