@@ -503,6 +503,7 @@ fn capacity_map_rows_are_the_closed_forms_at_each_grid_pose() {
         chunk: 7,
         samples: false,
         workspace: true,
+        simulations: false,
         stop: None,
     };
     let files = pardyn::exec::run_workload(&w, &options, &|_| {})

@@ -24,6 +24,7 @@ fn run(w: &Workload, dir: &Path, threads: usize, chunk: usize) -> Vec<PathBuf> {
         chunk,
         samples: true,
         workspace: true,
+        simulations: false,
         stop: None,
     };
     let pool = rayon::ThreadPoolBuilder::new()
@@ -94,6 +95,7 @@ fn an_interrupted_run_leaves_no_file_behind() {
         chunk: 16,
         samples: true,
         workspace: true,
+        simulations: false,
         stop: Some(Arc::new(AtomicBool::new(true))),
     };
     let result = run_workload(&w, &options, &|_| {});

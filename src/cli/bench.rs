@@ -254,6 +254,7 @@ fn time_sweep(
         chunk: exec::DEFAULT_CHUNK,
         samples: false,
         workspace: false,
+        simulations: false,
         stop: None,
     };
     let start = Instant::now();

@@ -1,4 +1,5 @@
-//! `pardyn merge`: the shards of a run combined into its usual outputs.
+//! `pardyn merge`: the shards of a run combined into its usual outputs,
+//! finished as the unsharded run finishes (plots, drives, simulations).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -8,22 +9,37 @@ use anyhow::Context;
 use pardyn::exec::RunSummary;
 use pardyn::scale::merge::merge;
 
-use super::run::{print_sizing_table, sizing_plots};
+use super::finish::{finish, Finish};
+use super::thread_pool;
 
 /// Arguments of `pardyn merge`.
 #[derive(clap::Args, Debug)]
 pub struct MergeArgs {
     /// The --out folder the shards wrote into.
     dir: PathBuf,
-    /// Where to write envelopes.parquet (and workspace/samples.parquet) [default: DIR].
+    /// Where to write the merged outputs [default: DIR].
     #[arg(long, short)]
     out: Option<PathBuf>,
     /// The workload file, if not where the shards found it (it must be the same text).
     #[arg(long)]
     workload: Option<PathBuf>,
+    /// Drive catalogue (CSV): as `pardyn run --drives`; give the one the
+    /// shards were run with [default: the workload's [drives]].
+    #[arg(long, value_name = "CATALOGUE.csv")]
+    drives: Option<PathBuf>,
+    /// Margin for drive selection, as `pardyn run --drive-margin`.
+    #[arg(long, value_name = "FRACTION", value_parser = super::run::parse_margin)]
+    drive_margin: Option<f64>,
     /// Write no plots (as `pardyn run --no-plots`).
     #[arg(long)]
     no_plots: bool,
+    /// Run none of the workload's simulations (the shards' manifests say
+    /// whether the run would have: not after `--envelopes-only`).
+    #[arg(long)]
+    no_simulations: bool,
+    /// Worker threads for the simulations (0: one per core).
+    #[arg(long, short = 'j', default_value_t = 0)]
+    threads: usize,
     /// No summary.
     #[arg(long, short = 'q')]
     quiet: bool,
@@ -35,25 +51,27 @@ pub fn run(args: MergeArgs) -> anyhow::Result<ExitCode> {
     let merged = merge(&args.dir, &out, args.workload.as_deref())
         .with_context(|| format!("merging the shards in {}", args.dir.display()))?;
     let workload = merged.workload;
-    let shards = merged.shards;
+    let drives =
+        super::drives::selection(&workload, args.drives.as_deref(), args.drive_margin)?;
     let summary = RunSummary {
         plan: merged.plan,
         envelopes: merged.envelopes,
         files: merged.files,
     };
-    // The plots of an unsharded run (its simulations are not sharded: run
-    // them with `pardyn simulate`).
-    let plots = if args.no_plots {
-        Vec::new()
-    } else {
-        sizing_plots(&workload, &out, &summary)?
-    };
     if !args.quiet {
-        print_sizing_table(&workload, &summary);
-        eprintln!("merged {shards} shards");
-        for f in summary.files.iter().chain(&plots) {
-            eprintln!("wrote {}", f.display());
-        }
+        eprintln!("merged {} shards", merged.shards);
     }
+    finish(
+        &workload,
+        &summary,
+        &out,
+        &Finish {
+            drives: drives.as_ref(),
+            plots: !args.no_plots,
+            simulations: merged.simulations && !args.no_simulations,
+            quiet: args.quiet,
+        },
+        &thread_pool(args.threads)?,
+    )?;
     Ok(ExitCode::SUCCESS)
 }

@@ -6,6 +6,7 @@ mod bench;
 mod capacity;
 mod check;
 mod drives;
+mod finish;
 mod merge;
 mod run;
 mod samples;
@@ -35,7 +36,7 @@ Exit codes: 0 success; 1 error (nothing written); 2 bad command line;
 File formats, frames and output columns: docs/robot-format.md.
 Examples:
   pardyn check workloads/robots/seed.toml
-  pardyn inverse --robot workloads/robots/seed.toml --states tests/data/seed-states.csv --out results/forces.csv
+  pardyn inverse --robot workloads/robots/seed.toml --states workloads/states/seed-paper.csv --out results/forces.csv
   pardyn simulate workloads/seed-paper.toml --only error-closed-loop
   pardyn capacity --robot workloads/robots/seed.toml --states workloads/states/seed-paper.csv --out results/capacity.csv
   pardyn run workloads/sizing-industrial.toml --drives workloads/drives/example-catalogue.csv --drive-margin 0.2";
@@ -81,11 +82,11 @@ enum Command {
     /// `[[simulations]]`: simulation.parquet and plots.
     Simulate(simulate::SimulateArgs),
     /// Combine the shards of a run (`pardyn run --shard K/N`) into the
-    /// files an unsharded run writes.
+    /// files an unsharded run writes, plots, drives and simulations included.
     Merge(merge::MergeArgs),
-    /// Throughput in ns per sample: the scalar kernel on one thread, the
-    /// batched path across threads (today the chunked scalar kernel; a SIMD
-    /// kernel will replace it), and a workspace sweep end to end.
+    /// Throughput in ns per sample: the scalar engine on one thread, the
+    /// batched SIMD kernel on one thread and across threads, and a workspace
+    /// sweep end to end.
     Bench(bench::BenchArgs),
 }
 

@@ -113,7 +113,7 @@ fn remove_parts(dir: &Path) -> std::io::Result<()> {
     let layout = Layout {
         root: dir.to_path_buf(),
     };
-    for table in ["envelopes", "workspace", "samples"] {
+    for table in ["envelopes", "workspace", "samples", "capacity"] {
         let shard = dir.join(table).join("shard=0");
         if shard.is_dir() {
             std::fs::remove_dir_all(&shard)?;

@@ -100,8 +100,13 @@ pub struct RunOptions {
     pub chunk: usize,
     /// Write `samples.parquet` (the workload's `output.samples` or the CLI's).
     pub samples: bool,
-    /// Write `workspace.parquet` when the workload has sweeps.
+    /// Write `workspace.parquet` (and `capacity.parquet`) when the workload
+    /// has sweeps (and capacity loads).
     pub workspace: bool,
+    /// The run's finishing step runs the workload's simulations. The engine
+    /// computes none; shard manifests record it, so that a merge finishes as
+    /// the unsharded run would.
+    pub simulations: bool,
     /// Checked between windows of chunks: once set, the run stops with
     /// [`RunError::Interrupted`] and removes its temporary files.
     pub stop: Option<Arc<AtomicBool>>,

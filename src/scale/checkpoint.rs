@@ -7,6 +7,7 @@
 
 use std::path::PathBuf;
 
+use crate::exec::capacity::has_capacity_loads;
 use crate::exec::{create_out_dir, run_ranges, ChunkSinks, Progress, RunError, RunOptions};
 use crate::io::{IoError, Provenance, TableWriter};
 use crate::output::{self, OutputError};
@@ -78,12 +79,16 @@ pub fn run_shard(
     let segments = (stripes.end - stripes.start).div_ceil(segment_stripes);
     let samples_wanted = options.samples;
     let workspace_wanted = options.workspace && !workload.workspaces.is_empty();
+    let capacity_wanted = options.workspace && has_capacity_loads(workload);
     let mut tables = vec!["envelopes".to_string()];
     if workspace_wanted {
         tables.push("workspace".into());
     }
     if samples_wanted {
         tables.push("samples".into());
+    }
+    if capacity_wanted {
+        tables.push("capacity".into());
     }
     let fresh = Manifest {
         shard: shard.index,
@@ -92,6 +97,7 @@ pub fn run_shard(
         segment_stripes,
         segments,
         tables,
+        simulations: options.simulations,
         ..Manifest::describe(workload)
     };
     let manifest_path = layout.manifest(shard.index);
@@ -157,6 +163,11 @@ pub fn run_shard(
         } else {
             None
         };
+        let mut capacity_writer = if capacity_wanted {
+            Some(create("capacity", output::capacity_map_schema())?)
+        } else {
+            None
+        };
         let mut done: Vec<StripeEnvelope> = Vec::new();
         run_ranges(
             workload,
@@ -166,8 +177,7 @@ pub fn run_shard(
             ChunkSinks {
                 samples: samples_writer.as_mut(),
                 workspace: workspace_writer.as_mut(),
-                // Capacity maps are not sharded yet: `pardyn run` without --shard.
-                capacity: None,
+                capacity: capacity_writer.as_mut(),
             },
             &mut |stripe| done.push(stripe),
             progress,
@@ -178,6 +188,9 @@ pub fn run_shard(
             w.finish()?;
         }
         if let Some(w) = samples_writer {
+            w.finish()?;
+        }
+        if let Some(w) = capacity_writer {
             w.finish()?;
         }
         let batch = output::stripe_batch(workload, &plan, &done)?;

@@ -13,6 +13,10 @@ use serde::{Deserialize, Serialize};
 use crate::io::sha256_hex;
 use crate::workload::Workload;
 
+fn yes() -> bool {
+    true
+}
+
 /// Format version of the manifest file.
 pub const MANIFEST_FORMAT: u32 = 1;
 
@@ -83,6 +87,10 @@ pub struct Manifest {
     pub segments: u64,
     /// Tables written per segment, in order (`envelopes` first).
     pub tables: Vec<String>,
+    /// The merge runs the workload's simulations, as the unsharded run
+    /// would (not after `--envelopes-only`).
+    #[serde(default = "yes")]
+    pub simulations: bool,
     /// Completed segments, in the order they completed.
     #[serde(default)]
     pub done: Vec<SegmentRecord>,
@@ -104,6 +112,7 @@ impl Manifest {
             segment_stripes: 1,
             segments: 0,
             tables: Vec::new(),
+            simulations: true,
             done: Vec::new(),
         }
     }
@@ -256,6 +265,7 @@ mod tests {
             segment_stripes: 2,
             segments: 2,
             tables: vec!["envelopes".into()],
+            simulations: true,
             done: vec![SegmentRecord {
                 segment: 1,
                 files: vec![FileRecord {

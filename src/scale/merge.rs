@@ -118,6 +118,9 @@ pub struct MergeSummary {
     pub envelopes: Vec<CaseEnvelope>,
     /// Shards merged.
     pub shards: u64,
+    /// The run's finishing step runs the workload's simulations (the
+    /// shards' manifests say so).
+    pub simulations: bool,
     /// Files written, in order.
     pub files: Vec<PathBuf>,
 }
@@ -180,14 +183,20 @@ fn complete_split(dir: &Path) -> Result<Vec<(PathBuf, Manifest)>, MergeError> {
                 first_path.display()
             )));
         }
-        if m.tables != first.tables || m.segment_stripes != first.segment_stripes {
+        if m.tables != first.tables
+            || m.segment_stripes != first.segment_stripes
+            || m.simulations != first.simulations
+        {
             return Err(foreign(format!(
-                "it writes {:?} in segments of {} stripes, {} writes {:?} in segments of {}",
+                "it writes {:?} in segments of {} stripes (simulations: {}), {} writes {:?} \
+                 in segments of {} (simulations: {})",
                 m.tables,
                 m.segment_stripes,
+                m.simulations,
                 first_path.display(),
                 first.tables,
-                first.segment_stripes
+                first.segment_stripes,
+                first.simulations
             )));
         }
         let slot = usize::try_from(m.shard)
@@ -470,6 +479,7 @@ pub fn merge(dir: &Path, out: &Path, workload: Option<&Path>) -> Result<MergeSum
     for (t, table) in first.tables.iter().enumerate().skip(1).rev() {
         let schema = match table.as_str() {
             "samples" => output::samples_schema(&workload.robot),
+            "capacity" => output::capacity_map_schema(),
             _ => output::WorkspaceColumns::new(&workload).schema(),
         };
         let path = out.join(format!("{table}.parquet"));
@@ -491,6 +501,7 @@ pub fn merge(dir: &Path, out: &Path, workload: Option<&Path>) -> Result<MergeSum
         plan,
         envelopes,
         shards: first.shards,
+        simulations: first.simulations,
         files,
     })
 }

@@ -133,7 +133,8 @@ impl DataFiles for CsvFiles {
         path: &Path,
         layout: &NumericLayout,
     ) -> Result<NumericColumns, DataFileError> {
-        let mut reader = csv::Reader::from_path(path)?;
+        let named = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+        let mut reader = csv::Reader::from_path(path).map_err(|e| named(&e))?;
         let header: Vec<String> = reader.headers()?.iter().map(str::to_string).collect();
         let index = |name: &str| header.iter().position(|h| h == name);
         let at: Vec<Option<usize>> = layout.names.iter().map(|n| index(n)).collect();
