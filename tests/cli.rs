@@ -71,8 +71,9 @@ fn inverse_writes_one_row_per_state_in_order() {
     assert!(rows.iter().all(|r| r.ends_with(",ok")));
 }
 
+/// A regression pin of the shipped seed robot through `pardyn check`.
 #[test]
-fn check_prints_the_seed_robots_static_forces() {
+fn regression_pin_check_prints_the_seed_robots_static_forces() {
     let o = pardyn(&["check", SEED]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout);

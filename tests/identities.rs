@@ -554,8 +554,11 @@ fn seed_in_vertical_translation_loads_every_actuator_alike() {
 
 // 6. Shipped robots' static forces -----------------------------------------
 
+/// A regression pin of the shipped seed robot (1.65 N per actuator at home
+/// is what this engine gave when the robot was shipped); the independent
+/// check of the value is the oracle's (`tests/oracle`).
 #[test]
-fn seed_holds_1_65_newton_per_actuator_at_home() {
+fn regression_pin_seed_robot_holds_1_65_n_per_actuator_at_home() {
     let robot = load(&read_shipped("seed.toml"), "seed.toml");
     let s = State::at_rest(V3::new(0.0, 0.0, 0.533), V3::zeros());
     let out = inverse_dynamics(&robot, &s);

@@ -203,8 +203,10 @@ fn envelopes_follow_from_the_samples() {
     }
 }
 
+/// A regression pin of the shipped seed robot through `pardyn run` (see
+/// `regression_pin_seed_robot_holds_1_65_n_per_actuator_at_home`).
 #[test]
-fn the_paper_static_case_gives_six_times_1_65_newton() {
+fn regression_pin_the_paper_static_case_gives_six_times_1_65_n() {
     let w = workload("seed-paper.toml");
     let dir = tempfile::tempdir().expect("tempdir");
     run(&w, dir.path(), 1, 4096);

@@ -52,14 +52,7 @@ pub(crate) fn finish(
     if what.simulations && !workload.simulations.is_empty() {
         let all: Vec<_> = workload.simulations.iter().collect();
         pool.install(|| {
-            super::simulate::run_simulations(
-                workload,
-                &all,
-                out_dir,
-                "run",
-                what.plots,
-                what.quiet,
-            )
+            super::simulate::run_simulations(workload, &all, out_dir, "run", what.plots, what.quiet)
         })?;
     }
     Ok(())

@@ -51,8 +51,7 @@ pub fn run(args: MergeArgs) -> anyhow::Result<ExitCode> {
     let merged = merge(&args.dir, &out, args.workload.as_deref())
         .with_context(|| format!("merging the shards in {}", args.dir.display()))?;
     let workload = merged.workload;
-    let drives =
-        super::drives::selection(&workload, args.drives.as_deref(), args.drive_margin)?;
+    let drives = super::drives::selection(&workload, args.drives.as_deref(), args.drive_margin)?;
     let summary = RunSummary {
         plan: merged.plan,
         envelopes: merged.envelopes,

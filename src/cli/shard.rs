@@ -6,7 +6,7 @@ use std::path::Path;
 use anyhow::Context;
 
 use pardyn::exec::{RunOptions as ExecOptions, RunSummary};
-use pardyn::scale::checkpoint::{run_shard, DEFAULT_SEGMENT_STRIPES};
+use pardyn::scale::checkpoint::{remove_stale_outputs, run_shard, DEFAULT_SEGMENT_STRIPES};
 use pardyn::scale::manifest::Layout;
 use pardyn::scale::merge::merge;
 use pardyn::scale::shard::Shard;
@@ -97,6 +97,7 @@ pub fn run_in_segments(
         }
         return Ok(None);
     }
+    remove_stale_outputs(dir);
     let merged =
         merge(dir, dir, Some(path)).with_context(|| format!("merging {}", dir.display()))?;
     remove_parts(dir).with_context(|| format!("removing the part files in {}", dir.display()))?;

@@ -7,11 +7,13 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use arrow::array::new_empty_array;
+use arrow::compute::concat_batches;
 use arrow::datatypes::{DataType, Field, SchemaRef};
 use arrow::record_batch::RecordBatch;
 use arrow::util::display::{ArrayFormatter, FormatOptions};
 use parquet::arrow::ArrowWriter;
 use parquet::basic::{Compression, ZstdLevel};
+use parquet::errors::ParquetError;
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
 use parquet::schema::types::ColumnPath;
@@ -110,7 +112,57 @@ enum Sink {
         record: csv::ByteRecord,
         cell: String,
     },
-    Parquet(Box<ArrowWriter<File>>),
+    Parquet(Box<ParquetSink>),
+}
+
+/// Rows handed to the Parquet encoder in runs of this many, counted from
+/// the file's first row: the encoder cuts pages where a run ends, so the
+/// file's bytes depend on its rows alone, not on how the caller batched
+/// them (a merge of shards writes the bytes of the unsharded run).
+const ENCODER_RUN_ROWS: usize = 8192;
+
+struct ParquetSink {
+    writer: ArrowWriter<File>,
+    /// The current run's rows so far, fewer than [`ENCODER_RUN_ROWS`].
+    pending: Vec<RecordBatch>,
+    pending_rows: usize,
+}
+
+impl ParquetSink {
+    fn write(&mut self, batch: &RecordBatch) -> Result<(), ParquetError> {
+        let mut offset = 0;
+        while offset < batch.num_rows() {
+            let left = batch.num_rows() - offset;
+            if self.pending_rows == 0 && left >= ENCODER_RUN_ROWS {
+                self.writer.write(&batch.slice(offset, ENCODER_RUN_ROWS))?;
+                offset += ENCODER_RUN_ROWS;
+                continue;
+            }
+            let take = left.min(ENCODER_RUN_ROWS - self.pending_rows);
+            self.pending.push(batch.slice(offset, take));
+            self.pending_rows += take;
+            offset += take;
+            if self.pending_rows == ENCODER_RUN_ROWS {
+                self.flush()?;
+            }
+        }
+        Ok(())
+    }
+
+    fn flush(&mut self) -> Result<(), ParquetError> {
+        if self.pending_rows > 0 {
+            let run = concat_batches(&self.pending[0].schema(), &self.pending)?;
+            self.writer.write(&run)?;
+            self.pending.clear();
+            self.pending_rows = 0;
+        }
+        Ok(())
+    }
+
+    fn into_inner(mut self) -> Result<File, ParquetError> {
+        self.flush()?;
+        self.writer.into_inner()
+    }
 }
 
 /// Writes one RecordBatch (or several, streamed) to CSV or Parquet chosen by
@@ -277,7 +329,11 @@ impl TableWriter {
                 );
                 let arrow_writer = ArrowWriter::try_new(file, schema, Some(props))
                     .map_err(|e| writer.parquet_error(e))?;
-                Sink::Parquet(Box::new(arrow_writer))
+                Sink::Parquet(Box::new(ParquetSink {
+                    writer: arrow_writer,
+                    pending: Vec::new(),
+                    pending_rows: 0,
+                }))
             }
         };
         writer.sink = Some(sink);

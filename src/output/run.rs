@@ -8,7 +8,9 @@ use arrow::array::{ArrayRef, Float64Array, StringArray, UInt32Array, UInt64Array
 use arrow::datatypes::{DataType, Field, Schema, SchemaRef};
 use arrow::record_batch::RecordBatch;
 
-use super::tables::{nullable_column, per_leg, robot_provenance, status_column, OutputError};
+use super::tables::{
+    joint_position_column, nullable_column, per_leg, robot_provenance, status_column, OutputError,
+};
 use crate::envelope::CaseEnvelope;
 use crate::exec::{load_state, ChunkResult};
 use crate::io::{field_with_unit, sha256_hex, Provenance};
@@ -139,7 +141,8 @@ pub fn samples_batch(
         }
     };
     for i in 0..LEGS {
-        columns.push(floats(rows.iter().map(|r| result.demand[r.3][i].q)));
+        let q: Vec<Real> = rows.iter().map(|r| result.demand[r.3][i].q).collect();
+        columns.push(joint_position_column(&q, &status));
     }
     for i in 0..LEGS {
         columns.push(floats(rows.iter().map(|r| ok(r, result.demand[r.3][i].qd))));

@@ -52,6 +52,18 @@ fn ok_only_column(values: &[Real], status: &[Status]) -> ArrayRef {
     )
 }
 
+/// The `q_i` column: null where the status has no joint positions
+/// ([`Status::has_joint_positions`]) or the value is not finite.
+pub fn joint_position_column(values: &[Real], status: &[Status]) -> ArrayRef {
+    Arc::new(
+        values
+            .iter()
+            .zip(status)
+            .map(|(x, s)| (s.has_joint_positions() && x.is_finite()).then_some(*x))
+            .collect::<Float64Array>(),
+    )
+}
+
 /// The status column.
 pub fn status_column(status: &[Status]) -> ArrayRef {
     Arc::new(
@@ -95,7 +107,7 @@ pub fn inverse_table(
         let a = leg.kind.actuator();
         extra.push((
             field_with_unit(&names[0][i], DataType::Float64, true, a.position_unit()),
-            nullable_column(&results.q[i]),
+            joint_position_column(&results.q[i], &results.status),
         ));
     }
     for (i, leg) in robot.legs.iter().enumerate() {

@@ -223,6 +223,13 @@ pub fn run_shard(
     })
 }
 
+/// Removes the temporaries (`.NAME.tmp-PID`) that a killed resumable run
+/// left directly in its output folder while it merged and finished: one
+/// resumable run owns its folder, so no live writer's file is touched.
+pub fn remove_stale_outputs(dir: &std::path::Path) {
+    remove_temporaries(dir, |name| name.starts_with('.') && name.contains(".tmp-"));
+}
+
 /// Removes what a killed run left under temporary names in one of this
 /// shard's folders (`.NAME.tmp-PID` from [`TableWriter`], the manifest's
 /// `shard=K.toml.tmp-PID`): no other live run writes there.

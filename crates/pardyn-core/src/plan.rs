@@ -110,16 +110,4 @@ impl Plan {
             total_samples,
         }
     }
-
-    /// Every job's samples cut into chunks of at most `chunk`, in order.
-    pub fn chunks(&self, chunk: usize) -> impl Iterator<Item = Chunk> + '_ {
-        let chunk = chunk.max(1) as u64;
-        self.jobs.iter().enumerate().flat_map(move |(j, job)| {
-            (0..job.samples.div_ceil(chunk)).map(move |c| Chunk {
-                job: j,
-                start: c * chunk,
-                len: (chunk.min(job.samples - c * chunk)) as usize,
-            })
-        })
-    }
 }

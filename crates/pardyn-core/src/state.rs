@@ -130,6 +130,13 @@ impl Status {
         }
     }
 
+    /// Whether the inverse geometric model gave the actuated joint variables
+    /// `q` (written in outputs so a user sees how far out a leg is): every
+    /// status but `non_finite` and `unreachable`.
+    pub fn has_joint_positions(self) -> bool {
+        !matches!(self, Status::NonFinite | Status::Unreachable)
+    }
+
     /// Keeps the reason that comes first in reporting order.
     pub fn worst(self, other: Status) -> Status {
         match (self, other) {
