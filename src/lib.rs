@@ -9,6 +9,7 @@
 //! - [`exec`]: the run engine: a plan's chunks across rayon's threads
 //!   through the batched kernel (the scalar engine only where it must),
 //!   reduced in blocks and stripes, handed to a sink.
+//! - [`pipeline`]: a plain run end to end, engine to Parquet tables.
 //! - [`scale`]: scale-out: shards, checkpointed segments and their
 //!   manifest, the exact merge.
 //! - [`io`]: reading state files (CSV, Parquet) and writing tables
@@ -28,6 +29,7 @@ pub use pardyn_core::{
 pub mod exec;
 pub mod io;
 pub mod output;
+pub mod pipeline;
 pub mod plot;
 pub mod scale;
 

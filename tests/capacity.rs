@@ -506,7 +506,7 @@ fn capacity_map_rows_are_the_closed_forms_at_each_grid_pose() {
         simulations: false,
         stop: None,
     };
-    let files = pardyn::exec::run_workload(&w, &options, &|_| {})
+    let files = pardyn::pipeline::run_workload(&w, &options, &|_| {})
         .expect("run")
         .files;
     let path = dir.path().join("capacity.parquet");

@@ -1,7 +1,8 @@
 //! The module graph has no cycles: in each crate, among the children of
 //! every module, no child reaches a sibling that reaches back to it
 //! (`ARCHITECTURE.md`, "Invariants"). References are read from the source:
-//! `crate::a::b` paths and `super::sibling` paths.
+//! `crate::a::b` paths and `super::sibling` paths outside comments and unit
+//! tests.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -26,7 +27,10 @@ fn modules(src: &Path) -> BTreeMap<Vec<String>, String> {
                 .iter()
                 .map(|p| p.to_string_lossy().into_owned())
                 .collect();
-            if matches!(parts.last().map(String::as_str), Some("mod" | "lib" | "main")) {
+            if matches!(
+                parts.last().map(String::as_str),
+                Some("mod" | "lib" | "main")
+            ) {
                 parts.pop();
             }
             out.insert(parts, std::fs::read_to_string(&path).expect("read"));
@@ -83,9 +87,17 @@ fn cycles(src: &Path) -> Vec<String> {
     // containing the target.
     let mut edges: BTreeMap<Vec<String>, BTreeSet<(String, String)>> = BTreeMap::new();
     for (module, text) in &files {
-        // Unit tests may reach anywhere: only the code before them counts.
-        let code = text.split("#[cfg(test)]").next().unwrap_or(text);
-        for target in references(module, code, &known) {
+        // Unit tests may reach anywhere: only the code before them counts,
+        // and comments (a doc link up the layers is no dependency) do not.
+        let code: String = text
+            .split("#[cfg(test)]")
+            .next()
+            .unwrap_or(text)
+            .lines()
+            .filter(|l| !l.trim_start().starts_with("//"))
+            .collect::<Vec<_>>()
+            .join("\n");
+        for target in references(module, &code, &known) {
             let common = module
                 .iter()
                 .zip(&target)
@@ -135,7 +147,11 @@ fn cycles(src: &Path) -> Vec<String> {
 #[test]
 fn the_core_crate_has_no_module_cycles() {
     let c = cycles(&root().join("crates/pardyn-core/src"));
-    assert!(c.is_empty(), "module cycles in pardyn-core:\n{}", c.join("\n"));
+    assert!(
+        c.is_empty(),
+        "module cycles in pardyn-core:\n{}",
+        c.join("\n")
+    );
 }
 
 #[test]

@@ -7,7 +7,8 @@ use arrow::array::{Array, Float64Array, StringArray, UInt32Array};
 use arrow::record_batch::RecordBatch;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
-use pardyn::exec::{run_workload, RunOptions};
+use pardyn::exec::RunOptions;
+use pardyn::pipeline::run_workload;
 use pardyn::workload::Workload;
 use pardyn::{inverse_dynamics, State, Status};
 

@@ -9,7 +9,7 @@
 //!   reusing its buffers, wall time per sample (for robots without a
 //!   batched form, `exec::inverse_columns`);
 //! - `sweep`: an envelope-only workspace sweep end to end through
-//!   `exec::run_workload` (what `pardyn run` runs), `envelopes.parquet`
+//!   `pipeline::run_workload` (what `pardyn run` runs), `envelopes.parquet`
 //!   written to a temporary folder that is removed afterwards.
 //!
 //! Robots with RUS or PUS legs have no batched kernel: their `scalar` and
@@ -29,6 +29,7 @@ use pardyn::dynamics::{inverse_dynamics_with, Workspace};
 use pardyn::exec::{self, StateColumns};
 use pardyn::kernel::{KernelOutput, UpsModel};
 use pardyn::lanes::Isa;
+use pardyn::pipeline;
 use pardyn::state::Status;
 use pardyn::workload::Workload;
 use pardyn::Robot;
@@ -259,7 +260,7 @@ fn time_sweep(
     };
     let start = Instant::now();
     let summary = pool
-        .install(|| exec::run_workload(&workload, &options, &|_| {}))
+        .install(|| pipeline::run_workload(&workload, &options, &|_| {}))
         .context("running the workspace sweep")?;
     let elapsed = start.elapsed();
     std::hint::black_box(&summary.envelopes);

@@ -7,7 +7,8 @@ use std::sync::Arc;
 
 use anyhow::Context;
 
-use pardyn::exec::{default_out_dir, run_workload, RunOptions as ExecOptions};
+use pardyn::exec::{default_out_dir, RunOptions as ExecOptions};
+use pardyn::pipeline::run_workload;
 use pardyn::workload::Workload;
 
 use super::finish::{finish, Finish};

@@ -6,15 +6,15 @@
 pub mod capacity;
 pub mod payload_sweep;
 mod run;
+pub mod sink;
+pub mod stripes;
 
 use rayon::prelude::*;
 
 pub use run::{
-    default_out_dir, load_state, run_workload, ChunkResult, RunError, RunOptions, RunSummary,
-    REDUCTION_BLOCK,
+    create_out_dir, default_out_dir, load_state, run_ranges, ChunkResult, RunError, RunOptions,
+    RunSummary, SampleRange, REDUCTION_BLOCK,
 };
-// Sharded and resumable runs (crate::scale::shard) drive the engine range by range.
-pub use run::{create_out_dir, run_ranges, ChunkSinks, SampleRange};
 
 use crate::dynamics::{
     direct_dynamics_with, inverse_dynamics_with, solve_for_acceleration, DirectSample, Workspace,

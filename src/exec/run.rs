@@ -1,26 +1,25 @@
-//! `pardyn run`: a workload's plan computed chunk by chunk across rayon's
-//! threads, and reduced and written in sample order by one consumer
-//! thread, so that memory stays flat however many samples there are and
-//! results are identical whatever the threads and chunk size.
+//! The run engine: a workload's plan computed chunk by chunk across
+//! rayon's threads, reduced and handed to a sink in sample order by one
+//! consumer thread, so that memory stays flat however many samples there
+//! are and results are identical whatever the threads and chunk size.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::sync_channel;
 use std::sync::Arc;
 
+use crate::dynamics::CapacitySample;
 use crate::dynamics::{
     actuator_efforts, inverse_dynamics_with, worst_case_efforts, CapacityModel, Workspace,
 };
 use crate::envelope::{CaseEnvelope, Demand, Place};
 use crate::exec::capacity::sweep_capacity;
-use crate::io::{IoError, TableWriter};
+use crate::exec::sink::{ChunkSink, RowBuilder, SinkError};
+use crate::exec::stripes::{StripeEnvelope, StripeReducer};
 use crate::kinematics::robot_geometry_into;
-use crate::scale::stripes::{CaseTotals, StripeEnvelope, StripeReducer};
-use arrow::record_batch::RecordBatch;
 
 use crate::math::{Real, Vec3, LEGS};
 use crate::model::Robot;
-use crate::output::{self, OutputError};
 use crate::plan::{Chunk, Plan, Source};
 use crate::state::{State, Status};
 use crate::workload::{LoadKind, Workload};
@@ -33,12 +32,9 @@ use crate::kernel::UpsModel;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum RunError {
-    /// Writing an output failed.
+    /// Building or writing an output failed.
     #[error(transparent)]
-    Io(#[from] IoError),
-    /// Building an output table failed.
-    #[error(transparent)]
-    Output(#[from] OutputError),
+    Output(SinkError),
     /// The run was asked to stop (Ctrl-C) before it finished; nothing was
     /// left under a final name.
     #[error("interrupted: no output was written (partial files were removed)")]
@@ -71,13 +67,9 @@ pub struct ChunkResult {
     /// Partial envelopes of the chunk's blocks of [`REDUCTION_BLOCK`]
     /// samples, in order, one per case of the job in each.
     pub blocks: Vec<Vec<CaseEnvelope>>,
-    /// The chunk's rows of `samples.parquet`, if written (built by the
-    /// worker, so that the writer thread only encodes).
-    pub samples_rows: Option<RecordBatch>,
-    /// The chunk's rows of `workspace.parquet`, if written.
-    pub workspace_rows: Option<RecordBatch>,
-    /// The chunk's rows of `capacity.parquet`, if written.
-    pub capacity_rows: Option<RecordBatch>,
+    /// Per grid pose and `capacity` load of a sweep chunk, pose-major,
+    /// when the sink wants them.
+    pub capacity: Option<Vec<CapacitySample>>,
 }
 
 /// What a run computed: the plan and one envelope per case.
@@ -194,9 +186,7 @@ fn compute_chunk(
         status: Vec::with_capacity(n * job.cases),
         demand: Vec::with_capacity(n * job.cases),
         blocks: Vec::new(),
-        samples_rows: None,
-        workspace_rows: None,
-        capacity_rows: None,
+        capacity: None,
     };
     let samples = chunk.start..chunk.start + n as u64;
     match job.source {
@@ -332,91 +322,6 @@ fn evaluate_load(
     }
 }
 
-/// Runs a workload: computes every chunk of its plan, reduces the
-/// envelopes, and writes `samples.parquet` (if asked), `workspace.parquet`
-/// (if it has sweeps) and `envelopes.parquet` into `options.out_dir`, each
-/// under a temporary name until complete. Call inside the rayon pool that
-/// should do the work.
-pub fn run_workload(
-    workload: &Workload,
-    options: &RunOptions,
-    progress: Progress<'_>,
-) -> Result<RunSummary, RunError> {
-    let plan = Plan::new(workload);
-    let dir = &options.out_dir;
-    create_out_dir(dir)?;
-    let provenance = output::run_provenance(workload);
-    let samples_path = dir.join("samples.parquet");
-    let workspace_path = dir.join("workspace.parquet");
-    let envelopes_path = dir.join("envelopes.parquet");
-    let mut samples = if options.samples {
-        let schema = output::samples_schema(&workload.robot);
-        Some(TableWriter::create(&samples_path, schema, &provenance)?)
-    } else {
-        None
-    };
-    let mut workspace = if options.workspace && !workload.workspaces.is_empty() {
-        let schema = output::WorkspaceColumns::new(workload).schema();
-        Some(TableWriter::create(&workspace_path, schema, &provenance)?)
-    } else {
-        None
-    };
-    let capacity_path = dir.join("capacity.parquet");
-    let mut capacity = if options.workspace && crate::exec::capacity::has_capacity_loads(workload) {
-        let schema = output::capacity_map_schema();
-        Some(TableWriter::create(&capacity_path, schema, &provenance)?)
-    } else {
-        None
-    };
-    let ranges: Vec<SampleRange> = plan
-        .jobs
-        .iter()
-        .enumerate()
-        .map(|(job, j)| SampleRange {
-            job,
-            start: 0,
-            end: j.samples,
-        })
-        .collect();
-    let mut totals = CaseTotals::new(&plan);
-    let sinks = ChunkSinks {
-        samples: samples.as_mut(),
-        workspace: workspace.as_mut(),
-        capacity: capacity.as_mut(),
-    };
-    run_ranges(
-        workload,
-        &plan,
-        options,
-        &ranges,
-        sinks,
-        &mut |stripe| totals.add(&plan, &stripe),
-        progress,
-    )?;
-    let mut files = Vec::new();
-    if let Some(w) = samples {
-        w.finish()?;
-        files.push(samples_path);
-    }
-    if let Some(w) = workspace {
-        w.finish()?;
-        files.push(workspace_path);
-    }
-    if let Some(w) = capacity {
-        w.finish()?;
-        files.push(capacity_path);
-    }
-    let envelopes = totals.envelopes;
-    let table = output::envelope_table(workload, &plan, &envelopes)?;
-    crate::io::write_batch(&envelopes_path, &table, &provenance)?;
-    files.push(envelopes_path);
-    Ok(RunSummary {
-        plan,
-        envelopes,
-        files,
-    })
-}
-
 /// Creates an output folder (and its parents).
 pub fn create_out_dir(dir: &Path) -> Result<(), RunError> {
     std::fs::create_dir_all(dir).map_err(|error| RunError::OutputDir {
@@ -436,27 +341,19 @@ pub struct SampleRange {
     pub end: u64,
 }
 
-/// The open tables the rows of computed chunks go to.
-#[derive(Debug, Default)]
-pub struct ChunkSinks<'a> {
-    /// `samples` rows, if written.
-    pub samples: Option<&'a mut TableWriter>,
-    /// `workspace` rows (sweep jobs only), if written.
-    pub workspace: Option<&'a mut TableWriter>,
-    /// `capacity` rows (sweeps with capacity loads), if written.
-    pub capacity: Option<&'a mut TableWriter>,
-}
-
-/// Computes the samples of `ranges` (in order) chunk by chunk, writes their
-/// rows to `sinks` in sample order and hands every completed stripe of
-/// envelopes to `on_stripe`, in order. Ranges must start on a block
-/// boundary, so that blocks, and so sums, are those of the whole run.
-pub fn run_ranges(
+/// Computes the samples of `ranges` (in order) chunk by chunk, hands their
+/// rows (from `rows`, built on the workers) to `sink` in sample order and
+/// every completed stripe of envelopes to `on_stripe`, in order. Ranges
+/// must start on a block boundary, so that blocks, and so sums, are those
+/// of the whole run.
+#[allow(clippy::too_many_arguments)]
+pub fn run_ranges<B: RowBuilder, S: ChunkSink<Rows = B::Rows>>(
     workload: &Workload,
     plan: &Plan,
     options: &RunOptions,
     ranges: &[SampleRange],
-    sinks: ChunkSinks<'_>,
+    rows: &B,
+    sink: &mut S,
     on_stripe: &mut (dyn FnMut(StripeEnvelope) + Send),
     progress: Progress<'_>,
 ) -> Result<(), RunError> {
@@ -466,15 +363,7 @@ pub fn run_ranges(
         .map(|p| workload.robot.with_payload(p.body))
         .collect();
     let kernels: Vec<Option<UpsModel>> = robots.iter().map(UpsModel::new).collect();
-    let workspace_columns = output::WorkspaceColumns::new(workload);
-    let ChunkSinks {
-        mut samples,
-        mut workspace,
-        mut capacity,
-    } = sinks;
-    let samples_wanted = samples.is_some();
-    let workspace_wanted = workspace.is_some();
-    let capacity_wanted = capacity.is_some();
+    let capacity_wanted = rows.wants_capacity();
     let capacity_models: Vec<CapacityModel> = if capacity_wanted {
         robots.iter().map(CapacityModel::new).collect()
     } else {
@@ -483,16 +372,13 @@ pub fn run_ranges(
     let window = rayon::current_num_threads().max(1) * 16;
 
     std::thread::scope(|scope| -> Result<(), RunError> {
-        let (tx, rx) = sync_channel::<Vec<ChunkResult>>(1);
-        let samples = &mut samples;
-        let workspace = &mut workspace;
-        let capacity = &mut capacity;
-        let workspace_columns = &workspace_columns;
+        type Computed<R> = (ChunkResult, Option<R>);
+        let (tx, rx) = sync_channel::<Vec<Computed<B::Rows>>>(1);
         let capacity_models = &capacity_models;
         let consumer = scope.spawn(move || -> Result<(), RunError> {
             let mut reducer = StripeReducer::new();
             for results in rx {
-                for result in results {
+                for (result, chunk_rows) in results {
                     let chunk = result.chunk;
                     for (b, block) in result.blocks.iter().enumerate() {
                         let start = chunk.start + (b * REDUCTION_BLOCK) as u64;
@@ -500,14 +386,8 @@ pub fn run_ranges(
                             on_stripe(stripe);
                         }
                     }
-                    if let (Some(w), Some(rows)) = (samples.as_mut(), &result.samples_rows) {
-                        w.write(rows)?;
-                    }
-                    if let (Some(w), Some(rows)) = (workspace.as_mut(), &result.workspace_rows) {
-                        w.write(rows)?;
-                    }
-                    if let (Some(w), Some(rows)) = (capacity.as_mut(), &result.capacity_rows) {
-                        w.write(rows)?;
+                    if let Some(r) = chunk_rows {
+                        sink.write(r).map_err(RunError::Output)?;
                     }
                 }
             }
@@ -526,7 +406,7 @@ pub fn run_ranges(
                 len: (chunk as u64).min(r.end - start) as usize,
             })
         });
-        let mut failure: Option<OutputError> = None;
+        let mut failure: Option<SinkError> = None;
         let mut interrupted = false;
         loop {
             if stopped(options) {
@@ -537,29 +417,25 @@ pub fn run_ranges(
             if batch.is_empty() {
                 break;
             }
-            let results: Result<Vec<ChunkResult>, OutputError> = batch
+            let results: Result<Vec<Computed<B::Rows>>, SinkError> = batch
                 .into_par_iter()
                 .map_init(Scratch::default, |scratch, chunk| {
                     let mut r = compute_chunk(workload, &robots, &kernels, plan, chunk, scratch);
                     r.blocks = block_envelopes(plan, &r);
-                    if samples_wanted {
-                        r.samples_rows = Some(output::samples_batch(workload, plan, &r)?);
-                    }
-                    if workspace_wanted
-                        && matches!(plan.jobs[chunk.job].source, Source::Workspace(_))
-                    {
-                        r.workspace_rows = Some(workspace_columns.batch(workload, plan, &r)?);
-                    }
                     if capacity_wanted
                         && matches!(plan.jobs[chunk.job].source, Source::Workspace(_))
                     {
-                        let c =
-                            sweep_capacity(workload, plan, chunk, capacity_models, &mut scratch.ws);
-                        r.capacity_rows =
-                            Some(output::capacity_map_batch(workload, plan, chunk, &c)?);
+                        r.capacity = Some(sweep_capacity(
+                            workload,
+                            plan,
+                            chunk,
+                            capacity_models,
+                            &mut scratch.ws,
+                        ));
                     }
+                    let chunk_rows = rows.rows(&r)?;
                     progress(chunk.len as u64);
-                    Ok(r)
+                    Ok((r, chunk_rows))
                 })
                 .collect();
             let results = match results {
@@ -580,7 +456,7 @@ pub fn run_ranges(
         if interrupted {
             return Err(RunError::Interrupted);
         }
-        failure.map_or(Ok(()), |e| Err(e.into()))
+        failure.map_or(Ok(()), |e| Err(RunError::Output(e)))
     })
 }
 

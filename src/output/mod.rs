@@ -7,6 +7,7 @@ mod capacity;
 mod drives;
 mod run;
 mod simulation;
+mod sink;
 mod stripes;
 mod tables;
 
@@ -14,6 +15,7 @@ pub use capacity::{capacity_columns, capacity_map_batch, capacity_map_schema, ca
 pub use drives::{drives_provenance, drives_table};
 pub use run::{envelope_table, run_provenance, samples_batch, samples_schema, WorkspaceColumns};
 pub use simulation::{simulation_batch, simulation_provenance, simulation_schema};
+pub use sink::{TableRows, TableRowsOf, TableSink, Tables};
 pub use stripes::{read_stripe_rows, stripe_batch, stripe_schema, StripeRow};
 pub use tables::{
     direct_table, inverse_table, nullable_column, per_leg, robot_provenance, status_column,

@@ -13,11 +13,11 @@ use arrow::record_batch::RecordBatch;
 use super::run::effort_unit;
 use super::tables::OutputError;
 use crate::envelope::{ActuatorEnvelope, CaseEnvelope, Place};
+use crate::exec::stripes::StripeEnvelope;
 use crate::io::field_with_unit;
 use crate::math::{Real, LEGS};
 use crate::model::Actuator;
 use crate::plan::Plan;
-use crate::scale::stripes::StripeEnvelope;
 use crate::state::{State, Status};
 use crate::workload::Workload;
 

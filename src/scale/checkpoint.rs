@@ -7,16 +7,16 @@
 
 use std::path::PathBuf;
 
-use crate::exec::capacity::has_capacity_loads;
-use crate::exec::{create_out_dir, run_ranges, ChunkSinks, Progress, RunError, RunOptions};
+use crate::exec::stripes::StripeEnvelope;
+use crate::exec::{create_out_dir, run_ranges, Progress, RunError, RunOptions};
 use crate::io::{IoError, Provenance, TableWriter};
-use crate::output::{self, OutputError};
+use crate::output::{self, OutputError, TableRows, TableSink};
+use crate::pipeline::tables;
 use crate::plan::Plan;
 use crate::scale::manifest::{
     file_sha256, verified, FileRecord, Layout, Manifest, ManifestError, SegmentRecord,
 };
 use crate::scale::shard::{sample_ranges, Shard};
-use crate::scale::stripes::StripeEnvelope;
 use crate::workload::Workload;
 
 /// Stripes per segment unless told otherwise: 16 stripes, about a million
@@ -77,18 +77,16 @@ pub fn run_shard(
     let stripes = shard.stripes(&plan);
     let segment_stripes = segment_stripes.max(1);
     let segments = (stripes.end - stripes.start).div_ceil(segment_stripes);
-    let samples_wanted = options.samples;
-    let workspace_wanted = options.workspace && !workload.workspaces.is_empty();
-    let capacity_wanted = options.workspace && has_capacity_loads(workload);
-    let mut tables = vec!["envelopes".to_string()];
-    if workspace_wanted {
-        tables.push("workspace".into());
+    let wanted = tables(workload, options);
+    let mut table_names = vec!["envelopes".to_string()];
+    if wanted.workspace {
+        table_names.push("workspace".into());
     }
-    if samples_wanted {
-        tables.push("samples".into());
+    if wanted.samples {
+        table_names.push("samples".into());
     }
-    if capacity_wanted {
-        tables.push("capacity".into());
+    if wanted.capacity {
+        table_names.push("capacity".into());
     }
     let fresh = Manifest {
         shard: shard.index,
@@ -96,7 +94,7 @@ pub fn run_shard(
         stripes: [stripes.start, stripes.end],
         segment_stripes,
         segments,
-        tables,
+        tables: table_names,
         simulations: options.simulations,
         ..Manifest::describe(workload)
     };
@@ -150,23 +148,24 @@ pub fn run_shard(
             p.push("pardyn.segment", segment.to_string());
             Ok(TableWriter::create(&path, schema, &p)?)
         };
-        let mut samples_writer = if samples_wanted {
-            Some(create("samples", output::samples_schema(&workload.robot))?)
-        } else {
-            None
-        };
-        let mut workspace_writer = if workspace_wanted {
-            Some(create(
-                "workspace",
-                output::WorkspaceColumns::new(workload).schema(),
-            )?)
-        } else {
-            None
-        };
-        let mut capacity_writer = if capacity_wanted {
-            Some(create("capacity", output::capacity_map_schema())?)
-        } else {
-            None
+        let mut sink = TableSink {
+            samples: wanted
+                .samples
+                .then(|| create("samples", output::samples_schema(&workload.robot)))
+                .transpose()?,
+            workspace: wanted
+                .workspace
+                .then(|| {
+                    create(
+                        "workspace",
+                        output::WorkspaceColumns::new(workload).schema(),
+                    )
+                })
+                .transpose()?,
+            capacity: wanted
+                .capacity
+                .then(|| create("capacity", output::capacity_map_schema()))
+                .transpose()?,
         };
         let mut done: Vec<StripeEnvelope> = Vec::new();
         run_ranges(
@@ -174,25 +173,14 @@ pub fn run_shard(
             &plan,
             options,
             &ranges,
-            ChunkSinks {
-                samples: samples_writer.as_mut(),
-                workspace: workspace_writer.as_mut(),
-                capacity: capacity_writer.as_mut(),
-            },
+            &TableRows::new(workload, &plan, wanted),
+            &mut sink,
             &mut |stripe| done.push(stripe),
             progress,
         )?;
         // The envelope part last: the segment's other parts are complete
         // once it is in place (and only the manifest makes a segment count).
-        if let Some(w) = workspace_writer {
-            w.finish()?;
-        }
-        if let Some(w) = samples_writer {
-            w.finish()?;
-        }
-        if let Some(w) = capacity_writer {
-            w.finish()?;
-        }
+        sink.finish()?;
         let batch = output::stripe_batch(workload, &plan, &done)?;
         let mut envelopes = create("envelopes", batch.schema())?;
         envelopes.write(&batch)?;

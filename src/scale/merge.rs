@@ -1,7 +1,7 @@
 //! `pardyn merge`: the shards of a run combined into the files an
 //! unsharded run writes. Envelopes are rebuilt by folding the shards'
 //! stripe envelopes in run order, which replays the unsharded reduction
-//! addition for addition (see [`crate::scale::stripes`]); workspace and sample
+//! addition for addition (see [`crate::exec::stripes`]); workspace and sample
 //! rows are concatenated in run order. Every shard must be there once,
 //! complete, of the same workload and robot, with its files as written.
 
@@ -10,13 +10,13 @@ use std::path::{Path, PathBuf};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
 use crate::envelope::CaseEnvelope;
+use crate::exec::stripes::{stripes_of, CaseTotals, StripeEnvelope, STRIPE_SAMPLES};
 use crate::io::{IoError, TableWriter};
 use crate::math::LEGS;
 use crate::output::{self, OutputError, StripeRow};
 use crate::plan::Plan;
 use crate::scale::manifest::{file_sha256, Layout, Manifest, ManifestError};
 use crate::scale::shard::Shard;
-use crate::scale::stripes::{stripes_of, CaseTotals, StripeEnvelope, STRIPE_SAMPLES};
 use crate::workload::{Workload, WorkloadError};
 
 /// Why shards cannot be merged.

@@ -1,6 +1,6 @@
 //! Shards: which deterministic part of a plan shard `K` of `N` computes.
 //!
-//! The plan's stripes (see [`crate::scale::stripes`]) are numbered in run order
+//! The plan's stripes (see [`crate::exec::stripes`]) are numbered in run order
 //! over all jobs; shard `K` of `N` takes the contiguous global stripes
 //! `floor(K T / N) .. floor((K + 1) T / N)` of the `T` there are. Cutting on
 //! stripe boundaries is what lets `pardyn merge` replay the unsharded
@@ -8,9 +8,9 @@
 
 use std::ops::Range;
 
+use crate::exec::stripes::{stripes_of, STRIPE_SAMPLES};
 use crate::exec::SampleRange;
 use crate::plan::Plan;
-use crate::scale::stripes::{stripes_of, STRIPE_SAMPLES};
 
 /// Why a shard cannot be used.
 #[derive(Debug, thiserror::Error, PartialEq, Eq)]

@@ -2,7 +2,7 @@
 //! platform by Newton-Euler, each leg by recursive Newton-Euler, both
 //! projected onto the actuators (eq. 16).
 
-use super::leg::leg_inverse_dynamics;
+use super::leg::{leg_inverse_dynamics, LegContribution};
 use super::platform::{external_wrench, platform_wrench};
 use super::ups::ups_leg_contribution;
 use crate::kinematics::{robot_geometry_into, RobotGeometry};
@@ -63,21 +63,6 @@ pub fn inverse_dynamics_with(robot: &Robot, ws: &mut Workspace, state: &State) -
         out.status = Status::NonFinite;
     }
     out
-}
-
-/// What one leg contributes to eq. (16): its actuated joint's own effort
-/// `H_i^a`, its actuated joint rate, and the wrench on the platform (about
-/// its origin) of its passive joints' efforts,
-/// `J_vi^T J_i^{-T}(:, p_i) H_i^p`. Legs are independent of each other
-/// (the paper's m processors).
-#[derive(Clone, Copy, Debug)]
-pub struct LegContribution {
-    /// `H_i^a`.
-    pub actuated_effort: Real,
-    /// `qd_a,i`.
-    pub actuated_rate: Real,
-    /// `J_vi^T J_i^{-T}(:, p_i) H_i^p`.
-    pub platform_wrench: Vec6,
 }
 
 /// Leg `i`'s contribution at the motion of `state`.

@@ -3,7 +3,7 @@
 //! MDH link frames (Khalil & Dombre 2002, eq. 9.89-9.97).
 
 use crate::kinematics::{acceleration_recursion, LegGeometry, LegMotion};
-use crate::math::{Real, Vec3};
+use crate::math::{Real, Vec3, Vec6};
 use crate::model::{Chain, JointType};
 
 /// `H_i(q_i, qd_i, qdd_i)`: the joint efforts that give leg i alone its
@@ -58,4 +58,19 @@ pub fn leg_inverse_dynamics(
         };
     }
     effort
+}
+
+/// What one leg contributes to eq. (16): its actuated joint's own effort
+/// `H_i^a`, its actuated joint rate, and the wrench on the platform (about
+/// its origin) of its passive joints' efforts,
+/// `J_vi^T J_i^{-T}(:, p_i) H_i^p`. Legs are independent of each other
+/// (the paper's m processors).
+#[derive(Clone, Copy, Debug)]
+pub struct LegContribution {
+    /// `H_i^a`.
+    pub actuated_effort: Real,
+    /// `qd_a,i`.
+    pub actuated_rate: Real,
+    /// `J_vi^T J_i^{-T}(:, p_i) H_i^p`.
+    pub platform_wrench: Vec6,
 }

@@ -19,7 +19,7 @@ pub use direct::{
 };
 pub use inverse::{
     actuator_efforts, inverse_dynamics, inverse_dynamics_with, leg_contribution,
-    project_onto_actuators, InverseSample, LegContribution, Workspace,
+    project_onto_actuators, InverseSample, Workspace,
 };
-pub use leg::leg_inverse_dynamics;
+pub use leg::{leg_inverse_dynamics, LegContribution};
 pub use platform::{external_wrench, platform_wrench};

@@ -15,7 +15,7 @@
 //! the inertial wrenches; the U-joint efforts are their moment about `A`
 //! along `s1` and `s2`, the actuator's the rod's force along `u`.
 
-use super::inverse::LegContribution;
+use super::leg::LegContribution;
 use crate::kinematics::LegGeometry;
 use crate::math::{Mat3, Vec3, Vec6};
 use crate::model::LegBody;

@@ -1,0 +1,57 @@
+//! Where the rows of computed chunks go. The engine knows no output
+//! format: a [`RowBuilder`] turns each chunk's results into rows on the
+//! worker threads (in parallel), and a [`ChunkSink`] takes them on one
+//! consumer thread in sample order. pardyn's Parquet tables
+//! ([`crate::output::TableRows`], [`crate::output::TableSink`]) serve plain
+//! runs and the segments of sharded and resumable runs alike.
+
+use super::ChunkResult;
+
+/// Why rows could not be built or written; its message names the file.
+pub type SinkError = Box<dyn std::error::Error + Send + Sync>;
+
+/// Builds a chunk's rows, on any worker thread.
+pub trait RowBuilder: Sync {
+    /// A chunk's rows, as the sink takes them.
+    type Rows: Send;
+
+    /// Whether the engine is to compute the capacity of sweep poses
+    /// ([`ChunkResult::capacity`]).
+    fn wants_capacity(&self) -> bool;
+
+    /// The rows of one chunk; `None` when it has none to write.
+    fn rows(&self, result: &ChunkResult) -> Result<Option<Self::Rows>, SinkError>;
+}
+
+/// Takes the chunks' rows in sample order, on the consumer thread.
+pub trait ChunkSink: Send {
+    /// What it takes.
+    type Rows: Send;
+
+    /// Writes one chunk's rows.
+    fn write(&mut self, rows: Self::Rows) -> Result<(), SinkError>;
+}
+
+/// No rows: a run that writes envelopes only.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NoRows;
+
+impl RowBuilder for NoRows {
+    type Rows = ();
+
+    fn wants_capacity(&self) -> bool {
+        false
+    }
+
+    fn rows(&self, _: &ChunkResult) -> Result<Option<()>, SinkError> {
+        Ok(None)
+    }
+}
+
+impl ChunkSink for NoRows {
+    type Rows = ();
+
+    fn write(&mut self, _: ()) -> Result<(), SinkError> {
+        Ok(())
+    }
+}
