@@ -123,6 +123,10 @@ fn cases() -> Vec<Case> {
         workload("workload bad robot", edit(&w, "seed.toml", "no-such-robot.toml"), &["`robot`", "no-such-robot.toml"]),
         workload("workload rotation too fast to integrate", format!("{w}[[trajectories]]\nname = \"t\"\nkind = \"segments\"\nrate = 10.0\nstart = [0.0, 0.0, 0.533, 0.0, 0.0, 0.0]\n[[trajectories.segments]]\nduration = 1.0\nacceleration = [0.0, 0.0, 0.0, 0.0, 0.0, 0.1]\n[[trajectories.segments]]\nduration = 1.0\nacceleration = [0.0, 0.0, 0.0, 0.0, 0.0, 1e308]\n"), &["`trajectories[1].segments[2].acceleration`", "too fast to integrate"]),
         workload("workload not TOML", "name = = 3".to_string(), &["not a valid TOML file"]),
+        // Found by fuzzing: 10^18 payload variants were built up front.
+        workload("workload payload range too fine", format!("{w}[payload_range]\nmass = [0.0, 1.0]\nsteps = 1000000000000000000\n"), &["`payload_range.steps`", "at most 10000 payload variants"]),
+        // Found by fuzzing: each trajectory kept under the step limit, all of them 2 GB.
+        workload("workload segments beyond the step budget", format!("{w}{}", (1..=20).map(|i| format!("[[trajectories]]\nname = \"t{i}\"\nkind = \"segments\"\nrate = 1.0\nstart = [0.0, 0.0, 0.533, 0.0, 0.0, 0.0]\nstart_velocity = [0.0, 0.0, 0.0, 41.0, 0.0, 0.0]\n[[trajectories.segments]]\nduration = 1000.0\nacceleration = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n")).collect::<String>()), &["`trajectories[2].segments[1].acceleration`", "in all"]),
         state("states truncated", "seed.toml", states[..states.len() / 3].to_string(), 1, &["fields, the header has 19"]),
         state("states ragged row", "seed.toml", row3(&|l| format!("{l},1.0")), 1, &["row 3 has 20 fields"]),
         state("states short row", "seed.toml", row3(&|l| l.rsplitn(3, ',').nth(2).unwrap_or("").to_string()), 1, &["row 3 has 17 fields"]),

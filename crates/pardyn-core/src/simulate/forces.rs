@@ -144,7 +144,16 @@ impl ForceTable {
         }
         let (t0, t1) = (self.time[k - 1], self.time[k]);
         let s = (t - t0) / (t1 - t0);
-        std::array::from_fn(|i| self.tau[k - 1][i] + s * (self.tau[k][i] - self.tau[k - 1][i]))
+        let (a, b) = (&self.tau[k - 1], &self.tau[k]);
+        std::array::from_fn(|i| {
+            let rise = b[i] - a[i];
+            if rise.is_finite() {
+                a[i] + s * rise
+            } else {
+                // Efforts near the largest float: the difference overflows.
+                (1.0 - s) * a[i] + s * b[i]
+            }
+        })
     }
 }
 
@@ -316,5 +325,17 @@ mod tests {
         assert_eq!(table.at(1.0), [2.0; LEGS]);
         assert_eq!(table.at(2.0), [0.0; LEGS]);
         assert_eq!(table.at(7.0), [-2.0; LEGS]);
+    }
+
+    #[test]
+    fn efforts_near_the_largest_float_interpolate_without_overflow() {
+        // Found by fuzzing: `b - a` overflowed to inf, and `at(t0)` was NaN.
+        let table = ForceTable {
+            time: vec![0.0, 1.0],
+            tau: vec![[-1e308; LEGS], [1e308; LEGS]],
+        };
+        assert_eq!(table.at(0.0), [-1e308; LEGS]);
+        assert_eq!(table.at(0.5), [0.0; LEGS]);
+        assert_eq!(table.at(0.75)[0], 0.5e308);
     }
 }

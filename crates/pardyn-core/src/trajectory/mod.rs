@@ -45,6 +45,10 @@ mod sinusoid;
 
 pub use angular::{angular_motion, rpy_from_rotation};
 
+/// Most orientation integration steps the `segments` trajectories of one
+/// workload take together.
+pub const MAX_INTEGRATION_STEPS: usize = segments::MAX_STEPS;
+
 use crate::files::DataDir;
 use crate::math::{Real, Vec3};
 use crate::model::reader::TableReader;
@@ -94,6 +98,7 @@ impl Trajectory {
         mut t: TableReader<'_>,
         start: Option<[f64; 6]>,
         dir: &DataDir<'_>,
+        steps_left: &mut usize,
     ) -> Result<Self, ModelError> {
         let name = t.string("name")?.to_string();
         if name.trim().is_empty() {
@@ -115,7 +120,7 @@ impl Trajectory {
         } else {
             let rate = t.positive("rate")?;
             let motion = match kind {
-                "segments" => Motion::Segments(Segments::from_table(&mut t, start)?),
+                "segments" => Motion::Segments(Segments::from_table(&mut t, start, steps_left)?),
                 "quintic" => Motion::Quintic(Quintic::from_table(&mut t, start)?),
                 "circle" => Motion::Circle(Circle::from_table(&mut t, start)?),
                 _ => Motion::Sinusoid(Sinusoid::from_table(&mut t, start)?),
@@ -214,7 +219,8 @@ impl Trajectory {
                 }
                 let k = match &f.time {
                     Some(time) => time.partition_point(|&x| x <= t),
-                    None if t >= 0.0 => (t * self.rate + 1e-9).floor() as usize + 1,
+                    // `as` saturates; so must the step past it (t = inf).
+                    None if t >= 0.0 => ((t * self.rate + 1e-9).floor() as usize).saturating_add(1),
                     None => 0,
                 };
                 f.states[k.clamp(1, n) - 1]
@@ -397,6 +403,7 @@ pub(crate) mod tests {
                 base: dir,
                 files: &crate::files::CsvFiles,
             },
+            &mut segments::MAX_STEPS.clone(),
         )
     }
 
@@ -548,6 +555,10 @@ pub(crate) mod tests {
         assert_eq!(t.state_at(0.15).to_array()[0], 18.0 * 0.01); // held
         assert_eq!(t.state_at(0.2).to_array()[0], 36.0 * 0.01);
         assert_eq!(t.state_at(-1.0).to_array()[0], 0.0);
+        // Found by fuzzing: the row index overflowed past t * rate = 2^64.
+        for late in [1e300, f64::INFINITY] {
+            assert_eq!(t.state_at(late).to_array()[0], 36.0 * 0.01);
+        }
 
         let t = parse_in(&file("path = \"sub/timed.csv\""), None, dir.path()).unwrap();
         assert_eq!(t.sample_count(), 3);

@@ -40,8 +40,9 @@ use crate::model::reader::TableReader;
 use crate::model::ModelError;
 use crate::state::State;
 
-/// Most integration steps of one trajectory (56 bytes each).
-const MAX_STEPS: usize = 1 << 22;
+/// Most integration steps of the `segments` trajectories of one workload
+/// together (56 bytes each, so at most about 235 MB).
+pub(crate) const MAX_STEPS: usize = 1 << 22;
 /// Largest `|w| delta` of an integration step, rad.
 const STEP_RATE: Real = 0.01;
 /// Largest `|dw| delta^2` of an integration step, rad.
@@ -128,8 +129,14 @@ fn knots(first: Knot, w0: &Vec3, dw: &Vec3, duration: Real, n: usize) -> Vec<Kno
 }
 
 impl Segments {
-    /// Reads `start`, `start_velocity` and `[[segments]]`.
-    pub(crate) fn from_table(t: &mut TableReader<'_>, start: Start) -> Result<Self, ModelError> {
+    /// Reads `start`, `start_velocity` and `[[segments]]`; `steps_left` is
+    /// what remains of the workload's budget of integration steps
+    /// ([`MAX_STEPS`]), and what this trajectory takes is taken off it.
+    pub(crate) fn from_table(
+        t: &mut TableReader<'_>,
+        start: Start,
+        steps_left: &mut usize,
+    ) -> Result<Self, ModelError> {
         let pose = required6(t, "start", start)?;
         let velocity = t
             .optional_numbers::<6>("start_velocity")?
@@ -154,16 +161,17 @@ impl Segments {
             // Saturating: a sum that wrapped around would pass the check below.
             steps = step_count(&w, &dw, duration).saturating_add(steps);
             w += dw * duration;
-            if steps > MAX_STEPS {
+            if steps > *steps_left {
                 return Err(s.error(
                     "acceleration",
                     format!(
-                        "the rotation is too fast to integrate: it needs more than {MAX_STEPS} steps of |w| delta <= {STEP_RATE} rad, |dw| delta^2 <= {STEP_ACCELERATION} rad"
+                        "the rotation is too fast to integrate: the workload's segments trajectories would need more than {MAX_STEPS} steps of |w| delta <= {STEP_RATE} rad, |dw| delta^2 <= {STEP_ACCELERATION} rad in all"
                     ),
                 ));
             }
             s.finish()?;
         }
+        *steps_left -= steps;
         Ok(Self::new(pose, velocity, &pieces))
     }
 
@@ -517,7 +525,7 @@ mod tests {
         let table: toml::Table = text.parse().unwrap();
         let file = std::path::Path::new("w.toml");
         let mut t = TableReader::new(file, "trajectories[2]".into(), &table);
-        match Segments::from_table(&mut t, None) {
+        match Segments::from_table(&mut t, None, &mut MAX_STEPS.clone()) {
             Err(ModelError::Field { field, .. }) => {
                 assert_eq!(field, "trajectories[2].segments[2].acceleration")
             }

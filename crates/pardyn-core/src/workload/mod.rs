@@ -42,6 +42,9 @@ pub enum WorkloadError {
     },
 }
 
+/// Most payload variants a `[payload_range]` makes.
+pub const MAX_PAYLOAD_STEPS: usize = 10_000;
+
 /// One payload variant of a study.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PayloadVariant {
@@ -172,10 +175,11 @@ impl Workload {
         })?;
         let payloads = payloads(&mut root, &robot)?;
         let start = robot.home;
+        let mut steps_left = crate::trajectory::MAX_INTEGRATION_STEPS;
         let trajectories = match root.optional_tables("trajectories")? {
             Some(tables) => tables
                 .into_iter()
-                .map(|t| Trajectory::from_table(t, start, &dir))
+                .map(|t| Trajectory::from_table(t, start, &dir, &mut steps_left))
                 .collect::<Result<Vec<_>, _>>()?,
             None => Vec::new(),
         };
@@ -291,6 +295,12 @@ fn payloads(root: &mut TableReader<'_>, robot: &Robot) -> Result<Vec<PayloadVari
                 ));
             }
             let steps = r.count("steps")?;
+            if steps > MAX_PAYLOAD_STEPS {
+                return Err(r.error(
+                    "steps",
+                    format!("at most {MAX_PAYLOAD_STEPS} payload variants, found {steps}"),
+                ));
+            }
             let com = r.optional_vector("com")?.unwrap_or_default();
             let k = r.optional_vector("gyration")?.unwrap_or_default();
             if k.iter().any(|x| *x < 0.0) {
