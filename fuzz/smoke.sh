@@ -36,6 +36,15 @@ trap 'rm -rf "$work"' EXIT
 
 cargo "+$toolchain" fuzz build "${sanitizer[@]}"
 for target in $targets; do
+    if [[ -d regressions/$target ]]; then
+        echo "== $target: the regression inputs"
+        cargo "+$toolchain" fuzz run "${sanitizer[@]}" "$target" regressions/"$target"/* -- \
+            -timeout=60 -rss_limit_mb=2048 2>"$work/$target-regressions.log" || {
+            tail -n 60 "$work/$target-regressions.log" >&2
+            echo "FAIL: $target on fuzz/regressions/$target/" >&2
+            exit 1
+        }
+    fi
     echo "== $target: ${seconds} s"
     mkdir -p "$work/$target"
     cp corpus/"$target"/* "$work/$target"/

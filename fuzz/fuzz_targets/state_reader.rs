@@ -18,10 +18,10 @@
 //!    then `at` gives each row's efforts at its time and values between
 //!    the neighbours' in between.
 //!
-//! With `PARDYN_FUZZ_STRICT=1` it also checks two edge cases known to fail
-//! (docs/fuzzing.md, "Findings"): a file trajectory past `usize::MAX`
-//! samples (`state_at(1e300)`, `state_at(inf)` must give the last row), and
-//! `ForceTable::at` where neighbouring efforts differ by more than `f64::MAX`.
+//! It also holds two findings fixed (docs/fuzzing.md, "Findings"): a file
+//! trajectory past `usize::MAX` samples (`state_at(1e300)`, `state_at(inf)`
+//! give the last row), and `ForceTable::at` where neighbouring efforts
+//! differ by more than `f64::MAX`.
 #![no_main]
 
 use std::path::{Path, PathBuf};
@@ -116,12 +116,6 @@ fn read_csv(bytes: &[u8], layout: &NumericLayout) -> Result<NumericColumns, Stri
     })
 }
 
-/// `PARDYN_FUZZ_STRICT` is set (and not `0`): check the known edge cases too.
-fn strict() -> bool {
-    static STRICT: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *STRICT.get_or_init(|| std::env::var("PARDYN_FUZZ_STRICT").is_ok_and(|v| v != "0"))
-}
-
 fn workload_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../workloads/fuzz.toml")
 }
@@ -209,7 +203,7 @@ fn check_states(options: u8, csv: &[u8]) {
         // Past the end the last row holds.
         assert!(same_state(&traj.state_at(duration + 1.0), &row(n - 1)), "past the end");
     }
-    if n > 0 && strict() {
+    if n > 0 {
         for t in [1e300, f64::INFINITY] {
             assert!(same_state(&traj.state_at(t), &row(n - 1)), "state_at({t})");
             assert!(same_state(&traj.state_before(t), &row(n - 1)), "state_before({t})");
@@ -246,29 +240,15 @@ fn check_forces(csv: &[u8]) {
     let table = table.expect("valid");
     let time = table.time.as_ref().expect("a t column");
     assert_eq!(&forces.time, time);
-    // Neighbouring efforts whose difference overflows give NaN (a known
-    // edge case, checked only when strict).
-    let tame = |i: usize, k: usize| {
-        strict()
-            || [k.saturating_sub(1), k]
-                .iter()
-                .filter(|j| *j + 1 < table.rows)
-                .all(|j| (table.columns[i][j + 1] - table.columns[i][*j]).is_finite())
-    };
     for (k, t) in time.iter().enumerate() {
         let tau = forces.at(*t);
         for (i, v) in tau.iter().enumerate() {
-            if tame(i, k) {
-                assert_eq!(*v, table.columns[i][k], "at(t_{k}), tau_{}", i + 1);
-            }
+            assert_eq!(*v, table.columns[i][k], "at(t_{k}), tau_{}", i + 1);
         }
         if let Some(t1) = time.get(k + 1) {
             let mid = t / 2.0 + t1 / 2.0; // no overflow, in [t, t1]
             let tau = forces.at(mid);
             for (i, v) in tau.iter().enumerate() {
-                if !tame(i, k + 1) {
-                    continue;
-                }
                 let (a, b) = (table.columns[i][k], table.columns[i][k + 1]);
                 let slack = 4.0 * f64::EPSILON * a.abs().max(b.abs());
                 assert!(

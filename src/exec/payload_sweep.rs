@@ -5,8 +5,9 @@
 //! computed once; each variant's efforts are `tau_0 + J_p^T Y pi_v` (see
 //! `dynamics::payload_regressor`), reduced into its envelope at once.
 //! The shared part of a block of samples is kept, then each variant runs
-//! over the block with its statistics in registers; nothing is allocated
-//! per sample.
+//! over the block with its statistics in registers, written once over
+//! [`Lanes`] and run with the unit `PARDYN_ISA` or the processor gives
+//! ([`Isa::configured`]); nothing is allocated per sample.
 
 use nalgebra::{DMatrix, SVector};
 use rayon::prelude::*;
@@ -16,6 +17,9 @@ use crate::dynamics::{actuator_efforts, Workspace};
 use crate::envelope::{ActuatorEnvelope, CaseEnvelope, Place};
 use crate::exec::REDUCTION_BLOCK;
 use crate::kinematics::robot_geometry_into;
+#[cfg(target_arch = "x86_64")]
+use crate::lanes::{F64x4, F64x8};
+use crate::lanes::{Isa, Lanes};
 use crate::math::{Real, LEGS};
 use crate::model::{RigidBody, Robot};
 use crate::state::{State, Status};
@@ -112,8 +116,9 @@ struct Shared {
 }
 
 /// Variants side by side: the statistics of one actuator for a group of
-/// variants are short arrays, updated lane by lane (vector operations).
-const LANES: usize = 4;
+/// variants are short arrays, as wide as the widest [`Lanes`] unit and
+/// updated a unit's width at a time.
+const LANES: usize = 8;
 
 /// One actuator's running statistics for a group of [`LANES`] variants.
 #[derive(Clone, Copy, Debug)]
@@ -146,6 +151,9 @@ pub struct VariantEnvelopes {
     q_min: [Real; LEGS],
     q_max: [Real; LEGS],
     block: Vec<Shared>,
+    /// The lanes the variants are updated with, chosen when the envelopes
+    /// are made (reading `PARDYN_ISA` allocates).
+    isa: Isa,
 }
 
 impl VariantEnvelopes {
@@ -167,6 +175,7 @@ impl VariantEnvelopes {
             q_min: [e.q_min; LEGS],
             q_max: [e.q_max; LEGS],
             block: Vec::with_capacity(BLOCK),
+            isa: Isa::configured(),
         }
     }
 
@@ -238,15 +247,7 @@ impl VariantEnvelopes {
 
     /// Brings every variant up to date with the block's samples.
     fn flush(&mut self, variants: &PayloadVariants) {
-        let (running, block) = (&mut self.running, &self.block);
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2, checked just above.
-            unsafe { flush_avx2(running, block, variants) };
-            self.block.clear();
-            return;
-        }
-        flush_width(running, block, variants);
+        flush(self.isa, &mut self.running, &self.block, variants);
         self.block.clear();
     }
 
@@ -320,112 +321,90 @@ pub fn payload_variant_envelopes(
     out
 }
 
-/// [`update`] written with AVX2 intrinsics: each [`LANES`]-wide array is
-/// one register. The same operations in the same order (`minpd` is
-/// `a < b ? a : b` as the selects are; no fused multiply-adds), so the same
-/// results as the portable path.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn flush_avx2(running: &mut [Running], block: &[Shared], variants: &PayloadVariants) {
-    match variants.width {
-        0 => update_avx2::<0>(running, block, &variants.alpha),
-        1 => update_avx2::<1>(running, block, &variants.alpha),
-        2 => update_avx2::<2>(running, block, &variants.alpha),
-        3 => update_avx2::<3>(running, block, &variants.alpha),
-        _ => update_avx2::<10>(running, block, &variants.alpha),
+/// Every variant over `block` with the lanes of `isa` (the portable `f64`
+/// path where the processor lacks it). Every unit does the same operations
+/// in the same order (no fused multiply-adds), so every unit gives the same
+/// bits.
+fn flush(isa: Isa, running: &mut [Running], block: &[Shared], variants: &PayloadVariants) {
+    match isa {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `available` checked the CPU's features.
+        Isa::Avx512 if isa.available() => unsafe { flush_avx512(running, block, variants) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as above.
+        Isa::Avx2 if isa.available() => unsafe { flush_avx2(running, block, variants) },
+        _ => flush_width::<f64>(running, block, variants),
     }
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn update_avx2<const W: usize>(
-    running: &mut [Running],
-    block: &[Shared],
-    alpha: &[[Real; LANES]],
-) {
-    use std::arch::x86_64::*;
-    let sign = _mm256_set1_pd(-0.0);
-    for (g, group) in running.chunks_exact_mut(LEGS).enumerate() {
-        let a: [__m256d; W] = std::array::from_fn(|s| _mm256_loadu_pd(alpha[g * W + s].as_ptr()));
-        for (i, acc) in group.iter_mut().enumerate() {
-            let mut min = _mm256_loadu_pd(acc.min_tau.as_ptr());
-            let mut max = _mm256_loadu_pd(acc.max_tau.as_ptr());
-            let mut peak = _mm256_loadu_pd(acc.peak_abs_tau.as_ptr());
-            let mut at = _mm256_loadu_pd(acc.peak_at.as_ptr());
-            let mut sum = _mm256_loadu_pd(acc.sum_sq_tau.as_ptr());
-            let mut power = _mm256_loadu_pd(acc.peak_power.as_ptr());
-            for sh in block {
-                let mut t = _mm256_set1_pd(sh.tau0[i]);
-                for (column, a) in sh.rw[..W].iter().zip(&a) {
-                    t = _mm256_add_pd(t, _mm256_mul_pd(_mm256_set1_pd(column[i]), *a));
-                }
-                let abs = _mm256_andnot_pd(sign, t);
-                min = _mm256_min_pd(t, min);
-                max = _mm256_max_pd(t, max);
-                let higher = _mm256_cmp_pd::<_CMP_GT_OQ>(abs, peak);
-                peak = _mm256_blendv_pd(peak, abs, higher);
-                at = _mm256_blendv_pd(at, _mm256_set1_pd(sh.k), higher);
-                sum = _mm256_add_pd(sum, _mm256_mul_pd(abs, abs));
-                power = _mm256_max_pd(_mm256_mul_pd(abs, _mm256_set1_pd(sh.aqd[i])), power);
-            }
-            _mm256_storeu_pd(acc.min_tau.as_mut_ptr(), min);
-            _mm256_storeu_pd(acc.max_tau.as_mut_ptr(), max);
-            _mm256_storeu_pd(acc.peak_abs_tau.as_mut_ptr(), peak);
-            _mm256_storeu_pd(acc.peak_at.as_mut_ptr(), at);
-            _mm256_storeu_pd(acc.sum_sq_tau.as_mut_ptr(), sum);
-            _mm256_storeu_pd(acc.peak_power.as_mut_ptr(), power);
-        }
-    }
+#[target_feature(enable = "avx512f")]
+unsafe fn flush_avx512(running: &mut [Running], block: &[Shared], variants: &PayloadVariants) {
+    flush_width::<F64x8>(running, block, variants)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn flush_avx2(running: &mut [Running], block: &[Shared], variants: &PayloadVariants) {
+    flush_width::<F64x4>(running, block, variants)
 }
 
 /// [`update`] at the variants' width, a constant so that the products
 /// unroll.
-fn flush_width(running: &mut [Running], block: &[Shared], variants: &PayloadVariants) {
+#[inline(always)]
+fn flush_width<L: Lanes>(running: &mut [Running], block: &[Shared], variants: &PayloadVariants) {
     match variants.width {
-        0 => update::<0>(running, block, &variants.alpha),
-        1 => update::<1>(running, block, &variants.alpha),
-        2 => update::<2>(running, block, &variants.alpha),
-        3 => update::<3>(running, block, &variants.alpha),
-        _ => update::<10>(running, block, &variants.alpha),
+        0 => update::<L, 0>(running, block, &variants.alpha),
+        1 => update::<L, 1>(running, block, &variants.alpha),
+        2 => update::<L, 2>(running, block, &variants.alpha),
+        3 => update::<L, 3>(running, block, &variants.alpha),
+        _ => update::<L, 10>(running, block, &variants.alpha),
     }
 }
 
 /// Every variant over a block of samples, in sample order: per actuator
-/// and group of [`LANES`] variants, the statistics stay in registers over
-/// the block and each sample is a few lane-wise operations (selects rather
-/// than branches).
-fn update<const W: usize>(running: &mut [Running], block: &[Shared], alpha: &[[Real; LANES]]) {
+/// and `L::WIDTH` variants of a group, the statistics stay in registers
+/// over the block and each sample is a few lane-wise operations (selects
+/// rather than branches).
+#[inline(always)]
+fn update<L: Lanes, const W: usize>(
+    running: &mut [Running],
+    block: &[Shared],
+    alpha: &[[Real; LANES]],
+) {
     for (g, group) in running.chunks_exact_mut(LEGS).enumerate() {
-        let a: [[Real; LANES]; W] = std::array::from_fn(|s| alpha[g * W + s]);
-        for (i, acc) in group.iter_mut().enumerate() {
-            let mut r = *acc;
-            for sh in block {
-                // tau_0 + R W alpha_v = tau_0 + R pi_v.
-                let mut t = [sh.tau0[i]; LANES];
-                for (column, a) in sh.rw[..W].iter().zip(&a) {
-                    let c = column[i];
-                    for (t, a) in t.iter_mut().zip(a) {
-                        *t += c * a;
+        for o in (0..LANES).step_by(L::WIDTH) {
+            let a: [L; W] = std::array::from_fn(|s| L::load(&alpha[g * W + s][o..]));
+            for (i, acc) in group.iter_mut().enumerate() {
+                let mut min = L::load(&acc.min_tau[o..]);
+                let mut max = L::load(&acc.max_tau[o..]);
+                let mut peak = L::load(&acc.peak_abs_tau[o..]);
+                let mut at = L::load(&acc.peak_at[o..]);
+                let mut sum = L::load(&acc.sum_sq_tau[o..]);
+                let mut power = L::load(&acc.peak_power[o..]);
+                for sh in block {
+                    // tau_0 + R W alpha_v = tau_0 + R pi_v.
+                    let mut t = L::splat(sh.tau0[i]);
+                    for (column, a) in sh.rw[..W].iter().zip(&a) {
+                        t = t + L::splat(column[i]) * *a;
                     }
+                    let abs = t.abs();
+                    min = L::select(t.lt(min), t, min);
+                    max = L::select(t.gt(max), t, max);
+                    let higher = abs.gt(peak);
+                    peak = L::select(higher, abs, peak);
+                    at = L::select(higher, L::splat(sh.k), at);
+                    sum = sum + abs * abs;
+                    let p = abs * L::splat(sh.aqd[i]);
+                    power = L::select(p.gt(power), p, power);
                 }
-                let aqd = sh.aqd[i];
-                for (l, &t) in t.iter().enumerate() {
-                    let a = t.abs();
-                    r.min_tau[l] = if t < r.min_tau[l] { t } else { r.min_tau[l] };
-                    r.max_tau[l] = if t > r.max_tau[l] { t } else { r.max_tau[l] };
-                    let higher = a > r.peak_abs_tau[l];
-                    r.peak_abs_tau[l] = if higher { a } else { r.peak_abs_tau[l] };
-                    r.peak_at[l] = if higher { sh.k } else { r.peak_at[l] };
-                    r.sum_sq_tau[l] += a * a;
-                    let p = a * aqd;
-                    r.peak_power[l] = if p > r.peak_power[l] {
-                        p
-                    } else {
-                        r.peak_power[l]
-                    };
-                }
+                min.store(&mut acc.min_tau[o..]);
+                max.store(&mut acc.max_tau[o..]);
+                peak.store(&mut acc.peak_abs_tau[o..]);
+                at.store(&mut acc.peak_at[o..]);
+                sum.store(&mut acc.sum_sq_tau[o..]);
+                power.store(&mut acc.peak_power[o..]);
             }
-            *acc = r;
         }
     }
 }
@@ -434,13 +413,10 @@ fn update<const W: usize>(running: &mut [Running], block: &[Shared], alpha: &[[R
 mod tests {
     use super::*;
 
-    /// The AVX2 path gives the portable path's results bit for bit.
-    #[cfg(target_arch = "x86_64")]
+    /// Every unit this processor has gives the portable path's results bit
+    /// for bit.
     #[test]
-    fn the_avx2_update_equals_the_portable_one_bit_for_bit() {
-        if !std::arch::is_x86_feature_detected!("avx2") {
-            return;
-        }
+    fn every_instruction_set_equals_the_portable_update_bit_for_bit() {
         let x = |k: usize| ((k * 7919) % 1000) as Real / 100.0 - 5.0;
         let block: Vec<Shared> = (0..BLOCK)
             .map(|k| Shared {
@@ -450,31 +426,47 @@ mod tests {
                 rw: std::array::from_fn(|s| std::array::from_fn(|i| x(k * 60 + s * 6 + i))),
             })
             .collect();
-        let e = VariantEnvelopes::new(9);
+        let e = VariantEnvelopes::new(19);
+        let isas: Vec<Isa> = [Isa::Avx2, Isa::Avx512]
+            .into_iter()
+            .filter(|i| i.available())
+            .collect();
         for width in [1, 2, 3, 10] {
             let variants = PayloadVariants {
                 bare: industrial(),
                 basis: Vec::new(),
                 alpha: (0..3 * width)
-                    .map(|k| std::array::from_fn(|l| x(k * 4 + l) * 50.0))
+                    .map(|k| std::array::from_fn(|l| x(k * LANES + l) * 50.0))
                     .collect(),
                 width,
-                count: 9,
+                count: 19,
             };
-            let (mut a, mut b) = (e.running.clone(), e.running.clone());
-            flush_width(&mut a, &block, &variants);
-            // SAFETY: AVX2 checked above.
-            unsafe { flush_avx2(&mut b, &block, &variants) };
-            for (p, q) in a.iter().zip(&b) {
-                for (u, v) in [
-                    (p.min_tau, q.min_tau),
-                    (p.max_tau, q.max_tau),
-                    (p.peak_abs_tau, q.peak_abs_tau),
-                    (p.peak_at, q.peak_at),
-                    (p.sum_sq_tau, q.sum_sq_tau),
-                    (p.peak_power, q.peak_power),
-                ] {
-                    assert_eq!(u.map(Real::to_bits), v.map(Real::to_bits), "width {width}");
+            let mut portable = e.running.clone();
+            flush(Isa::Scalar, &mut portable, &block, &variants);
+            assert_ne!(
+                portable[0].min_tau.map(Real::to_bits),
+                e.running[0].min_tau.map(Real::to_bits),
+                "the block changed nothing"
+            );
+            for &isa in &isas {
+                let mut lanes = e.running.clone();
+                flush(isa, &mut lanes, &block, &variants);
+                for (p, q) in portable.iter().zip(&lanes) {
+                    for (u, v) in [
+                        (p.min_tau, q.min_tau),
+                        (p.max_tau, q.max_tau),
+                        (p.peak_abs_tau, q.peak_abs_tau),
+                        (p.peak_at, q.peak_at),
+                        (p.sum_sq_tau, q.sum_sq_tau),
+                        (p.peak_power, q.peak_power),
+                    ] {
+                        assert_eq!(
+                            u.map(Real::to_bits),
+                            v.map(Real::to_bits),
+                            "{} at width {width}",
+                            isa.name()
+                        );
+                    }
                 }
             }
         }

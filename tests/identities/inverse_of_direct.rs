@@ -79,4 +79,3 @@ fn direct_dynamics_ignores_the_state_acceleration() {
     assert_eq!(a.status, Status::Ok);
     assert_eq!(a.acceleration, b.acceleration);
 }
-

@@ -77,4 +77,3 @@ fn jacobian_is_the_inverse_of_jacobian_inv() {
         }
     }
 }
-

@@ -6,16 +6,16 @@
 //! `tau = A(X) dV + h(X, V)` (affine in `dV`, quadratic in `V`, a symmetric
 //! Cartesian mass matrix and the power identity `V . C = V^T dM/dt V / 2`).
 
-pub(crate) mod random;
-mod jacobian;
-mod rates;
-mod statics;
+mod frames;
 mod inverse_of_direct;
-mod symmetry;
+mod jacobian;
+pub(crate) mod random;
+mod rates;
 mod shipped;
+mod statics;
 mod statuses;
 mod structure;
-mod frames;
+mod symmetry;
 
 use std::path::Path;
 
@@ -179,4 +179,3 @@ fn rpy_helper_inverts_the_contract_rotation() {
         );
     }
 }
-

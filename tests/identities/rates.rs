@@ -76,4 +76,3 @@ fn joint_rates_rus() {
 fn joint_rates_pus() {
     joint_rates(Kind::Pus, 203);
 }
-

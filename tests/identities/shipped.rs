@@ -33,4 +33,3 @@ fn tsai2000_static_forces_at_the_published_pose() {
         );
     }
 }
-

@@ -99,4 +99,3 @@ fn payload_weight_projects_through_the_jacobian_transpose() {
         }
     }
 }
-

@@ -342,4 +342,3 @@ fn status_first_reason_in_table_order() {
         Status::NonFinite
     );
 }
-

@@ -189,4 +189,3 @@ fn no_gravity_no_wrench_no_effort_at_rest() {
         assert!(t.amax() == 0.0, "{kind:?}: {t:?}");
     }
 }
-

@@ -45,4 +45,3 @@ fn seed_in_vertical_translation_loads_every_actuator_alike() {
         );
     }
 }
-
