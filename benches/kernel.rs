@@ -157,5 +157,11 @@ fn per_leg_split(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, kernel, batched_kernel, batch, per_leg_split);
+// The macro defines an undocumented `pub fn benches`.
+#[allow(missing_docs)]
+mod group {
+    use super::*;
+    criterion_group!(benches, kernel, batched_kernel, batch, per_leg_split);
+}
+use group::benches;
 criterion_main!(benches);

@@ -241,3 +241,58 @@ fn the_paper_trajectory_ends_at_4_cm_and_40_cm() {
         "the seed robot keeps the paper's path in stroke"
     );
 }
+
+/// A sweep evaluates each load with the model it allows: in
+/// `workloads/workspace-map.toml` the `static` load goes through the
+/// batched kernel (bit-equal to it) although the same sweep has a
+/// `worst_acceleration` load, which the scalar engine computes.
+#[test]
+fn each_sweep_load_takes_the_batched_kernel_unless_it_is_a_worst_case() {
+    let w = workload("workspace-map.toml");
+    assert!(w.workspaces[0]
+        .loads
+        .iter()
+        .any(|l| matches!(l.kind, pardyn::workload::LoadKind::WorstAcceleration { .. })));
+    let dir = tempfile::tempdir().expect("tempdir");
+    run(&w, dir.path(), 2, 64);
+    let plan = pardyn::plan::Plan::new(&w);
+    let load = |c: &pardyn::plan::Case| c.load.map(|l| w.workspaces[0].loads[l].name.as_str());
+    let static_case = plan
+        .cases
+        .iter()
+        .find(|c| load(c) == Some("static"))
+        .expect("a static load")
+        .id;
+    let b = read(&dir.path().join("samples.parquet"));
+    let case = b
+        .column_by_name("case_id")
+        .and_then(|c| c.as_any().downcast_ref::<UInt32Array>())
+        .expect("case_id");
+    let rows: Vec<usize> = (0..b.num_rows())
+        .filter(|r| case.value(*r) == static_case)
+        .collect();
+    assert!(rows.len() > 100, "{} static rows", rows.len());
+    let columns: Vec<Vec<f64>> = State::COLUMNS
+        .iter()
+        .map(|name| rows.iter().map(|r| f64s(&b, name).value(*r)).collect())
+        .collect();
+    let model = pardyn::kernel::UpsModel::new(&w.robot).expect("the seed robot is 6-UPS");
+    let mut batched = pardyn::kernel::KernelOutput::default();
+    model.inverse(
+        pardyn::exec::kernel_isa(),
+        std::array::from_fn(|k| columns[k].as_slice()),
+        &mut batched,
+    );
+    let mut ok = 0;
+    for (j, r) in rows.iter().copied().enumerate() {
+        if batched.status[j] != Status::Ok {
+            continue;
+        }
+        for i in 0..6 {
+            let tau = f64s(&b, &format!("tau_{}", i + 1)).value(r);
+            assert_eq!(tau.to_bits(), batched.tau[i][j].to_bits(), "row {r}");
+        }
+        ok += 1;
+    }
+    assert!(ok > 100, "{ok} ok static rows");
+}

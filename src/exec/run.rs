@@ -162,9 +162,10 @@ fn batch_demand(batch: &BatchScratch, row: usize) -> [Demand; LEGS] {
     })
 }
 
-/// Computes one chunk through the batched kernel (6-UPS robots; loads
-/// other than worst-case accelerations), as `pardyn inverse` does, or
-/// through the per-sample kernel.
+/// Computes one chunk: its samples (trajectory samples or grid poses) are
+/// made once, then each case is evaluated through the batched kernel
+/// where the robot has one (6-UPS) and the load allows it (every load but
+/// worst-case accelerations), through the scalar engine otherwise.
 fn compute_chunk(
     workload: &Workload,
     robots: &[Robot],
@@ -178,87 +179,28 @@ fn compute_chunk(
     let kernel = kernels[job.payload].as_ref();
     let Scratch { ws, batch } = scratch;
     let n = chunk.len;
+    let cases = job.cases;
     let mut r = ChunkResult {
         chunk,
         time: Vec::with_capacity(n),
         states: Vec::with_capacity(n),
-        condition: Vec::with_capacity(n),
-        status: Vec::with_capacity(n * job.cases),
-        demand: Vec::with_capacity(n * job.cases),
+        condition: vec![Real::NAN; n],
+        status: vec![Status::Ok; n * cases],
+        demand: vec![[Demand::default(); LEGS]; n * cases],
         blocks: Vec::new(),
         capacity: None,
     };
     let samples = chunk.start..chunk.start + n as u64;
-    match job.source {
-        Source::Trajectory(i) if kernel.is_some() => {
-            let trajectory = &workload.trajectories[i];
-            batch.resize(n);
-            for (row, k) in samples.enumerate() {
-                let (t, state) = trajectory.sample(k as usize);
-                r.time.push(t);
-                r.states.push(state.to_array());
-                batch.set(row, &state);
-            }
-            if let Some(model) = kernel {
-                batch.run(model);
-            }
-            for row in 0..n {
-                r.condition.push(batch.out.condition[row]);
-                r.status.push(batch.out.status[row]);
-                r.demand.push(batch_demand(batch, row));
-            }
-        }
-        Source::Workspace(i)
-            if kernel.is_some()
-                && workload.workspaces[i]
-                    .loads
-                    .iter()
-                    .all(|l| !matches!(l.kind, LoadKind::WorstAcceleration { .. })) =>
-        {
-            let sweep = &workload.workspaces[i];
-            let mut digits = sweep.grid_index(chunk.start);
-            for _ in samples {
-                let pose = sweep.pose_at(&digits);
-                sweep.advance(&mut digits);
-                r.time.push(Real::NAN);
-                r.states.push(pose.to_array());
-            }
-            let cases = sweep.loads.len();
-            r.status.resize(n * cases, Status::Ok);
-            r.demand.resize(n * cases, [Demand::default(); LEGS]);
-            for (c, load) in sweep.loads.iter().enumerate() {
-                batch.resize(n);
-                for (row, pose) in r.states.iter().enumerate() {
-                    batch.set(row, &load_state(&State::from_array(pose), &load.kind));
-                }
-                if let Some(model) = kernel {
-                    batch.run(model);
-                }
-                for s in 0..n {
-                    r.status[s * cases + c] = batch.out.status[s];
-                    r.demand[s * cases + c] = batch_demand(batch, s);
-                }
-                if c == 0 {
-                    r.condition.extend_from_slice(&batch.out.condition[..n]);
-                }
-            }
-        }
+    // A trajectory's one case is its own motion; a sweep's are its loads.
+    let loads = match job.source {
         Source::Trajectory(i) => {
             let trajectory = &workload.trajectories[i];
             for k in samples {
                 let (t, state) = trajectory.sample(k as usize);
-                let out = inverse_dynamics_with(robot, ws, &state);
                 r.time.push(t);
                 r.states.push(state.to_array());
-                r.condition.push(if out.status == Status::Ok {
-                    ws.geometry.condition
-                } else {
-                    Real::NAN
-                });
-                r.status.push(out.status);
-                r.demand
-                    .push(demand_from(&out.q, &out.qd, &out.tau, &out.tau));
             }
+            None
         }
         Source::Workspace(i) => {
             let sweep = &workload.workspaces[i];
@@ -268,26 +210,67 @@ fn compute_chunk(
                 sweep.advance(&mut digits);
                 r.time.push(Real::NAN);
                 r.states.push(pose.to_array());
-                let mut q = [Real::NAN; LEGS];
-                match robot_geometry_into(robot, &pose, &mut ws.geometry, &mut q) {
-                    Ok(()) => {
-                        r.condition.push(ws.geometry.condition);
-                        for load in &sweep.loads {
-                            let (status, demand) = evaluate_load(robot, ws, &pose, &q, &load.kind);
-                            r.status.push(status);
-                            r.demand.push(demand);
-                        }
-                    }
-                    Err(status) => {
-                        r.condition.push(Real::NAN);
-                        let nan = [Real::NAN; LEGS];
-                        for _ in &sweep.loads {
-                            r.status.push(status);
-                            r.demand.push(demand_from(&q, &nan, &nan, &nan));
-                        }
-                    }
+            }
+            Some(&sweep.loads)
+        }
+    };
+    let kind = |c: usize| loads.map(|l| &l[c].kind);
+    let batched =
+        |c: usize| kernel.is_some() && !matches!(kind(c), Some(LoadKind::WorstAcceleration { .. }));
+    let mut condition_known = false;
+    if let Some(model) = kernel {
+        for c in (0..cases).filter(|&c| batched(c)) {
+            batch.resize(n);
+            for (row, x) in r.states.iter().enumerate() {
+                let state = State::from_array(x);
+                match kind(c) {
+                    Some(k) => batch.set(row, &load_state(&state, k)),
+                    None => batch.set(row, &state),
                 }
             }
+            batch.run(model);
+            for s in 0..n {
+                r.status[s * cases + c] = batch.out.status[s];
+                r.demand[s * cases + c] = batch_demand(batch, s);
+            }
+            if !condition_known {
+                r.condition.copy_from_slice(&batch.out.condition[..n]);
+                condition_known = true;
+            }
+        }
+    }
+    if (0..cases).all(batched) {
+        return r;
+    }
+    for (s, x) in r.states.iter().enumerate() {
+        let state = State::from_array(x);
+        let Some(loads) = loads else {
+            // A trajectory on a robot without a kernel.
+            let out = inverse_dynamics_with(robot, ws, &state);
+            if out.status == Status::Ok {
+                r.condition[s] = ws.geometry.condition;
+            }
+            r.status[s] = out.status;
+            r.demand[s] = demand_from(&out.q, &out.qd, &out.tau, &out.tau);
+            continue;
+        };
+        let mut q = [Real::NAN; LEGS];
+        let geometry = robot_geometry_into(robot, &state, &mut ws.geometry, &mut q);
+        if !condition_known {
+            r.condition[s] = match geometry {
+                Ok(()) => ws.geometry.condition,
+                Err(_) => Real::NAN,
+            };
+        }
+        for c in (0..cases).filter(|&c| !batched(c)) {
+            let k = s * cases + c;
+            (r.status[k], r.demand[k]) = match geometry {
+                Ok(()) => evaluate_load(robot, ws, &state, &q, &loads[c].kind),
+                Err(status) => {
+                    let nan = [Real::NAN; LEGS];
+                    (status, demand_from(&q, &nan, &nan, &nan))
+                }
+            };
         }
     }
     r
