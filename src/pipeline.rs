@@ -38,26 +38,9 @@ pub fn run_workload(
     create_out_dir(dir)?;
     let provenance = output::run_provenance(workload);
     let wanted = tables(workload, options);
-    let create = |name: &str, schema| TableWriter::create(&dir.join(name), schema, &provenance);
-    let mut sink = TableSink {
-        samples: wanted
-            .samples
-            .then(|| create("samples.parquet", output::samples_schema(&workload.robot)))
-            .transpose()?,
-        workspace: wanted
-            .workspace
-            .then(|| {
-                create(
-                    "workspace.parquet",
-                    output::WorkspaceColumns::new(workload).schema(),
-                )
-            })
-            .transpose()?,
-        capacity: wanted
-            .capacity
-            .then(|| create("capacity.parquet", output::capacity_map_schema()))
-            .transpose()?,
-    };
+    let mut sink = TableSink::open(workload, wanted, |name, schema| {
+        TableWriter::create(&dir.join(format!("{name}.parquet")), schema, &provenance)
+    })?;
     let ranges: Vec<SampleRange> = plan
         .jobs
         .iter()

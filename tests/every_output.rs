@@ -5,10 +5,9 @@
 //! simulation) and every plot.
 
 use std::path::{Path, PathBuf};
-use std::process::Stdio;
 use std::time::Duration;
 
-use crate::support::{assert_same_files, files_under, ok, pardyn, root, run, s, tmp};
+use crate::support::{assert_same_files, files_under, ok, root, run, s, spawn_quiet, tmp};
 
 fn shipped_workloads() -> Vec<PathBuf> {
     let mut w: Vec<PathBuf> = std::fs::read_dir(root().join("workloads"))
@@ -106,12 +105,7 @@ fn a_resumable_run_killed_and_resumed_writes_the_files_of_a_plain_run() {
                 "--segment-stripes",
                 "1",
             ];
-            let mut child = pardyn()
-                .args(args)
-                .stdout(Stdio::null())
-                .stderr(Stdio::null())
-                .spawn()
-                .expect("start pardyn");
+            let mut child = spawn_quiet(&args);
             std::thread::sleep(Duration::from_millis(after_ms));
             // SIGKILL: no handler runs, whatever was being written stays.
             let _ = child.kill();

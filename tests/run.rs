@@ -55,6 +55,27 @@ fn f64s<'a>(b: &'a RecordBatch, name: &str) -> &'a Float64Array {
         .expect("f64 column")
 }
 
+/// The state columns of `rows` of a samples table, and the batched
+/// kernel's results on them.
+fn kernel_on_rows(
+    w: &Workload,
+    b: &RecordBatch,
+    rows: &[usize],
+) -> (Vec<Vec<f64>>, pardyn::kernel::KernelOutput) {
+    let columns: Vec<Vec<f64>> = State::COLUMNS
+        .iter()
+        .map(|name| rows.iter().map(|r| f64s(b, name).value(*r)).collect())
+        .collect();
+    let model = pardyn::kernel::UpsModel::new(&w.robot).expect("the seed robot is 6-UPS");
+    let mut batched = pardyn::kernel::KernelOutput::default();
+    model.inverse(
+        pardyn::exec::kernel_isa(),
+        std::array::from_fn(|k| columns[k].as_slice()),
+        &mut batched,
+    );
+    (columns, batched)
+}
+
 #[test]
 fn outputs_are_identical_whatever_threads_and_chunk_size() {
     let w = workload("workspace-map.toml");
@@ -123,17 +144,7 @@ fn trajectory_samples_equal_inverse_dynamics_of_their_states() {
         .and_then(|c| c.as_any().downcast_ref::<StringArray>())
         .expect("status");
     let rows: Vec<usize> = (0..b.num_rows()).filter(|r| case.value(*r) == 0).collect();
-    let columns: Vec<Vec<f64>> = State::COLUMNS
-        .iter()
-        .map(|name| rows.iter().map(|r| f64s(&b, name).value(*r)).collect())
-        .collect();
-    let model = pardyn::kernel::UpsModel::new(&w.robot).expect("the seed robot is 6-UPS");
-    let mut batched = pardyn::kernel::KernelOutput::default();
-    model.inverse(
-        pardyn::exec::kernel_isa(),
-        std::array::from_fn(|k| columns[k].as_slice()),
-        &mut batched,
-    );
+    let (columns, batched) = kernel_on_rows(&w, &b, &rows);
     let mut checked = 0;
     for (j, r) in rows.iter().copied().enumerate() {
         let x: [f64; 18] = std::array::from_fn(|k| columns[k][j]);
@@ -272,17 +283,7 @@ fn each_sweep_load_takes_the_batched_kernel_unless_it_is_a_worst_case() {
         .filter(|r| case.value(*r) == static_case)
         .collect();
     assert!(rows.len() > 100, "{} static rows", rows.len());
-    let columns: Vec<Vec<f64>> = State::COLUMNS
-        .iter()
-        .map(|name| rows.iter().map(|r| f64s(&b, name).value(*r)).collect())
-        .collect();
-    let model = pardyn::kernel::UpsModel::new(&w.robot).expect("the seed robot is 6-UPS");
-    let mut batched = pardyn::kernel::KernelOutput::default();
-    model.inverse(
-        pardyn::exec::kernel_isa(),
-        std::array::from_fn(|k| columns[k].as_slice()),
-        &mut batched,
-    );
+    let (_, batched) = kernel_on_rows(&w, &b, &rows);
     let mut ok = 0;
     for (j, r) in rows.iter().copied().enumerate() {
         if batched.status[j] != Status::Ok {

@@ -360,12 +360,7 @@ fn a_run_killed_mid_way_resumes_to_the_outputs_of_an_uninterrupted_run() {
         "-q",
     ];
     let manifest = out.join("_pardyn/shard=0.toml");
-    let mut child = pardyn()
-        .args(args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("start pardyn");
+    let mut child = crate::support::spawn_quiet(&args);
     let start = Instant::now();
     while done_segments(&manifest) < 2 {
         assert!(

@@ -5,6 +5,7 @@
 
 use std::path::PathBuf;
 
+use arrow::datatypes::SchemaRef;
 use arrow::record_batch::RecordBatch;
 
 use super::{capacity_map_batch, samples_batch, OutputError, WorkspaceColumns};
@@ -88,6 +89,30 @@ pub struct TableSink {
 }
 
 impl TableSink {
+    /// Opens a writer for each table of `tables`: `open(name, schema)` with
+    /// the table's name (`samples`, `workspace`, `capacity`) makes it where
+    /// it belongs (a run's `NAME.parquet`, a segment's part file).
+    pub fn open<E>(
+        workload: &Workload,
+        tables: Tables,
+        mut open: impl FnMut(&str, SchemaRef) -> Result<TableWriter, E>,
+    ) -> Result<Self, E> {
+        Ok(Self {
+            samples: tables
+                .samples
+                .then(|| open("samples", super::samples_schema(&workload.robot)))
+                .transpose()?,
+            workspace: tables
+                .workspace
+                .then(|| open("workspace", WorkspaceColumns::new(workload).schema()))
+                .transpose()?,
+            capacity: tables
+                .capacity
+                .then(|| open("capacity", super::capacity_map_schema()))
+                .transpose()?,
+        })
+    }
+
     /// Closes every table, renaming each into place; their final paths in
     /// the order samples, workspace, capacity.
     pub fn finish(self) -> Result<Vec<PathBuf>, IoError> {

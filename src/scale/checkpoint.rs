@@ -148,25 +148,7 @@ pub fn run_shard(
             p.push("pardyn.segment", segment.to_string());
             Ok(TableWriter::create(&path, schema, &p)?)
         };
-        let mut sink = TableSink {
-            samples: wanted
-                .samples
-                .then(|| create("samples", output::samples_schema(&workload.robot)))
-                .transpose()?,
-            workspace: wanted
-                .workspace
-                .then(|| {
-                    create(
-                        "workspace",
-                        output::WorkspaceColumns::new(workload).schema(),
-                    )
-                })
-                .transpose()?,
-            capacity: wanted
-                .capacity
-                .then(|| create("capacity", output::capacity_map_schema()))
-                .transpose()?,
-        };
+        let mut sink = TableSink::open(workload, wanted, create)?;
         let mut done: Vec<StripeEnvelope> = Vec::new();
         run_ranges(
             workload,

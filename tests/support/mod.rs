@@ -3,7 +3,7 @@
 //! reader and model and uses none of this.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Child, Command, Output, Stdio};
 
 /// The repository's root (where `workloads/` is).
 pub fn root() -> PathBuf {
@@ -20,6 +20,16 @@ pub fn pardyn() -> Command {
 /// Runs `pardyn ARGS` to completion.
 pub fn run(args: &[&str]) -> Output {
     pardyn().args(args).output().expect("start pardyn")
+}
+
+/// Starts `pardyn ARGS` with its output discarded (to kill it mid-way).
+pub fn spawn_quiet(args: &[&str]) -> Child {
+    pardyn()
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("start pardyn")
 }
 
 /// The output, after asserting that the command succeeded.
