@@ -22,6 +22,8 @@ pub struct Demand {
 
 impl Demand {
     /// `max |tau|` over the sample's loads.
+    // Called per sample from the engine, in another crate.
+    #[inline]
     pub fn peak_abs(&self) -> Real {
         self.tau_lo.abs().max(self.tau_hi.abs())
     }
@@ -89,6 +91,8 @@ pub struct CaseEnvelope {
 
 impl CaseEnvelope {
     /// Adds one sample; only `ok` samples enter the force statistics.
+    // Called per sample from the engine, in another crate.
+    #[inline]
     pub fn add(&mut self, status: Status, demand: &[Demand; LEGS], place: &Place) {
         self.counts[status as usize] += 1;
         if status != Status::Ok {

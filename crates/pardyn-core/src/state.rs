@@ -34,6 +34,8 @@ impl State {
     ];
 
     /// A state from its 18 values in `COLUMNS` order.
+    // Called per sample from the engine, in another crate.
+    #[inline]
     pub fn from_array(x: &[Real; 18]) -> Self {
         let v = |i: usize| Vec3::new(x[i], x[i + 1], x[i + 2]);
         Self {
@@ -47,6 +49,8 @@ impl State {
     }
 
     /// The 18 values in `COLUMNS` order.
+    // Called per sample from the engine, in another crate.
+    #[inline]
     pub fn to_array(&self) -> [Real; 18] {
         let mut x = [0.0; 18];
         for (k, v) in [
@@ -80,6 +84,8 @@ impl State {
     }
 
     /// True if every value is finite.
+    // Called per sample from the engine, in another crate.
+    #[inline]
     pub fn is_finite(&self) -> bool {
         self.to_array().iter().all(|x| x.is_finite())
     }
@@ -133,11 +139,15 @@ impl Status {
     /// Whether the inverse geometric model gave the actuated joint variables
     /// `q` (written in outputs so a user sees how far out a leg is): every
     /// status but `non_finite` and `unreachable`.
+    // Called per sample from the engine, in another crate.
+    #[inline]
     pub fn has_joint_positions(self) -> bool {
         !matches!(self, Status::NonFinite | Status::Unreachable)
     }
 
     /// Keeps the reason that comes first in reporting order.
+    // Called per sample from the engine, in another crate.
+    #[inline]
     pub fn worst(self, other: Status) -> Status {
         match (self, other) {
             (Status::Ok, s) | (s, Status::Ok) => s,

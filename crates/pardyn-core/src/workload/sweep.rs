@@ -115,6 +115,8 @@ impl WorkspaceSweep {
 
     /// Moves `digits` to the next pose, as an odometer (no divisions: the
     /// kernel walks the grid in order).
+    // Called per sample from the engine, in another crate.
+    #[inline]
     pub fn advance(&self, digits: &mut [usize; 6]) {
         for k in (0..6).rev() {
             digits[k] += 1;
@@ -126,6 +128,8 @@ impl WorkspaceSweep {
     }
 
     /// The pose at per-axis step numbers `digits`, at rest.
+    // Called per sample from the engine, in another crate.
+    #[inline]
     pub fn pose_at(&self, digits: &[usize; 6]) -> State {
         let mut s = [0.0; 18];
         for k in 0..6 {
