@@ -4,6 +4,7 @@ mod alloc;
 mod bench_cli;
 mod capacity;
 mod cli;
+mod codecs;
 mod drives;
 mod every_output;
 mod examples;
