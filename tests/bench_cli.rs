@@ -1,15 +1,7 @@
 //! `pardyn bench`: its JSON figures and its refusal of a robot without
 //! `home`.
 
-use std::process::{Command, Output};
-
-fn pardyn(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_pardyn"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the pardyn binary runs")
-}
+use crate::support::run as pardyn;
 
 const SEED: &str = "workloads/robots/seed.toml";
 

@@ -3,6 +3,7 @@
 //! directions for the worst-direction capacity, and the limiting actuator
 //! exactly at its limit at the reported capacity.
 
+use crate::support::root;
 use std::path::Path;
 
 use pardyn::dynamics::capacity::{BallCapacity, Capacity, CapacityModel};
@@ -264,10 +265,6 @@ fn infeasible_unbounded_and_no_payload_have_no_value() {
     // A pose out of reach is a status, not a number.
     let far = State::at_rest(Vec3::new(0.0, 0.0, 3.0), Vec3::zeros());
     assert_eq!(bare.evaluate(&mut ws, &far).status, Status::OutOfStroke);
-}
-
-fn root() -> std::path::PathBuf {
-    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
 fn read_parquet(path: &Path) -> arrow::record_batch::RecordBatch {

@@ -1,24 +1,9 @@
 //! The `pardyn` command on real files: outputs, messages, exit codes, and
 //! no output left behind when a command fails.
 
-use std::path::{Path, PathBuf};
+use crate::support::{root, run as pardyn, stderr};
+use std::path::Path;
 use std::process::{Command, Output};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn pardyn(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_pardyn"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("the pardyn binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 const SEED: &str = "workloads/robots/seed.toml";
 

@@ -3,23 +3,11 @@
 //! catalogue, "no drive fits" says why, and a bad catalogue stops the run
 //! before anything is written.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use crate::support::{root, run as pardyn};
+use std::path::Path;
 
 use arrow::array::{Array, Float64Array, StringArray, UInt8Array};
 use arrow::record_batch::RecordBatch;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn pardyn(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_pardyn"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("the pardyn binary runs")
-}
 
 fn read(path: &Path) -> RecordBatch {
     let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));

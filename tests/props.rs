@@ -5,7 +5,8 @@
 //! whenever they report `ok` (and none otherwise); the batched kernel
 //! computes the samples the per-sample kernel computes.
 
-use std::path::{Path, PathBuf};
+use crate::support::root;
+use std::path::Path;
 
 use proptest::prelude::*;
 
@@ -14,10 +15,6 @@ use pardyn::exec::BatchScratch;
 use pardyn::kernel::UpsModel;
 use pardyn::workload::Workload;
 use pardyn::{Robot, State, Status};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 fn shipped(path: &str) -> String {
     std::fs::read_to_string(root().join(path)).expect("a shipped file")

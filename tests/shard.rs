@@ -3,31 +3,15 @@
 //! duplicated, foreign and tampered shards are refused; a run killed with
 //! SIGKILL, or stopped by a full disk, resumes to the same outputs.
 
+use crate::support::{ok, pardyn, run, s, stderr, tmp};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 use arrow::array::Array;
 use arrow::record_batch::RecordBatch;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
-
-fn pardyn() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_pardyn"))
-}
-
-fn run(args: &[&str]) -> Output {
-    pardyn().args(args).output().expect("start pardyn")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn ok(o: Output) -> Output {
-    assert!(o.status.success(), "pardyn failed: {}", stderr(&o));
-    o
-}
 
 /// A workload of several jobs, each of several stripes (65 536 samples):
 /// two payloads, a trajectory of 80 001 samples, a sweep of 100 000
@@ -52,10 +36,6 @@ fn workload(dir: &Path, samples: bool) -> PathBuf {
     let path = dir.join("stripes.toml");
     std::fs::write(&path, text).expect("write the workload");
     path
-}
-
-fn tmp() -> tempfile::TempDir {
-    tempfile::tempdir().expect("tempdir")
 }
 
 /// A Parquet file's rows and its footer's key-value metadata.
@@ -124,10 +104,6 @@ fn assert_same_table(a: &Path, b: &Path) {
         assert_eq!(mx.get(key), my.get(key), "{key}");
         assert!(mx.contains_key(key), "{key} missing");
     }
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf-8 path")
 }
 
 /// The unsharded reference run.

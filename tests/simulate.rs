@@ -2,7 +2,8 @@
 //! seed robot, Fig. 3's forces giving back Fig. 2's trajectory, stop
 //! statuses, and `pardyn simulate` on the shipped workload.
 
-use std::path::{Path, PathBuf};
+use crate::support::root;
+use std::path::Path;
 use std::process::Command;
 
 use arrow::array::{Array, Float64Array, StringArray};
@@ -17,10 +18,6 @@ use pardyn::simulate::{
 };
 use pardyn::workload::Workload;
 use pardyn::{inverse_dynamics, Robot, State, Status};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 fn seed_text() -> String {
     std::fs::read_to_string(root().join("workloads/robots/seed.toml")).expect("seed robot")

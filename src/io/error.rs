@@ -233,6 +233,15 @@ pub enum IoError {
         error: csv::Error,
     },
 
+    /// A Parquet file so damaged that its decoder gave up.
+    #[error("{}: the Parquet file is damaged and cannot be decoded ({detail})", path.display())]
+    Damaged {
+        /// The file concerned.
+        path: PathBuf,
+        /// What the decoder said.
+        detail: String,
+    },
+
     /// An error from the Parquet library.
     #[error("{}: {error}", path.display())]
     Parquet {

@@ -400,6 +400,39 @@ fn to_f64(
     Ok(values.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
 }
 
+/// Runs `decode`, which decodes a Parquet file: a panic inside the parquet
+/// crate (it has panicked on damaged files, e.g. "Decoder for dict should
+/// have been set") becomes an error naming the file, and its message is not
+/// printed.
+fn decoding<T>(path: &Path, decode: impl FnOnce() -> Result<T, IoError>) -> Result<T, IoError> {
+    thread_local! {
+        static QUIET: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+    }
+    static HOOK: std::sync::Once = std::sync::Once::new();
+    HOOK.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !QUIET.with(std::cell::Cell::get) {
+                previous(info);
+            }
+        }));
+    });
+    let was = QUIET.with(|q| q.replace(true));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(decode));
+    QUIET.with(|q| q.set(was));
+    result.unwrap_or_else(|payload| {
+        let detail = payload
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "the decoder failed".into());
+        Err(IoError::Damaged {
+            path: path.to_path_buf(),
+            detail,
+        })
+    })
+}
+
 fn read_parquet(path: &Path, layout: &NumericLayout) -> Result<NumericTable, IoError> {
     let file = File::open(path).map_err(io_error(path, "cannot open"))?;
     let len = file
@@ -411,26 +444,28 @@ fn read_parquet(path: &Path, layout: &NumericLayout) -> Result<NumericTable, IoE
             path: path.to_path_buf(),
         });
     }
-    let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(parquet_error(path))?;
-    let schema: SchemaRef = Arc::clone(builder.schema());
-    let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
-    let roles = assign_roles(path, &names, layout)?;
-    for (field, role) in schema.fields().iter().zip(&roles) {
-        if *role != Role::Other && !is_numeric(field.data_type()) {
-            return Err(IoError::UnsupportedStateType {
-                path: path.to_path_buf(),
-                column: field.name().clone(),
-                data_type: field.data_type().clone(),
-            });
+    let (schema, roles, batch) = decoding(path, || {
+        let builder =
+            ParquetRecordBatchReaderBuilder::try_new(file).map_err(parquet_error(path))?;
+        let schema: SchemaRef = Arc::clone(builder.schema());
+        let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
+        let roles = assign_roles(path, &names, layout)?;
+        for (field, role) in schema.fields().iter().zip(&roles) {
+            if *role != Role::Other && !is_numeric(field.data_type()) {
+                return Err(IoError::UnsupportedStateType {
+                    path: path.to_path_buf(),
+                    column: field.name().clone(),
+                    data_type: field.data_type().clone(),
+                });
+            }
         }
-    }
-
-    let reader = builder.build().map_err(parquet_error(path))?;
-    let batches = reader
-        .collect::<Result<Vec<RecordBatch>, ArrowError>>()
-        .map_err(arrow_error(path))?;
-    let batch = concat_batches(&schema, &batches).map_err(arrow_error(path))?;
-    drop(batches);
+        let reader = builder.build().map_err(parquet_error(path))?;
+        let batches = reader
+            .collect::<Result<Vec<RecordBatch>, ArrowError>>()
+            .map_err(arrow_error(path))?;
+        let batch = concat_batches(&schema, &batches).map_err(arrow_error(path))?;
+        Ok((schema, roles, batch))
+    })?;
 
     let mut columns: Vec<Vec<f64>> = vec![Vec::new(); layout.names.len()];
     let mut time = None;
@@ -778,6 +813,48 @@ mod tests {
                 "{}: unknown state file format (use .csv or .parquet)",
                 path.display()
             )
+        );
+    }
+
+    /// Damaged Parquet files (bytes overwritten at random places) are an
+    /// error or a table, never a panic: two of these 4,000 make the parquet
+    /// crate panic ("column start and length should not be negative"),
+    /// which is caught and reported as damage.
+    #[test]
+    fn damaged_parquet_files_are_errors_not_panics() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let good = dir.path().join("good.parquet");
+        write_parquet_states(&good, 300, None);
+        let bytes = std::fs::read(&good).expect("read");
+        let mut seed: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let (mut refused, mut damaged) = (0, 0);
+        for k in 0..4000 {
+            let mut b = bytes.clone();
+            for _ in 0..1 + next() % 8 {
+                let at = (next() % b.len() as u64) as usize;
+                b[at] = next() as u8;
+            }
+            let path = dir.path().join(format!("damaged-{k}.parquet"));
+            std::fs::write(&path, &b).expect("write");
+            match read_states(&path) {
+                Ok(_) => {}
+                Err(IoError::Damaged { .. }) => damaged += 1,
+                Err(e) => {
+                    assert!(e.to_string().contains("damaged-"), "{e}");
+                    refused += 1;
+                }
+            }
+        }
+        assert!(refused > 1000, "{refused} refused");
+        assert!(
+            damaged > 0,
+            "no decoder panic caught: the test lost its case"
         );
     }
 

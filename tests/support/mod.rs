@@ -32,6 +32,11 @@ pub fn spawn_quiet(args: &[&str]) -> Child {
         .expect("start pardyn")
 }
 
+/// What the command wrote on stderr.
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
 /// The output, after asserting that the command succeeded.
 pub fn ok(o: Output) -> Output {
     assert!(
