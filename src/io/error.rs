@@ -233,6 +233,15 @@ pub enum IoError {
         error: csv::Error,
     },
 
+    /// A folder given as a dataset that cannot be read as one table.
+    #[error("{}: {detail}", path.display())]
+    Dataset {
+        /// The folder, or the part file concerned.
+        path: PathBuf,
+        /// What is wrong.
+        detail: String,
+    },
+
     /// A Parquet file so damaged that its decoder gave up.
     #[error("{}: the Parquet file is damaged and cannot be decoded ({detail})", path.display())]
     Damaged {

@@ -48,6 +48,9 @@ pub struct NumericTable {
 /// Reads a CSV or Parquet file with the numeric columns of `layout`, by the
 /// same rules as [`read_states`].
 pub fn read_numeric(path: &Path, layout: &NumericLayout) -> Result<NumericTable, IoError> {
+    if path.is_dir() {
+        return read_dataset(path, layout);
+    }
     let mut table = match Format::of(path) {
         Some(Format::Csv) => read_csv(path, layout),
         Some(Format::Parquet) => read_parquet(path, layout),
@@ -61,6 +64,101 @@ pub fn read_numeric(path: &Path, layout: &NumericLayout) -> Result<NumericTable,
         }
     }
     Ok(table)
+}
+
+/// A folder of Parquet part files (flat, or Hive-partitioned as `--shard`
+/// writes) read as one table: every `.parquet` file below it, names that
+/// start with `.` or `_` skipped (as pyarrow and Spark do), in natural path
+/// order (runs of digits compared as numbers, so `shard=2` comes before
+/// `shard=10`). Every part must have the same columns.
+fn read_dataset(dir: &Path, layout: &NumericLayout) -> Result<NumericTable, IoError> {
+    fn parts_under(dir: &Path, out: &mut Vec<std::path::PathBuf>) -> Result<(), IoError> {
+        let entries = std::fs::read_dir(dir).map_err(io_error(dir, "cannot read the folder"))?;
+        for entry in entries {
+            let path = entry
+                .map_err(io_error(dir, "cannot read the folder"))?
+                .path();
+            let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
+            if name.is_none_or(|n| n.starts_with('.') || n.starts_with('_')) {
+                continue;
+            }
+            if path.is_dir() {
+                parts_under(&path, out)?;
+            } else if Format::of(&path) == Some(Format::Parquet) {
+                out.push(path);
+            }
+        }
+        Ok(())
+    }
+    let mut parts = Vec::new();
+    parts_under(dir, &mut parts)?;
+    parts.sort_by(|a, b| natural_order(&a.to_string_lossy(), &b.to_string_lossy()));
+    let mut tables = parts.iter().map(|p| read_numeric(p, layout));
+    let mut whole = tables.next().ok_or_else(|| IoError::Dataset {
+        path: dir.to_path_buf(),
+        detail: "no .parquet file in this folder or below it".into(),
+    })??;
+    let schema = whole.passthrough.schema();
+    let mut batches = vec![whole.passthrough.clone()];
+    for (path, table) in parts.iter().skip(1).zip(tables) {
+        let table = table?;
+        let same = |a: &Schema, b: &Schema| {
+            a.fields().len() == b.fields().len()
+                && a.fields()
+                    .iter()
+                    .zip(b.fields())
+                    .all(|(x, y)| x.name() == y.name() && x.data_type() == y.data_type())
+        };
+        if !same(&schema, &table.passthrough.schema())
+            || table.time.is_some() != whole.time.is_some()
+        {
+            return Err(IoError::Dataset {
+                path: path.clone(),
+                detail: format!(
+                    "its columns differ from those of {}, the dataset's first part",
+                    parts[0].display()
+                ),
+            });
+        }
+        whole.rows += table.rows;
+        for (c, more) in whole.columns.iter_mut().zip(table.columns) {
+            c.extend(more);
+        }
+        if let (Some(t), Some(more)) = (whole.time.as_mut(), table.time) {
+            t.extend(more);
+        }
+        batches.push(
+            RecordBatch::try_new(Arc::clone(&schema), table.passthrough.columns().to_vec())
+                .map_err(arrow_error(path))?,
+        );
+    }
+    whole.passthrough = concat_batches(&schema, &batches).map_err(arrow_error(dir))?;
+    Ok(whole)
+}
+
+/// Orders paths as people read them: runs of digits compare as numbers.
+fn natural_order(a: &str, b: &str) -> std::cmp::Ordering {
+    fn runs(s: &str) -> Vec<(bool, &str)> {
+        let mut out = Vec::new();
+        let mut start = 0;
+        let bytes = s.as_bytes();
+        for i in 1..=bytes.len() {
+            if i == bytes.len() || bytes[i].is_ascii_digit() != bytes[start].is_ascii_digit() {
+                out.push((bytes[start].is_ascii_digit(), &s[start..i]));
+                start = i;
+            }
+        }
+        out
+    }
+    let key = |(digits, run): &(bool, &str)| {
+        if *digits {
+            let trimmed = run.trim_start_matches('0');
+            (0, trimmed.len(), trimmed.to_string(), run.len())
+        } else {
+            (1, 0, run.to_string(), 0)
+        }
+    };
+    runs(a).iter().map(key).cmp(runs(b).iter().map(key))
 }
 
 /// A state file read into memory.
@@ -814,6 +912,62 @@ mod tests {
                 path.display()
             )
         );
+    }
+
+    /// A folder of part files reads as one table in natural order
+    /// (`part=2` before `part=10`), hidden and `_` files skipped; parts with
+    /// other columns, and a folder without parts, are errors.
+    #[test]
+    fn a_dataset_folder_reads_as_one_table_in_natural_order() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let data = dir.path().join("states");
+        for (part, rows) in [("part=10", 3), ("part=2", 2), ("part=1", 1)] {
+            std::fs::create_dir_all(data.join(part)).expect("mkdir");
+            write_parquet_states(&data.join(part).join("a.parquet"), rows, None);
+        }
+        std::fs::write(data.join("_SUCCESS"), b"").expect("write");
+        std::fs::write(data.join(".part.parquet.tmp-1"), b"junk").expect("write");
+        std::fs::create_dir_all(data.join("_pardyn")).expect("mkdir");
+        std::fs::write(data.join("_pardyn").join("x.parquet"), b"junk").expect("write");
+        let table = read_states(&data).expect("the dataset");
+        assert_eq!(table.rows, 6);
+        let x: Vec<f64> = table.column("x").expect("x").to_vec();
+        // `x` is `10 r - 5` in each part: parts 1, 2, 10 in that order.
+        assert_eq!(x, [-5.0, -5.0, 5.0, -5.0, 5.0, 15.0]);
+        assert_eq!(table.passthrough.num_rows(), 6);
+
+        let other = data.join("part=3");
+        std::fs::create_dir_all(&other).expect("mkdir");
+        let csv = tempfile::tempdir().expect("tempdir");
+        let states = write_file(
+            &csv,
+            "s.csv",
+            format!("{HEADER}\n{}\n", ["0"; 18].join(",")).as_bytes(),
+        );
+        let table = read_states(&states).expect("csv");
+        crate::io::write_batch(
+            &other.join("b.parquet"),
+            &table.passthrough,
+            &Default::default(),
+        )
+        .expect("write");
+        let msg = err_string(read_states(&data));
+        assert!(
+            msg.contains("part=3") && msg.contains("columns differ"),
+            "{msg}"
+        );
+
+        let empty = dir.path().join("empty");
+        std::fs::create_dir_all(empty.join("k=1")).expect("mkdir");
+        let msg = err_string(read_states(&empty));
+        assert!(msg.contains("no .parquet file"), "{msg}");
+    }
+
+    #[test]
+    fn natural_order_compares_digit_runs_as_numbers() {
+        let mut v = vec!["s=10/a", "s=2/a", "s=1/b", "s=1/a", "t", "s=02/a"];
+        v.sort_by(|a, b| natural_order(a, b));
+        assert_eq!(v, ["s=1/a", "s=1/b", "s=2/a", "s=02/a", "s=10/a", "t"]);
     }
 
     /// Damaged Parquet files (bytes overwritten at random places) are an
