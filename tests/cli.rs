@@ -296,3 +296,43 @@ fn a_closed_stdout_ends_the_command_quietly() {
         .expect("the pardyn binary runs");
     assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
 }
+
+/// An `unreachable` sample has empty `q` cells, even for the legs that
+/// reach (docs/robot-format.md: `q` is written for `out_of_stroke` and the
+/// singular cases only).
+#[test]
+fn unreachable_rows_have_no_joint_positions() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let states = dir.path().join("far.csv");
+    // Legs 1, 2, 4, 5 of the 6-RUS reach these poses; legs 3 and 6 do not.
+    std::fs::write(
+        &states,
+        "x,y,z,roll,pitch,yaw,vx,vy,vz,wx,wy,wz,ax,ay,az,dwx,dwy,dwz\n\
+         0.3,0,0.35,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0\n\
+         0.25,0,0.3,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0\n",
+    )
+    .expect("write");
+    let out = dir.path().join("out.csv");
+    let o = pardyn(&[
+        "inverse",
+        "--robot",
+        "workloads/robots/rus.toml",
+        "--states",
+        states.to_str().expect("utf-8"),
+        "--out",
+        out.to_str().expect("utf-8"),
+        "-q",
+    ]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&out).expect("output");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let at = |name: &str| header.iter().position(|h| *h == name).expect(name);
+    for line in lines {
+        let cells: Vec<&str> = line.split(',').collect();
+        assert_eq!(cells[at("status")], "unreachable");
+        for i in 1..=6 {
+            assert_eq!(cells[at(&format!("q_{i}"))], "", "q_{i} in {line}");
+        }
+    }
+}
