@@ -23,7 +23,8 @@ pub struct CapacityArgs {
     /// `[payload]` is the shape whose mass the payload capacity scales.
     #[arg(long, short)]
     robot: PathBuf,
-    /// State file (.csv or .parquet) with the 18 state columns (the
+    /// State file (.csv or .parquet, or a folder of Parquet part files) with
+    /// the 18 state columns (the
     /// acceleration is the direction the acceleration scale follows).
     #[arg(long, short)]
     states: PathBuf,

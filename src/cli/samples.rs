@@ -19,8 +19,10 @@ pub struct InverseArgs {
     /// Robot file (TOML).
     #[arg(long, short)]
     robot: PathBuf,
-    /// State file (.csv or .parquet) with columns x y z roll pitch yaw vx vy vz
-    /// wx wy wz ax ay az dwx dwy dwz (any order; other columns are copied).
+    /// State file (.csv or .parquet, any Parquet codec; or a folder of Parquet
+    /// part files, read in natural order) with columns x y z roll pitch yaw
+    /// vx vy vz wx wy wz ax ay az dwx dwy dwz (any order; other columns are
+    /// copied).
     #[arg(long, short)]
     states: PathBuf,
     /// Output file (.csv or .parquet): the input's columns, then q_i, qd_i,
@@ -37,8 +39,9 @@ pub struct DirectArgs {
     /// Robot file (TOML).
     #[arg(long, short)]
     robot: PathBuf,
-    /// State file (.csv or .parquet) with pose and twist columns x y z roll
-    /// pitch yaw vx vy vz wx wy wz (acceleration columns, if any, are replaced).
+    /// State file (.csv or .parquet, or a folder of Parquet part files) with
+    /// pose and twist columns x y z roll pitch yaw vx vy vz wx wy wz
+    /// (acceleration columns, if any, are replaced).
     #[arg(long, short)]
     states: PathBuf,
     /// Effort file (.csv or .parquet) with columns tau_1 .. tau_6, row-aligned
