@@ -81,11 +81,19 @@ fn check_kernel(ups: &UpsModel, isa: Isa, s: &[f64; 18], home: &[f64; 18]) {
         })
         .collect();
     let mut out = KernelOutput::default();
-    ups.inverse(isa, std::array::from_fn(|c| columns[c].as_slice()), &mut out);
+    ups.inverse(
+        isa,
+        std::array::from_fn(|c| columns[c].as_slice()),
+        &mut out,
+    );
     assert_eq!(out.len(), N);
     let mut alone = KernelOutput::default();
     let single: [Vec<f64>; 18] = std::array::from_fn(|c| vec![s[c]]);
-    ups.inverse(isa, std::array::from_fn(|c| single[c].as_slice()), &mut alone);
+    ups.inverse(
+        isa,
+        std::array::from_fn(|c| single[c].as_slice()),
+        &mut alone,
+    );
     let mut home_alone = KernelOutput::default();
     let home_single: [Vec<f64>; 18] = std::array::from_fn(|c| vec![home[c]]);
     ups.inverse(
@@ -94,18 +102,33 @@ fn check_kernel(ups: &UpsModel, isa: Isa, s: &[f64; 18], home: &[f64; 18]) {
         &mut home_alone,
     );
     let fuzzed = row(&alone, 0);
-    assert!(same_row(&row(&out, 0), &fuzzed), "{isa:?}: lane 0 differs from the sample alone");
-    assert!(same_row(&row(&out, N - 1), &fuzzed), "{isa:?}: the tail lane differs from the sample alone");
+    assert!(
+        same_row(&row(&out, 0), &fuzzed),
+        "{isa:?}: lane 0 differs from the sample alone"
+    );
+    assert!(
+        same_row(&row(&out, N - 1), &fuzzed),
+        "{isa:?}: the tail lane differs from the sample alone"
+    );
     let home_row = row(&home_alone, 0);
     for k in 1..N - 1 {
-        assert!(same_row(&row(&out, k), &home_row), "{isa:?}: home lane {k} changed by its neighbour");
+        assert!(
+            same_row(&row(&out, k), &home_row),
+            "{isa:?}: home lane {k} changed by its neighbour"
+        );
     }
     let (status, values) = fuzzed;
     if status == Status::Ok {
         // q, qd, tau (the condition number may be NaN, it is not promised).
-        assert!(values[..18].iter().all(|v| v.is_finite()), "{isa:?}: ok but not finite");
+        assert!(
+            values[..18].iter().all(|v| v.is_finite()),
+            "{isa:?}: ok but not finite"
+        );
     } else {
-        assert!(values[6..18].iter().all(|v| v.is_nan()), "{isa:?}: {status:?} but qd/tau given");
+        assert!(
+            values[6..18].iter().all(|v| v.is_nan()),
+            "{isa:?}: {status:?} but qd/tau given"
+        );
     }
 }
 
@@ -124,7 +147,12 @@ fuzz_target!(|data: &[u8]| {
         let robot = &shipped.robot;
         let out = inverse_dynamics_with(robot, &mut ws, &state);
         if out.status == Status::Ok {
-            assert!(out.q.iter().chain(&out.qd).chain(&out.tau).all(|v| v.is_finite()));
+            assert!(out
+                .q
+                .iter()
+                .chain(&out.qd)
+                .chain(&out.tau)
+                .all(|v| v.is_finite()));
         } else {
             assert!(out.tau.iter().all(|v| v.is_nan()));
         }

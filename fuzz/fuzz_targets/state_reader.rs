@@ -51,7 +51,10 @@ fn read_csv(bytes: &[u8], layout: &NumericLayout) -> Result<NumericColumns, Stri
         .flexible(true)
         .from_reader(bytes);
     let mut record = csv::ByteRecord::new();
-    if !reader.read_byte_record(&mut record).map_err(|e| e.to_string())? {
+    if !reader
+        .read_byte_record(&mut record)
+        .map_err(|e| e.to_string())?
+    {
         return Err("empty".into());
     }
     let names = record
@@ -84,10 +87,17 @@ fn read_csv(bytes: &[u8], layout: &NumericLayout) -> Result<NumericColumns, Stri
     let mut columns = vec![Vec::new(); layout.names.len()];
     let mut time = Vec::new();
     let mut rows = 0;
-    while reader.read_byte_record(&mut record).map_err(|e| e.to_string())? {
+    while reader
+        .read_byte_record(&mut record)
+        .map_err(|e| e.to_string())?
+    {
         rows += 1;
         if record.len() != names.len() {
-            return Err(format!("row {rows}: {} fields, expected {}", record.len(), names.len()));
+            return Err(format!(
+                "row {rows}: {} fields, expected {}",
+                record.len(),
+                names.len()
+            ));
         }
         for (cell, role) in record.iter().zip(&roles) {
             let Some(role) = role else { continue };
@@ -163,7 +173,11 @@ fn check_states(options: u8, csv: &[u8]) {
     let row = |k: usize| State::from_array(&std::array::from_fn(|c| table.columns[c][k]));
     match (rate, &table.time) {
         (Some(r), _) => assert_eq!(traj.rate, r),
-        (None, _) => assert!(traj.rate.is_finite() && traj.rate >= 0.0, "rate {}", traj.rate),
+        (None, _) => assert!(
+            traj.rate.is_finite() && traj.rate >= 0.0,
+            "rate {}",
+            traj.rate
+        ),
     }
     let duration = traj.duration();
     assert!(duration >= 0.0, "duration {duration}");
@@ -179,20 +193,37 @@ fn check_states(options: u8, csv: &[u8]) {
                 let first = time.iter().position(|x| *x == t).expect("t is a row's");
                 assert!(same_state(&traj.state_at(t), &row(last)), "state_at(t_{k})");
                 let before = traj.state_before(t);
-                assert!(same_state(&before, &row(first.max(1) - 1)), "state_before(t_{k})");
+                assert!(
+                    same_state(&before, &row(first.max(1) - 1)),
+                    "state_before(t_{k})"
+                );
             }
             None => {
                 assert_eq!(t, k as f64 / traj.rate);
-                assert!(same_state(&traj.state_at(t), &row(k)), "state_at({t}), row {k}");
+                assert!(
+                    same_state(&traj.state_at(t), &row(k)),
+                    "state_at({t}), row {k}"
+                );
                 let before = traj.state_before(t);
-                assert!(same_state(&before, &row(k.max(1) - 1)), "state_before({t}), row {k}");
+                assert!(
+                    same_state(&before, &row(k.max(1) - 1)),
+                    "state_before({t}), row {k}"
+                );
             }
         }
     }
     let breakpoints = traj.breakpoints();
     assert!(breakpoints.iter().all(|b| *b > 0.0 && *b < duration));
     assert!(breakpoints.windows(2).all(|w| w[0] <= w[1]));
-    for t in [f64::NAN, -1.0, -0.0, 0.0, duration / 2.0, duration, duration + 1.0] {
+    for t in [
+        f64::NAN,
+        -1.0,
+        -0.0,
+        0.0,
+        duration / 2.0,
+        duration,
+        duration + 1.0,
+    ] {
         let s = traj.state_at(t);
         let b = traj.state_before(t);
         if n == 0 {
@@ -201,12 +232,18 @@ fn check_states(options: u8, csv: &[u8]) {
     }
     if n > 0 && duration.is_finite() {
         // Past the end the last row holds.
-        assert!(same_state(&traj.state_at(duration + 1.0), &row(n - 1)), "past the end");
+        assert!(
+            same_state(&traj.state_at(duration + 1.0), &row(n - 1)),
+            "past the end"
+        );
     }
     if n > 0 {
         for t in [1e300, f64::INFINITY] {
             assert!(same_state(&traj.state_at(t), &row(n - 1)), "state_at({t})");
-            assert!(same_state(&traj.state_before(t), &row(n - 1)), "state_before({t})");
+            assert!(
+                same_state(&traj.state_before(t), &row(n - 1)),
+                "state_before({t})"
+            );
         }
     }
 }
@@ -222,7 +259,10 @@ fn check_forces(csv: &[u8]) {
             None => false,
             Some(time) => {
                 t.rows > 0
-                    && time.iter().chain(t.columns.iter().flatten()).all(|x| x.is_finite())
+                    && time
+                        .iter()
+                        .chain(t.columns.iter().flatten())
+                        .all(|x| x.is_finite())
                     && time.windows(2).all(|w| w[0] < w[1])
             }
         },
