@@ -60,7 +60,7 @@ pub(crate) fn finish(
 
 /// The envelope bar chart and, when workspace.parquet (capacity.parquet)
 /// was written, a heatmap slice per sweep and load case (and capacity).
-pub(crate) fn sizing_plots(
+fn sizing_plots(
     workload: &Workload,
     out_dir: &Path,
     summary: &RunSummary,
@@ -81,7 +81,7 @@ pub(crate) fn sizing_plots(
 
 /// Per actuator, over every case: the peak effort and where, the largest
 /// RMS, peak speed and power, and the smallest force margin.
-pub(crate) fn print_sizing_table(workload: &Workload, summary: &RunSummary) {
+fn print_sizing_table(workload: &Workload, summary: &RunSummary) {
     let robot = &workload.robot;
     let case_name = |c: usize| {
         let case = &summary.plan.cases[c];

@@ -99,19 +99,20 @@ fn read_dataset(dir: &Path, layout: &NumericLayout) -> Result<NumericTable, IoEr
         detail: "no .parquet file in this folder or below it".into(),
     })??;
     let schema = whole.passthrough.schema();
+    // The passthrough holds every input column, `t` included, so equal
+    // names and types mean equal layouts.
+    let same_columns = |other: &Schema| {
+        schema.fields().len() == other.fields().len()
+            && schema
+                .fields()
+                .iter()
+                .zip(other.fields())
+                .all(|(x, y)| x.name() == y.name() && x.data_type() == y.data_type())
+    };
     let mut batches = vec![whole.passthrough.clone()];
     for (path, table) in parts.iter().skip(1).zip(tables) {
         let table = table?;
-        let same = |a: &Schema, b: &Schema| {
-            a.fields().len() == b.fields().len()
-                && a.fields()
-                    .iter()
-                    .zip(b.fields())
-                    .all(|(x, y)| x.name() == y.name() && x.data_type() == y.data_type())
-        };
-        if !same(&schema, &table.passthrough.schema())
-            || table.time.is_some() != whole.time.is_some()
-        {
+        if !same_columns(&table.passthrough.schema()) {
             return Err(IoError::Dataset {
                 path: path.clone(),
                 detail: format!(
@@ -150,15 +151,18 @@ fn natural_order(a: &str, b: &str) -> std::cmp::Ordering {
         }
         out
     }
-    let key = |(digits, run): &(bool, &str)| {
-        if *digits {
+    fn key((digits, run): (bool, &str)) -> (u8, usize, &str, usize) {
+        if digits {
             let trimmed = run.trim_start_matches('0');
-            (0, trimmed.len(), trimmed.to_string(), run.len())
+            (0, trimmed.len(), trimmed, run.len())
         } else {
-            (1, 0, run.to_string(), 0)
+            (1, 0, run, 0)
         }
-    };
-    runs(a).iter().map(key).cmp(runs(b).iter().map(key))
+    }
+    runs(a)
+        .into_iter()
+        .map(key)
+        .cmp(runs(b).into_iter().map(key))
 }
 
 /// A state file read into memory.
