@@ -3,6 +3,7 @@
 mod alloc;
 mod bench_cli;
 mod capacity;
+mod chains;
 mod cli;
 mod codecs;
 mod drives;
@@ -19,5 +20,4 @@ mod run;
 mod shard;
 mod simulate;
 mod support;
-mod ups;
 mod validation;

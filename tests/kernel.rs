@@ -240,20 +240,21 @@ fn the_operation_count_runs_the_kernel() {
 }
 
 /// `pardyn direct` takes its actuator-space model from seven lanes of the
-/// kernel: equal to the scalar direct model to 1e-12, and the kernel's
+/// kernel: equal to the direct model on the MDH chains to 1e-12, and the kernel's
 /// inverse of its accelerations gives back the efforts.
 #[test]
 fn direct_dynamics_through_the_kernel_equals_the_reference_and_inverts() {
     let mut rng = ChaCha8Rng::seed_from_u64(77);
-    let mut scratch = KernelOutput::default();
+    let mut ws = pardyn::dynamics::Workspace::default();
     for _ in 0..20 {
         let spec = random_robot(&mut rng, Kind::Ups, FULL);
         let robot = spec.robot();
-        let model = UpsModel::new(&robot).expect("UPS");
+        let dynamics = pardyn::dynamics::RobotDynamics::new(&robot);
+        let model = dynamics.kernel().expect("UPS");
         for _ in 0..5 {
             let state = random_state(&mut rng, &spec, &robot, false);
             let tau: [f64; 6] = std::array::from_fn(|_| rng.random_range(-50.0..50.0));
-            let a = pardyn::exec::direct_from_kernel(&model, &mut scratch, &state, &tau);
+            let a = dynamics.direct(&mut ws, &state, &tau);
             let b = pardyn::direct_dynamics(&robot, &state, &tau);
             assert_eq!(a.status, Status::Ok);
             assert_eq!(b.status, Status::Ok);
@@ -275,7 +276,7 @@ fn direct_dynamics_through_the_kernel_equals_the_reference_and_inverts() {
                 .try_into()
                 .map(|v: [f64; 3]| v.into())
                 .expect("3");
-            let back = run(&model, pardyn::exec::kernel_isa(), &[s]);
+            let back = run(model, pardyn::exec::kernel_isa(), &[s]);
             let tau_scale = max_abs(&tau);
             for (column, t) in back.tau.iter().zip(&tau) {
                 assert!((column[0] - t).abs() <= 1e-12 * tau_scale);

@@ -103,10 +103,16 @@ fn assert_same(a: &CaseEnvelope, b: &CaseEnvelope, what: &str) {
             y.peak_place.t.to_bits(),
             "{what} {i} peak time"
         );
-        assert_eq!(
-            (x.q_min, x.q_max, x.peak_abs_qd),
-            (y.q_min, y.q_max, y.peak_abs_qd)
-        );
+        for (p, q) in [
+            (x.q_min, y.q_min),
+            (x.q_max, y.q_max),
+            (x.peak_abs_qd, y.peak_abs_qd),
+        ] {
+            assert!(
+                close(p, q, q.abs()),
+                "{what} {i} stroke or speed: {p} vs {q}"
+            );
+        }
     }
 }
 
@@ -184,5 +190,42 @@ fn variants_of_a_grid_keep_the_statuses_of_each_pose() {
             "some poses fail"
         );
         assert_same(&together[v], &alone, &format!("variant {v}"));
+    }
+}
+
+/// Robots without a batched form take the MDH chains and the regressor:
+/// the same agreement, on a 6-RUS moving about its home.
+#[test]
+fn variants_on_a_rus_robot_equal_each_variant_on_its_own() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("workloads/robots/rus.toml");
+    let robot = Robot::from_file(&path).expect("rus robot");
+    let home = robot.home.expect("the RUS robot has a home");
+    let motion = |k: u64| {
+        let f = k as Real / 64.0;
+        let state = State {
+            position: Vec3::new(home[0] + 0.01 * f.sin(), home[1], home[2] + 0.005 * f),
+            orientation: Vec3::new(home[3], home[4] + 0.02 * f.cos(), home[5]),
+            velocity: Vec3::new(0.05, -0.02, 0.01),
+            angular_velocity: Vec3::new(0.1, 0.2, -0.1),
+            acceleration: Vec3::new(0.5, 1.0, -2.0),
+            angular_acceleration: Vec3::new(1.0, -0.5, 0.3),
+        };
+        let a = state.to_array();
+        (
+            Place {
+                t: k as Real,
+                pose: std::array::from_fn(|j| a[j]),
+            },
+            state,
+        )
+    };
+    let payloads = payloads();
+    let variants = PayloadVariants::new(&robot, &payloads);
+    assert_eq!(variants.rank(), 10);
+    let together = payload_variant_envelopes(&variants, 64, motion);
+    for (v, p) in payloads.iter().enumerate() {
+        let alone = one_by_one(&robot, *p, 64, &motion);
+        assert_eq!(alone.ok(), 64);
+        assert_same(&together[v], &alone, &format!("RUS variant {v}"));
     }
 }

@@ -16,12 +16,10 @@ pub use run::{
     RunSummary, SampleRange, REDUCTION_BLOCK,
 };
 
-use crate::dynamics::{
-    direct_dynamics_with, inverse_dynamics_with, solve_for_acceleration, DirectSample, Workspace,
-};
+use crate::dynamics::{inverse_dynamics_with, RobotDynamics, Workspace};
 use crate::kernel::{KernelOutput, UpsModel};
 use crate::lanes::Isa;
-use crate::math::{Mat6, Real, Vec6, LEGS};
+use crate::math::{Real, LEGS};
 use crate::model::Robot;
 use crate::state::{State, Status};
 
@@ -238,36 +236,6 @@ struct RowsOut<'a> {
     tau: [&'a mut [Real]; LEGS],
 }
 
-/// [`crate::dynamics::direct_dynamics`] with the actuator-space model from
-/// the batched kernel (`UpsModel::actuator_space_model`): the same checks,
-/// the same solve.
-pub fn direct_from_kernel(
-    model: &UpsModel,
-    scratch: &mut KernelOutput,
-    state: &State,
-    tau: &[Real; LEGS],
-) -> DirectSample {
-    let mut out = DirectSample {
-        status: Status::Ok,
-        acceleration: [Real::NAN; 6],
-    };
-    let mut x = state.to_array();
-    x[12..].fill(0.0);
-    if !x.iter().chain(tau).all(|v| v.is_finite()) {
-        out.status = Status::NonFinite;
-        return out;
-    }
-    match model.actuator_space_model(kernel_isa(), &x, scratch) {
-        Ok((inertia, bias)) => {
-            solve_for_acceleration(&Mat6::from_fn(|r, c| inertia[r][c]), &Vec6::from(bias), tau)
-        }
-        Err(status) => {
-            out.status = status;
-            out
-        }
-    }
-}
-
 /// Direct dynamics of every sample: platform accelerations from the
 /// efforts `tau` (one column per actuator, as long as `states`), through
 /// the batched kernel's actuator-space model for 6-UPS robots.
@@ -278,20 +246,15 @@ pub fn direct_columns(
     chunk: usize,
     progress: Progress<'_>,
 ) -> DirectColumns {
-    let model = UpsModel::new(robot);
+    let dynamics = RobotDynamics::new(robot);
     let parts: Vec<(Vec<Status>, Vec<[Real; 6]>)> = chunks(states.len(), chunk)
         .map(|rows| {
             let mut status = Vec::with_capacity(rows.len());
             let mut acc = Vec::with_capacity(rows.len());
             let mut ws = Workspace::default();
-            let mut scratch = KernelOutput::default();
             for row in rows.clone() {
                 let t: [Real; LEGS] = std::array::from_fn(|i| tau[i][row]);
-                let state = states.state(row);
-                let d = match &model {
-                    Some(m) => direct_from_kernel(m, &mut scratch, &state, &t),
-                    None => direct_dynamics_with(robot, &mut ws, &state, &t),
-                };
+                let d = dynamics.direct(&mut ws, &states.state(row), &t);
                 status.push(d.status);
                 acc.push(d.acceleration);
             }

@@ -4,6 +4,12 @@
 //! efforts without payload `tau_0`, the 6x10 regressor `J_p^T Y`) is
 //! computed once; each variant's efforts are `tau_0 + J_p^T Y pi_v` (see
 //! `dynamics::payload_regressor`), reduced into its envelope at once.
+//! For 6-UPS robots the shared part comes from the batched kernel, a block
+//! of samples at a time: `tau_0` from the robot without payload, and
+//! `J_p^T Y w` for each direction `w` the variants span from the same
+//! robot carrying `w` (eq. 16 is affine in the carried body's parameters,
+//! so the difference of the two efforts is `J_p^T Y w` exactly, short of
+//! rounding); the MDH chains and the regressor give it otherwise.
 //! The shared part of a block of samples is kept, then each variant runs
 //! over the block with its statistics in registers, written once over
 //! [`Lanes`] and run with the unit `PARDYN_ISA` or the processor gives
@@ -16,11 +22,12 @@ use crate::dynamics::payload_regressor::{inertial_parameters, wrench_regressor, 
 use crate::dynamics::{actuator_efforts, Workspace};
 use crate::envelope::{ActuatorEnvelope, CaseEnvelope, Place};
 use crate::exec::REDUCTION_BLOCK;
+use crate::kernel::{KernelOutput, UpsModel};
 use crate::kinematics::robot_geometry_into;
 #[cfg(target_arch = "x86_64")]
 use crate::lanes::{F64x4, F64x8};
 use crate::lanes::{Isa, Lanes};
-use crate::math::{Real, LEGS};
+use crate::math::{Mat3, Real, Vec3, LEGS};
 use crate::model::{RigidBody, Robot};
 use crate::state::{State, Status};
 
@@ -45,6 +52,52 @@ pub struct PayloadVariants {
     alpha: Vec<[Real; LANES]>,
     width: usize,
     count: usize,
+    /// The kernel's forms, for 6-UPS robots.
+    kernels: Option<PayloadKernels>,
+}
+
+/// The robot without payload and, per basis direction `w_s`, the robot
+/// carrying `c_s w_s` in the kernel's form; `c_s` is the variants' largest
+/// coordinate along `w_s`, so that the two robots' efforts differ by as
+/// much as a real payload's and the difference keeps its digits.
+#[derive(Clone, Debug)]
+struct PayloadKernels {
+    bare: UpsModel,
+    loaded: Vec<(UpsModel, Real)>,
+    isa: Isa,
+}
+
+impl PayloadKernels {
+    fn new(
+        bare: &Robot,
+        basis: &[[Real; 10]],
+        alpha: &[[Real; LANES]],
+        width: usize,
+    ) -> Option<Self> {
+        let kernel = UpsModel::new(bare)?;
+        let mut loaded = Vec::with_capacity(basis.len());
+        for (s, w) in basis.iter().enumerate() {
+            let c = alpha
+                .iter()
+                .skip(s)
+                .step_by(width.max(1))
+                .flatten()
+                .fold(0.0, |m: Real, a| m.max(a.abs()));
+            let c = if c > 0.0 && c.is_finite() { c } else { 1.0 };
+            let mut robot = bare.clone();
+            let p = w.map(|x| x * c);
+            let carried = &mut robot.carried;
+            carried.mass += p[0];
+            carried.first_moment += Vec3::new(p[1], p[2], p[3]);
+            carried.inertia += Mat3::new(p[4], p[5], p[6], p[5], p[7], p[8], p[6], p[8], p[9]);
+            loaded.push((UpsModel::new(&robot)?, c));
+        }
+        Some(Self {
+            bare: kernel,
+            loaded,
+            isa: Isa::configured(),
+        })
+    }
 }
 
 impl PayloadVariants {
@@ -62,12 +115,15 @@ impl PayloadVariants {
                 alpha[v / LANES * width + s][v % LANES] = w.iter().zip(p).map(|(a, b)| a * b).sum();
             }
         }
+        let bare = robot.with_payload(None);
+        let kernels = PayloadKernels::new(&bare, &basis, &alpha, width);
         Self {
-            bare: robot.with_payload(None),
+            bare,
             basis,
             alpha,
             width,
             count: payloads.len(),
+            kernels,
         }
     }
 
@@ -154,6 +210,13 @@ pub struct VariantEnvelopes {
     /// The lanes the variants are updated with, chosen when the envelopes
     /// are made (reading `PARDYN_ISA` allocates).
     isa: Isa,
+    /// Samples waiting for the kernel (6-UPS robots): state columns and
+    /// sample numbers of the first `pending` slots.
+    states: Box<[[Real; BLOCK]; 18]>,
+    numbers: [u64; BLOCK],
+    pending: usize,
+    bare: KernelOutput,
+    loaded: KernelOutput,
 }
 
 impl VariantEnvelopes {
@@ -176,12 +239,29 @@ impl VariantEnvelopes {
             q_max: [e.q_max; LEGS],
             block: Vec::with_capacity(BLOCK),
             isa: Isa::configured(),
+            states: Box::new([[0.0; BLOCK]; 18]),
+            numbers: [0; BLOCK],
+            pending: 0,
+            bare: KernelOutput::with_capacity(BLOCK),
+            loaded: KernelOutput::with_capacity(BLOCK),
         }
     }
 
     /// Adds sample `k` at `state` for every variant: the same statistics as
     /// [`CaseEnvelope::add`] on each variant's own inverse dynamics.
     pub fn add(&mut self, variants: &PayloadVariants, ws: &mut Workspace, k: u64, state: &State) {
+        if let Some(kernels) = &variants.kernels {
+            for (column, x) in self.states.iter_mut().zip(state.to_array()) {
+                column[self.pending] = x;
+            }
+            self.numbers[self.pending] = k;
+            self.pending += 1;
+            if self.pending == BLOCK {
+                self.run_pending(kernels);
+                self.flush(variants);
+            }
+            return;
+        }
         let status = self.sample(variants, ws, k, state);
         self.counts[status as usize] += 1;
         if self.block.len() == BLOCK {
@@ -245,6 +325,46 @@ impl VariantEnvelopes {
         Status::Ok
     }
 
+    /// The shared part of the pending samples from the kernel: `tau_0`,
+    /// rates and strokes from the robot without payload, column s of `R W`
+    /// from the robot carrying `c_s w_s`, less `tau_0`, over `c_s`.
+    fn run_pending(&mut self, kernels: &PayloadKernels) {
+        let n = std::mem::take(&mut self.pending);
+        let columns = self.states.each_ref().map(|c| &c[..n]);
+        kernels.bare.inverse(kernels.isa, columns, &mut self.bare);
+        let bare = &self.bare;
+        let mut rw = [[[0.0; LEGS]; 10]; BLOCK];
+        for (s, (model, c)) in kernels.loaded.iter().enumerate() {
+            model.inverse(kernels.isa, columns, &mut self.loaded);
+            let loaded = &self.loaded;
+            for (j, rw) in rw.iter_mut().take(n).enumerate() {
+                rw[s] = std::array::from_fn(|i| (loaded.tau[i][j] - bare.tau[i][j]) / c);
+            }
+        }
+        for (j, rw) in rw.iter().take(n).enumerate() {
+            let mut status = bare.status[j];
+            if status == Status::Ok && !rw.iter().flatten().all(|x| x.is_finite()) {
+                status = Status::NonFinite;
+            }
+            self.counts[status as usize] += 1;
+            if status != Status::Ok {
+                continue;
+            }
+            let aqd: [Real; LEGS] = std::array::from_fn(|i| bare.qd[i][j].abs());
+            for (i, a) in aqd.iter().enumerate() {
+                self.peak_abs_qd[i] = self.peak_abs_qd[i].max(*a);
+                self.q_min[i] = self.q_min[i].min(bare.q[i][j]);
+                self.q_max[i] = self.q_max[i].max(bare.q[i][j]);
+            }
+            self.block.push(Shared {
+                k: self.numbers[j] as Real,
+                tau0: std::array::from_fn(|i| bare.tau[i][j]),
+                aqd,
+                rw: *rw,
+            });
+        }
+    }
+
     /// Brings every variant up to date with the block's samples.
     fn flush(&mut self, variants: &PayloadVariants) {
         flush(self.isa, &mut self.running, &self.block, variants);
@@ -258,6 +378,9 @@ impl VariantEnvelopes {
         v: usize,
         place: impl Fn(u64) -> Place,
     ) -> CaseEnvelope {
+        if let Some(kernels) = &variants.kernels {
+            self.run_pending(kernels);
+        }
         self.flush(variants);
         let mut e = CaseEnvelope {
             counts: self.counts,
@@ -440,6 +563,7 @@ mod tests {
                     .collect(),
                 width,
                 count: 19,
+                kernels: None,
             };
             let mut portable = e.running.clone();
             flush(Isa::Scalar, &mut portable, &block, &variants);

@@ -8,9 +8,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::sync_channel;
 use std::sync::Arc;
 
-use crate::dynamics::CapacitySample;
 use crate::dynamics::{
-    actuator_efforts, inverse_dynamics_with, worst_case_efforts, CapacityModel, Workspace,
+    actuator_efforts, actuator_space_model, efforts_over_accelerations, inverse_dynamics_with,
+    CapacityModel, CapacitySample, RobotDynamics, Workspace,
 };
 use crate::envelope::{CaseEnvelope, Demand, Place};
 use crate::exec::capacity::sweep_capacity;
@@ -26,7 +26,6 @@ use crate::workload::{LoadKind, Workload};
 use rayon::prelude::*;
 
 use super::{BatchScratch, Progress};
-use crate::kernel::UpsModel;
 
 /// Why a run stopped.
 #[derive(Debug, thiserror::Error)]
@@ -168,15 +167,15 @@ fn batch_demand(batch: &BatchScratch, row: usize) -> [Demand; LEGS] {
 /// worst-case accelerations), through the scalar engine otherwise.
 fn compute_chunk(
     workload: &Workload,
-    robots: &[Robot],
-    kernels: &[Option<UpsModel>],
+    dynamics: &[RobotDynamics],
     plan: &Plan,
     chunk: Chunk,
     scratch: &mut Scratch,
 ) -> ChunkResult {
     let job = &plan.jobs[chunk.job];
-    let robot = &robots[job.payload];
-    let kernel = kernels[job.payload].as_ref();
+    let dynamics = &dynamics[job.payload];
+    let robot = dynamics.robot();
+    let kernel = dynamics.kernel();
     let Scratch { ws, batch } = scratch;
     let n = chunk.len;
     let cases = job.cases;
@@ -254,6 +253,27 @@ fn compute_chunk(
             r.demand[s] = demand_from(&out.q, &out.qd, &out.tau, &out.tau);
             continue;
         };
+        if kernel.is_some() {
+            // What the kernel left: worst-case accelerations, from its
+            // actuator-space model.
+            for c in (0..cases).filter(|&c| !batched(c)) {
+                let kind = &loads[c].kind;
+                let LoadKind::WorstAcceleration {
+                    linear, angular, ..
+                } = kind
+                else {
+                    continue;
+                };
+                let k = s * cases + c;
+                let condition;
+                (r.status[k], r.demand[k], condition) =
+                    worst_case_load(dynamics, ws, &load_state(&state, kind), *linear, *angular);
+                if !condition_known {
+                    r.condition[s] = condition;
+                }
+            }
+            continue;
+        }
         let mut q = [Real::NAN; LEGS];
         let geometry = robot_geometry_into(robot, &state, &mut ws.geometry, &mut q);
         if !condition_known {
@@ -276,6 +296,30 @@ fn compute_chunk(
     r
 }
 
+/// A worst-case-acceleration load at the pose and twist of `s`, from the
+/// actuator-space model of `dynamics`. Also returns the pose's condition
+/// number (NaN where the load has no efforts).
+fn worst_case_load(
+    dynamics: &RobotDynamics,
+    ws: &mut Workspace,
+    s: &State,
+    linear: Real,
+    angular: Real,
+) -> (Status, [Demand; LEGS], Real) {
+    let nan = [Real::NAN; LEGS];
+    match dynamics.worst_case_efforts(ws, s, linear, angular) {
+        Ok((lo, hi, m)) if lo.iter().chain(&hi).all(|x| x.is_finite()) => {
+            (Status::Ok, demand_from(&m.q, &m.qd, &lo, &hi), m.condition)
+        }
+        Ok((_, _, m)) => (
+            Status::NonFinite,
+            demand_from(&m.q, &nan, &nan, &nan),
+            Real::NAN,
+        ),
+        Err(u) => (u.status, demand_from(&u.q, &nan, &nan, &nan), Real::NAN),
+    }
+}
+
 /// One load case at a grid pose whose geometry is in `ws`.
 fn evaluate_load(
     robot: &Robot,
@@ -289,7 +333,8 @@ fn evaluate_load(
         LoadKind::WorstAcceleration {
             linear, angular, ..
         } => {
-            let (lo, hi) = worst_case_efforts(robot, &ws.geometry, &s, *linear, *angular);
+            let (inertia, bias) = actuator_space_model(robot, &ws.geometry, &s);
+            let (lo, hi) = efforts_over_accelerations(&inertia, &bias, *linear, *angular);
             (lo, hi, ws.geometry.joint_rates(&s))
         }
         LoadKind::Static | LoadKind::Motion { .. } | LoadKind::Capacity { .. } => {
@@ -345,7 +390,7 @@ pub fn run_ranges<B: RowBuilder, S: ChunkSink<Rows = B::Rows>>(
         .iter()
         .map(|p| workload.robot.with_payload(p.body))
         .collect();
-    let kernels: Vec<Option<UpsModel>> = robots.iter().map(UpsModel::new).collect();
+    let dynamics: Vec<RobotDynamics> = robots.iter().map(RobotDynamics::new).collect();
     let capacity_wanted = rows.wants_capacity();
     let capacity_models: Vec<CapacityModel> = if capacity_wanted {
         robots.iter().map(CapacityModel::new).collect()
@@ -403,7 +448,7 @@ pub fn run_ranges<B: RowBuilder, S: ChunkSink<Rows = B::Rows>>(
             let results: Result<Vec<Computed<B::Rows>>, SinkError> = batch
                 .into_par_iter()
                 .map_init(Scratch::default, |scratch, chunk| {
-                    let mut r = compute_chunk(workload, &robots, &kernels, plan, chunk, scratch);
+                    let mut r = compute_chunk(workload, &dynamics, plan, chunk, scratch);
                     r.blocks = block_envelopes(plan, &r);
                     if capacity_wanted
                         && matches!(plan.jobs[chunk.job].source, Source::Workspace(_))

@@ -8,23 +8,17 @@
 //! Cauchy-Schwarz the extremes are reached at `a = +-L A_i,lin / |A_i,lin|`
 //! (and likewise for `dw`). No direction is sampled.
 
-use super::direct::actuator_space_model;
-use crate::kinematics::RobotGeometry;
-use crate::math::{Real, LEGS};
-use crate::model::Robot;
-use crate::state::State;
+use crate::math::{Mat6, Real, Vec6, LEGS};
 
-/// Lowest and highest effort of each actuator over all accelerations of
-/// magnitude up to `linear` (m/s^2) and `angular` (rad/s^2) at the pose and
-/// twist of `state` (its acceleration is not used).
-pub fn worst_case_efforts(
-    robot: &Robot,
-    geometry: &RobotGeometry,
-    state: &State,
+/// Lowest and highest effort of each actuator of `Gamma = A dV + h` over
+/// all accelerations of magnitude up to `linear` (m/s^2) and `angular`
+/// (rad/s^2).
+pub fn efforts_over_accelerations(
+    inertia: &Mat6,
+    bias: &Vec6,
     linear: Real,
     angular: Real,
 ) -> ([Real; LEGS], [Real; LEGS]) {
-    let (inertia, bias) = actuator_space_model(robot, geometry, state);
     let mut lo = [0.0; LEGS];
     let mut hi = [0.0; LEGS];
     for i in 0..LEGS {

@@ -22,10 +22,9 @@
 //! `min_i (L_i - |h_i|) / |A_i,lin|`, reached along
 //! `sign(h_i) A_i,lin / |A_i,lin|`; likewise for angular accelerations.
 
-use super::direct::actuator_space_model;
-use super::inverse::{actuator_efforts, Workspace};
-use crate::kinematics::robot_geometry_into;
-use crate::math::{Real, Vec3, LEGS};
+use super::inverse::Workspace;
+use super::robot_dynamics::RobotDynamics;
+use crate::math::{Real, Vec3, Vec6, LEGS};
 use crate::model::{RigidBody, Robot};
 use crate::state::{State, Status};
 
@@ -185,9 +184,9 @@ fn smallest(
 #[derive(Clone, Debug)]
 pub struct CapacityModel {
     /// The robot as given (payload included).
-    pub robot: Robot,
+    robot: RobotDynamics,
     /// The same robot without payload.
-    bare: Robot,
+    bare: RobotDynamics,
     /// The payload's mass, if it has one.
     payload_mass: Option<Real>,
     limits: [Option<Real>; LEGS],
@@ -198,8 +197,8 @@ impl CapacityModel {
     /// is kept and whose inertia scales with the mass.
     pub fn new(robot: &Robot) -> Self {
         Self {
-            robot: robot.clone(),
-            bare: robot.with_payload(None),
+            robot: RobotDynamics::new(robot),
+            bare: RobotDynamics::new(&robot.with_payload(None)),
             payload_mass: robot.payload.map(|p| p.mass),
             limits: std::array::from_fn(|i| robot.legs[i].force_limit),
         }
@@ -207,12 +206,17 @@ impl CapacityModel {
 
     /// The payload of `mass` kg of this robot's payload's shape (none at 0).
     pub fn scaled_payload(&self, mass: Real) -> Option<RigidBody> {
-        let p = self.robot.payload?;
+        let p = self.robot.robot().payload?;
         (mass > 0.0).then(|| RigidBody {
             mass,
             com: p.com,
             inertia: p.inertia * (mass / p.mass),
         })
+    }
+
+    /// The robot as given (payload included).
+    pub fn robot(&self) -> &Robot {
+        self.robot.robot()
     }
 
     /// Every limit (`None`: the actuator has no `force_limit`).
@@ -238,27 +242,39 @@ impl CapacityModel {
             out.status = Status::NonFinite;
             return out;
         }
-        let mut q = [Real::NAN; LEGS];
-        if let Err(status) = robot_geometry_into(&self.robot, state, &mut ws.geometry, &mut q) {
-            out.status = status;
+        let sample = self.robot.inverse(ws, state);
+        if sample.status != Status::Ok {
+            out.status = sample.status;
             return out;
         }
-        let g = &ws.geometry;
-        let (tau, _) = actuator_efforts(&self.robot, g, state);
-        let (inertia, bias) = actuator_space_model(&self.robot, g, state);
-        let bias: [Real; LEGS] = bias.into();
+        let tau = sample.tau;
+        let model = match self.robot.actuator_space(ws, state) {
+            Ok(m) => m,
+            Err(u) => {
+                out.status = u.status;
+                return out;
+            }
+        };
+        let (inertia, bias) = (model.inertia, <[Real; LEGS]>::from(model.bias));
+        // `tau - h` as `A a`, not as a difference: exactly zero at rest.
+        let a = Vec6::new(
+            state.acceleration.x,
+            state.acceleration.y,
+            state.acceleration.z,
+            state.angular_acceleration.x,
+            state.angular_acceleration.y,
+            state.angular_acceleration.z,
+        );
+        let along: [Real; LEGS] = (inertia * a).into();
         let payload = self.payload_mass.map(|mass| {
-            let (bare, _) = actuator_efforts(&self.bare, g, state);
+            let bare = self.bare.inverse(ws, state).tau;
             let per_kg: [Real; LEGS] = std::array::from_fn(|i| (tau[i] - bare[i]) / mass);
             (bare, per_kg)
         });
-        let along: [Real; LEGS] = std::array::from_fn(|i| tau[i] - bias[i]);
         let lin: [Real; LEGS] = std::array::from_fn(|i| inertia.fixed_view::<1, 3>(i, 0).norm());
         let ang: [Real; LEGS] = std::array::from_fn(|i| inertia.fixed_view::<1, 3>(i, 3).norm());
         let finite = |x: &[Real; LEGS]| x.iter().all(|v| v.is_finite());
-        if !(finite(&tau) && finite(&bias) && inertia.iter().all(|v| v.is_finite()))
-            || payload.is_some_and(|(b, r)| !(finite(&b) && finite(&r)))
-        {
+        if !finite(&along) || payload.is_some_and(|(b, r)| !(finite(&b) && finite(&r))) {
             out.status = Status::NonFinite;
             return out;
         }

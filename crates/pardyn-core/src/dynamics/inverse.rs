@@ -4,10 +4,10 @@
 
 use super::leg::{leg_inverse_dynamics, LegContribution};
 use super::platform::{external_wrench, platform_wrench};
-use super::ups::ups_leg_contribution;
+use crate::kernel::KernelOutput;
 use crate::kinematics::{robot_geometry_into, RobotGeometry};
 use crate::math::{sign0, Real, Vec3, Vec6, LEGS};
-use crate::model::{LegKind, Robot};
+use crate::model::Robot;
 use crate::state::{State, Status};
 
 /// One sample's inverse dynamics.
@@ -27,10 +27,22 @@ pub struct InverseSample {
 /// Every intermediate of one sample, kept between samples so that the
 /// per-sample path neither allocates nor copies large values (Pinocchio's
 /// `Data`). One per thread.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct Workspace {
     /// The robot's geometry at the current pose.
     pub geometry: RobotGeometry,
+    /// The batched kernel's results, where `RobotDynamics` asks it.
+    pub kernel: KernelOutput,
+}
+
+impl Default for Workspace {
+    fn default() -> Self {
+        Self {
+            geometry: RobotGeometry::default(),
+            // The widest question `RobotDynamics` asks: seven lanes.
+            kernel: KernelOutput::with_capacity(8),
+        }
+    }
 }
 
 /// Inverse dynamics of one sample: the actuator efforts that produce the
@@ -75,17 +87,6 @@ pub fn leg_contribution(
     let leg = &robot.legs[i];
     let g = &geometry.legs[i];
     let (v_b, a_b) = geometry.attachment_motion(state, i);
-    if let (true, LegKind::Ups { cylinder, rod, .. }) = (g.closed, &leg.kind) {
-        return ups_leg_contribution(
-            cylinder,
-            rod,
-            g,
-            &geometry.arm[i],
-            &v_b,
-            &a_b,
-            &robot.gravity,
-        );
-    }
     let motion = g.joint_motion(&leg.chain, &v_b, &a_b);
     let h = leg_inverse_dynamics(&leg.chain, g, &motion, &robot.gravity);
     let a = leg.chain.actuated;

@@ -1,6 +1,8 @@
 //! Dynamics by structural decomposition (Khalil): the platform
 //! (`platform`), each leg (`leg`), their projection onto the actuators
-//! (`inverse`) and the direct model that follows from it (`direct`).
+//! (`inverse`) and the direct model that follows from it (`direct`), on
+//! the MDH chains of every leg kind; `robot_dynamics` asks the same
+//! questions of the batched kernel where the robot has one (6-UPS).
 
 pub mod acceleration_set;
 pub mod capacity;
@@ -9,9 +11,9 @@ pub mod inverse;
 pub mod leg;
 pub mod payload_regressor;
 pub mod platform;
-pub mod ups;
+pub mod robot_dynamics;
 
-pub use acceleration_set::worst_case_efforts;
+pub use acceleration_set::efforts_over_accelerations;
 pub use capacity::{Capacity, CapacityModel, CapacitySample};
 pub use direct::{
     actuator_space_model, direct_dynamics, direct_dynamics_with, solve_for_acceleration,
@@ -23,3 +25,4 @@ pub use inverse::{
 };
 pub use leg::{leg_inverse_dynamics, LegContribution};
 pub use platform::{external_wrench, platform_wrench};
+pub use robot_dynamics::{ActuatorSpace, RobotDynamics, Unsolved};

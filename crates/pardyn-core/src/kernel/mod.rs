@@ -155,6 +155,19 @@ pub struct KernelOutput {
 }
 
 impl KernelOutput {
+    /// Room for `n` samples, so that batches up to that size allocate
+    /// nothing.
+    pub fn with_capacity(n: usize) -> Self {
+        let column = || Vec::with_capacity(n);
+        Self {
+            status: Vec::with_capacity(n),
+            q: std::array::from_fn(|_| column()),
+            qd: std::array::from_fn(|_| column()),
+            tau: std::array::from_fn(|_| column()),
+            condition: column(),
+        }
+    }
+
     fn resize(&mut self, n: usize) {
         self.status.resize(n, Status::Ok);
         for column in self.q.iter_mut().chain(&mut self.qd).chain(&mut self.tau) {

@@ -46,11 +46,6 @@ pub struct LegGeometry {
     pub jacobian: Mat3,
     /// `J_i^{-1}`; its actuated row is the `L_i` of eq. (24).
     pub jacobian_inv: Mat3,
-    /// True if a closed form filled this geometry (then only `q`, `axes`,
-    /// `jacobian` and `jacobian_inv` hold; the MDH frames do not).
-    pub closed: bool,
-    /// Closed forms only: the UPS leg's `s1`, `s2`, `u` (base frame).
-    pub axes: [Vec3; 3],
 }
 
 /// Joint rates and accelerations of a leg, eq. (12)'s `qd_i` and its
@@ -274,8 +269,6 @@ impl Default for LegGeometry {
             o_origin: [Vec3::zeros(); 3],
             jacobian: Mat3::identity(),
             jacobian_inv: Mat3::identity(),
-            closed: false,
-            axes: [Vec3::zeros(); 3],
         }
     }
 }
@@ -289,7 +282,6 @@ pub fn leg_geometry(
     g: &mut LegGeometry,
 ) -> Result<(), Status> {
     g.q = q;
-    g.closed = false;
     let (mut o_rot, mut o_org) = (chain.rotation, chain.origin);
     for (j, joint) in chain.joints.iter().enumerate() {
         let (rot, off) = mdh_transform(

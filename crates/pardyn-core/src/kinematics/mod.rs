@@ -4,16 +4,14 @@
 //! and the legs' joint rates and accelerations from the platform motion.
 
 pub mod leg;
-pub mod ups;
 
 use crate::math::{invert6, Mat3, Mat6, Real, Vec3, LEGS};
-use crate::model::{Leg, LegKind, Robot};
+use crate::model::{Leg, Robot};
 use crate::state::{State, Status};
 pub use leg::{
     acceleration_recursion, inverse_geometry, leg_geometry, velocity_recursion, JointPositions,
     LegGeometry, LegMotion, LinkMotion, LEG_JACOBIAN_THRESHOLD, UJOINT_THRESHOLD,
 };
-use ups::ups_geometry;
 
 /// Largest 1-norm condition number of the scaled `J_r^{-1}` (angular
 /// columns times the platform radius, so that the matrix is unit-free)
@@ -35,9 +33,6 @@ pub struct RobotGeometry {
     pub jacobian: Mat6,
     /// 1-norm condition number of the scaled `J_r^{-1}`.
     pub condition: Real,
-    /// Compute every leg through its MDH chain even where a closed form
-    /// exists (UPS): for tools and tests that compare the two.
-    pub chain_only: bool,
 }
 
 /// What the inverse geometric model gives for a pose: every leg's
@@ -59,20 +54,15 @@ impl Default for RobotGeometry {
             jacobian_inv: Mat6::identity(),
             jacobian: Mat6::identity(),
             condition: 1.0,
-            chain_only: false,
         }
     }
 }
 
 /// Inverse geometric model of the robot and its Jacobians at the pose of
-/// `state` (its velocities are not used), as a value, every leg through
-/// its MDH chain: for tools and tests. The per-sample path uses
-/// [`robot_geometry_into`].
+/// `state` (its velocities are not used), as a value: for tools and
+/// tests. The per-sample path uses [`robot_geometry_into`].
 pub fn robot_geometry(robot: &Robot, state: &State) -> GeometryOutcome {
-    let mut g = RobotGeometry {
-        chain_only: true,
-        ..RobotGeometry::default()
-    };
+    let mut g = RobotGeometry::default();
     let mut q = [Real::NAN; LEGS];
     let geometry = robot_geometry_into(robot, state, &mut g, &mut q).map(|()| g);
     GeometryOutcome { q, geometry }
@@ -97,19 +87,6 @@ pub fn robot_geometry_into(
     for (i, leg) in robot.legs.iter().enumerate() {
         g.arm[i] = g.rotation * leg.platform_point;
         let b_o = state.position + g.arm[i];
-        if let (LegKind::Ups { base, u_axis, .. }, false) = (&leg.kind, g.chain_only) {
-            match ups_geometry(base, u_axis, &b_o, &mut g.legs[i]) {
-                Ok(()) => {
-                    q[i] = g.legs[i].q;
-                    status = status.worst(stroke_status(leg, q[i]));
-                }
-                Err((s, qa)) => {
-                    q[i] = qa;
-                    status = status.worst(s).worst(stroke_status(leg, qa));
-                }
-            }
-            continue;
-        }
         let (qa, jp) = match inverse_geometry(leg, &b_o) {
             Ok(x) => x,
             Err((s, qa)) => {

@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use crate::dynamics::{actuator_space_model, inverse_dynamics_with, Workspace};
+use crate::dynamics::{RobotDynamics, Workspace};
 use crate::files::{DataFileError, DataFiles, NumericLayout};
 use crate::kinematics::RobotGeometry;
 use crate::math::{Real, Vec6, LEGS};
@@ -205,23 +205,38 @@ pub enum Program {
 #[derive(Clone, Debug)]
 pub struct ForceProgram {
     /// What is commanded.
-    pub program: Program,
+    program: Program,
     /// Per-actuator gain error (1: none).
     pub scale: [Real; LEGS],
     /// Per-actuator offset, N or N m (0: none).
     pub offset: [Real; LEGS],
+    /// The program's model of the robot: `Some` for the programs that
+    /// have one (`program` is fixed at construction).
+    dynamics: Option<RobotDynamics>,
     workspace: Workspace,
 }
 
 impl ForceProgram {
     /// `program` with drive errors `scale` and `offset`.
     pub fn new(program: Program, scale: [Real; LEGS], offset: [Real; LEGS]) -> Self {
+        let dynamics = match &program {
+            Program::Inverse { model, .. } | Program::ComputedTorque { model, .. } => {
+                Some(RobotDynamics::new(model))
+            }
+            Program::Constant(_) | Program::File(_) => None,
+        };
         Self {
             program,
             scale,
             offset,
+            dynamics,
             workspace: Workspace::default(),
         }
+    }
+
+    /// What is commanded.
+    pub fn program(&self) -> &Program {
+        &self.program
     }
 
     /// The reference motion, if the program follows one.
@@ -244,8 +259,9 @@ impl ForceProgram {
         match &self.program {
             Program::Constant(tau) => Ok(*tau),
             Program::File(table) => Ok(table.at(at.t)),
-            Program::Inverse { reference, model } => {
-                let s = inverse_dynamics_with(model, &mut self.workspace, &reference_at(reference));
+            Program::Inverse { reference, .. } => {
+                let model = self.dynamics.as_ref().ok_or(Status::NonFinite)?;
+                let s = model.inverse(&mut self.workspace, &reference_at(reference));
                 match s.status {
                     Status::Ok => Ok(s.tau),
                     status => Err(status),
@@ -255,7 +271,7 @@ impl ForceProgram {
                 reference,
                 hold,
                 gains,
-                model,
+                ..
             } => {
                 let r = reference.as_ref().map_or(*hold, reference_at);
                 if !r.is_finite() {
@@ -285,8 +301,11 @@ impl ForceProgram {
                 let dv = dv_ref
                     + Vec6::from(gains.kd).component_mul(&de)
                     + Vec6::from(gains.kp).component_mul(&e);
-                let (inertia, bias) = actuator_space_model(model, plant.geometry, s);
-                Ok((inertia * dv + bias).into())
+                let model = self.dynamics.as_ref().ok_or(Status::NonFinite)?;
+                let m = model
+                    .actuator_space(&mut self.workspace, s)
+                    .map_err(|u| u.status)?;
+                Ok((m.inertia * dv + m.bias).into())
             }
         }
     }

@@ -59,11 +59,9 @@ mod tests {
 
 use nalgebra::{Quaternion, UnitQuaternion};
 
-use crate::dynamics::{actuator_space_model, solve_for_acceleration, Workspace};
-use crate::kernel::{KernelOutput, UpsModel};
+use crate::dynamics::{solve_for_acceleration, RobotDynamics, Workspace};
 use crate::kinematics::robot_geometry_into;
-use crate::lanes::Isa;
-use crate::math::{Mat6, Real, Vec3, Vec6, LEGS};
+use crate::math::{Real, Vec3, Vec6, LEGS};
 use crate::model::Robot;
 use crate::state::{State, Status};
 use crate::trajectory::rpy_from_rotation;
@@ -220,9 +218,9 @@ struct Failure {
 /// The plant and its force program as an ODE.
 struct Plant<'a> {
     robot: &'a Robot,
-    /// The batched kernel's form of a 6-UPS plant, for `A` and `h`.
-    kernel: Option<UpsModel>,
-    kernel_scratch: KernelOutput,
+    /// The plant's `A` and `h`, through the batched kernel for 6-UPS.
+    dynamics: RobotDynamics,
+    dynamics_workspace: Workspace,
     actuation: &'a mut dyn Actuation,
     workspace: Workspace,
     last: Option<Evaluation>,
@@ -297,18 +295,11 @@ impl Plant<'_> {
             .actuation
             .efforts(Instant { t, at_step_end }, &view)
             .map_err(|s| fail(q, Outcome::Reference(s)))?;
-        let (inertia, bias) = match &self.kernel {
-            Some(kernel) => kernel
-                .actuator_space_model(
-                    Isa::configured(),
-                    &state.to_array(),
-                    &mut self.kernel_scratch,
-                )
-                .map(|(a, h)| (Mat6::from_fn(|r, c| a[r][c]), Vec6::from(h)))
-                .map_err(|s| fail(q, Outcome::Plant(s)))?,
-            None => actuator_space_model(self.robot, geometry, &state),
-        };
-        let solved = solve_for_acceleration(&inertia, &bias, &tau);
+        let model = self
+            .dynamics
+            .actuator_space(&mut self.dynamics_workspace, &state)
+            .map_err(|u| fail(q, Outcome::Plant(u.status)))?;
+        let solved = solve_for_acceleration(&model.inertia, &model.bias, &tau);
         if solved.status != Status::Ok {
             return Err(fail(q, Outcome::Plant(solved.status)));
         }
@@ -395,8 +386,8 @@ pub fn simulate(
 
     let mut plant = Plant {
         robot,
-        kernel: UpsModel::new(robot),
-        kernel_scratch: KernelOutput::default(),
+        dynamics: RobotDynamics::new(robot),
+        dynamics_workspace: Workspace::default(),
         actuation,
         workspace: Workspace::default(),
         last: None,
