@@ -1,7 +1,8 @@
 //! How much 100 payload variants of one trajectory cost against one, on one
 //! thread: `cargo run --release --example payload_variants [REPEATS]`. One
-//! variant is timed through the scalar full model (what the sweep's shared
-//! part is built on) and through the batched SIMD kernel.
+//! variant is timed through the scalar full model (the MDH chains) and
+//! through the batched SIMD kernel (what the sweep's shared part is built
+//! on for this 6-UPS robot).
 //!
 //! The trajectory is `pick-and-place` of `workloads/sizing-industrial.toml`
 //! (1,201 samples), its states generated beforehand so that only the

@@ -11,7 +11,7 @@ use arrow::record_batch::RecordBatch;
 use super::tables::{
     joint_position_column, nullable_column, per_leg, robot_provenance, status_column, OutputError,
 };
-use crate::envelope::CaseEnvelope;
+use crate::envelope::{most_loaded, CaseEnvelope};
 use crate::exec::{load_state, ChunkResult};
 use crate::io::{field_with_unit, sha256_hex, Provenance};
 use crate::math::{Real, LEGS};
@@ -276,16 +276,7 @@ impl WorkspaceColumns {
                 let k = s * job.cases + l;
                 status.push(Some(result.status[k].as_str()));
                 if result.status[k] == Status::Ok {
-                    let (i, d) = result.demand[k].iter().enumerate().fold(
-                        (0, Real::NEG_INFINITY),
-                        |(bi, bv), (i, d)| {
-                            if d.peak_abs() > bv {
-                                (i, d.peak_abs())
-                            } else {
-                                (bi, bv)
-                            }
-                        },
-                    );
+                    let (i, d) = most_loaded(&result.demand[k]);
                     peak.push(d);
                     which.push(Some(i as u8 + 1));
                 } else {

@@ -2,7 +2,7 @@
 //! speeds, powers and stroke used, reduced sample by sample in sample
 //! order so that the result never depends on threads or chunking.
 
-use crate::math::{Real, LEGS};
+use crate::math::{Real, ACTUATOR_TIE, LEGS};
 use crate::state::Status;
 
 /// One actuator's demand in one sample. For a set of loads (worst-case
@@ -27,6 +27,20 @@ impl Demand {
     pub fn peak_abs(&self) -> Real {
         self.tau_lo.abs().max(self.tau_hi.abs())
     }
+}
+
+/// The most loaded actuator of a sample (0-based; the first of those
+/// within [`ACTUATOR_TIE`] of the largest) and its `max |tau|`.
+pub fn most_loaded(demand: &[Demand; LEGS]) -> (usize, Real) {
+    let peak = demand
+        .iter()
+        .map(Demand::peak_abs)
+        .fold(Real::NEG_INFINITY, Real::max);
+    let i = demand
+        .iter()
+        .position(|d| d.peak_abs() >= peak * (1.0 - ACTUATOR_TIE))
+        .unwrap_or(0);
+    (i, peak)
 }
 
 /// Where a sample is: its time (trajectories) and pose.

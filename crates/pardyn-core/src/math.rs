@@ -20,6 +20,13 @@ pub type Mat6 = Matrix6<Real>;
 /// Number of legs, and of actuators, of every robot pardyn models.
 pub const LEGS: usize = 6;
 
+/// Relative difference below which two actuators' figures count as equal
+/// when one is named (the limiting or most loaded actuator): the mirrored
+/// actuators of a symmetric robot tie exactly in exact arithmetic, and
+/// rounding, which differs between the kernel's lanes and the chains, must
+/// not choose between them. The first of equals is named.
+pub const ACTUATOR_TIE: Real = 1e-12;
+
 /// `R = Rz(yaw) * Ry(pitch) * Rx(roll)`: orientation of the platform frame in
 /// the base frame, as the contract defines it.
 pub fn rotation_rpy(roll: Real, pitch: Real, yaw: Real) -> Mat3 {

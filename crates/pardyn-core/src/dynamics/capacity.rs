@@ -24,7 +24,7 @@
 
 use super::inverse::Workspace;
 use super::robot_dynamics::RobotDynamics;
-use crate::math::{Real, Vec3, Vec6, LEGS};
+use crate::math::{Real, Vec3, Vec6, ACTUATOR_TIE, LEGS};
 use crate::model::{RigidBody, Robot};
 use crate::state::{State, Status};
 
@@ -143,39 +143,34 @@ pub fn ball_capacity(
     })
 }
 
-/// The actuator furthest beyond its limit at zero, if any is.
+/// The actuator furthest beyond its limit at zero (relative to it), if any
+/// is; the first of equals.
 fn exceeded(base: &[Real; LEGS], limits: &[Option<Real>; LEGS]) -> Option<usize> {
-    let mut worst: Option<(usize, Real)> = None;
-    for (i, limit) in limits.iter().enumerate() {
-        if let Some(limit) = limit {
-            let ratio = base[i].abs() / limit;
-            if base[i].abs() > *limit && worst.is_none_or(|(_, r)| ratio > r) {
-                worst = Some((i, ratio));
-            }
-        }
-    }
-    worst.map(|(i, _)| i)
+    let ratio = |i: usize| {
+        limits[i].and_then(|limit| (base[i].abs() > limit).then(|| base[i].abs() / limit))
+    };
+    let worst = (0..LEGS)
+        .filter_map(ratio)
+        .fold(None, |m: Option<Real>, r| Some(m.map_or(r, |m| m.max(r))))?;
+    (0..LEGS).find(|&i| ratio(i).is_some_and(|r| r >= worst * (1.0 - ACTUATOR_TIE)))
 }
 
 /// The smallest of the per-actuator bounds `bound(i, limit)` (`None`: the
-/// actuator does not bound), the first of equals.
+/// actuator does not bound), with the first actuator of those within
+/// [`ACTUATOR_TIE`] of it.
 fn smallest(
     limits: &[Option<Real>; LEGS],
     bound: impl Fn(usize, Real) -> Option<Real>,
 ) -> Capacity {
-    let mut best = Capacity::Unbounded;
-    for (i, limit) in limits.iter().enumerate() {
-        let Some(x) = limit.and_then(|l| bound(i, l)) else {
-            continue;
-        };
-        if best.value().is_none_or(|v| x < v) {
-            best = Capacity::Limited {
-                value: x,
-                actuator: i,
-            };
-        }
+    let x = |i: usize| limits[i].and_then(|l| bound(i, l));
+    let Some(value) = (0..LEGS).filter_map(x).reduce(Real::min) else {
+        return Capacity::Unbounded;
+    };
+    let tied = |v: Real| v <= value + ACTUATOR_TIE * value.abs();
+    match (0..LEGS).find(|&i| x(i).is_some_and(tied)) {
+        Some(actuator) => Capacity::Limited { value, actuator },
+        None => Capacity::Unbounded,
     }
-    best
 }
 
 /// A robot prepared for capacity questions: the same robot without its
@@ -331,6 +326,37 @@ mod tests {
                 value: 8.0,
                 actuator: 1
             }
+        );
+    }
+
+    /// Figures a rounding apart tie: the first actuator is reported, with
+    /// the smallest value; a real difference still decides.
+    #[test]
+    fn rounding_does_not_choose_between_tied_actuators() {
+        let limits = [Some(10.0); LEGS];
+        let base = [0.0; LEGS];
+        let mut rate = [0.5, 2.0, 1.0, 0.5, 2.0, 1.0];
+        rate[4] = 2.0 * (1.0 + 4.0 * Real::EPSILON);
+        assert_eq!(
+            affine_capacity(&base, &rate, &limits),
+            Capacity::Limited {
+                value: 10.0 / rate[4],
+                actuator: 1
+            }
+        );
+        rate[4] = 2.0 * (1.0 + 1e-9);
+        assert_eq!(affine_capacity(&base, &rate, &limits).actuator(), Some(4));
+        let over = [
+            0.0,
+            20.0,
+            0.0,
+            0.0,
+            -20.0 * (1.0 + 4.0 * Real::EPSILON),
+            0.0,
+        ];
+        assert_eq!(
+            affine_capacity(&over, &rate, &limits),
+            Capacity::Infeasible { actuator: 1 }
         );
     }
 
