@@ -19,5 +19,6 @@ mod props;
 mod run;
 mod shard;
 mod simulate;
+mod streaming;
 mod support;
 mod validation;

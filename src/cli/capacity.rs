@@ -8,13 +8,13 @@ use anyhow::Context;
 
 use pardyn::dynamics::capacity::CapacityModel;
 use pardyn::exec::capacity::capacity_of_states;
-use pardyn::exec::{status_counts, StateColumns};
-use pardyn::io::{self, Provenance};
+use pardyn::exec::StateColumns;
+use pardyn::io::Provenance;
 use pardyn::math::Real;
 use pardyn::output;
-use pardyn::state::Status;
 
-use super::{load_robot, progress_bar, thread_pool, RunOptions, EXIT_SOME_SAMPLES_FAILED};
+use super::samples::{report, stream_states};
+use super::{load_robot, thread_pool, RunOptions};
 
 /// Arguments of `pardyn capacity`.
 #[derive(clap::Args, Debug)]
@@ -46,17 +46,8 @@ pub fn run(args: CapacityArgs) -> anyhow::Result<ExitCode> {
             args.robot.display()
         );
     }
-    let table = io::read_states(&args.states)?;
-    let states = StateColumns::new(table.columns.each_ref().map(Vec::as_slice))
-        .context("state columns of unequal length")?;
     let model = CapacityModel::new(&loaded.robot);
     let pool = thread_pool(args.run.threads)?;
-    let bar = progress_bar(states.len() as u64, args.run.quiet);
-    let samples = pool
-        .install(|| capacity_of_states(&model, states, args.run.chunk as usize, &|n| bar.inc(n)));
-    bar.finish_and_clear();
-    let batch = output::capacity_table(&table.passthrough, &samples)
-        .with_context(|| format!("{}", args.states.display()))?;
     let mut prov: Provenance = output::robot_provenance(
         &loaded.robot,
         &loaded.path.display().to_string(),
@@ -64,49 +55,48 @@ pub fn run(args: CapacityArgs) -> anyhow::Result<ExitCode> {
     );
     prov.push("pardyn.command", "capacity");
     prov.push("pardyn.states_file", args.states.display().to_string());
-    io::write_batch(&args.out, &batch, &prov)?;
-    let status: Vec<Status> = samples.iter().map(|s| s.status).collect();
-    let counts = status_counts(&status);
-    if !args.run.quiet {
-        eprintln!(
-            "wrote {} rows to {}: {} ok",
-            status.len(),
-            args.out.display(),
-            counts[Status::Ok as usize]
-        );
-        for (s, n) in Status::ALL.iter().zip(counts).skip(1) {
-            if n > 0 {
-                eprintln!("  {n} {s}");
+    // The smallest of each capacity over every row, for the summary.
+    let mut least: [Option<Real>; 4] = [None; 4];
+    let counts = stream_states(
+        &args.states,
+        &args.out,
+        &prov,
+        args.run.quiet,
+        |table, progress| {
+            let states = StateColumns::new(table.columns.each_ref().map(Vec::as_slice))
+                .context("state columns of unequal length")?;
+            let samples = pool
+                .install(|| capacity_of_states(&model, states, args.run.chunk as usize, progress));
+            for s in &samples {
+                let values = [
+                    s.payload.value(),
+                    s.accel_scale.value(),
+                    s.linear.capacity.value(),
+                    s.angular.capacity.value(),
+                ];
+                for (m, v) in least.iter_mut().zip(values) {
+                    if let Some(v) = v {
+                        *m = Some(m.map_or(v, |m| m.min(v)));
+                    }
+                }
             }
-        }
-        let least = |get: fn(&pardyn::dynamics::CapacitySample) -> Option<Real>| {
-            samples
-                .iter()
-                .filter_map(get)
-                .fold(None, |m: Option<Real>, x| Some(m.map_or(x, |m| m.min(x))))
-        };
-        for (what, unit, value) in [
-            ("payload capacity", "kg", least(|s| s.payload.value())),
-            ("acceleration scale", "", least(|s| s.accel_scale.value())),
-            (
-                "worst-direction linear acceleration",
-                "m/s^2",
-                least(|s| s.linear.capacity.value()),
-            ),
-            (
-                "worst-direction angular acceleration",
-                "rad/s^2",
-                least(|s| s.angular.capacity.value()),
-            ),
-        ] {
+            let batch = output::capacity_table(&table.passthrough, &samples)?;
+            Ok((batch, samples.iter().map(|s| s.status).collect()))
+        },
+    )?;
+    let exit = report(&args.out, &counts, args.run.quiet);
+    if !args.run.quiet {
+        let what = [
+            ("payload capacity", "kg"),
+            ("acceleration scale", ""),
+            ("worst-direction linear acceleration", "m/s^2"),
+            ("worst-direction angular acceleration", "rad/s^2"),
+        ];
+        for ((what, unit), value) in what.iter().zip(least) {
             if let Some(v) = value {
                 eprintln!("  smallest {what}: {v:.6} {unit}");
             }
         }
     }
-    if counts[Status::Ok as usize] < status.len() as u64 {
-        Ok(ExitCode::from(EXIT_SOME_SAMPLES_FAILED))
-    } else {
-        Ok(ExitCode::SUCCESS)
-    }
+    Ok(exit)
 }

@@ -6,7 +6,9 @@ use std::process::ExitCode;
 
 use anyhow::Context;
 
+use arrow::record_batch::RecordBatch;
 use pardyn::exec::{self, status_counts, StateColumns};
+
 use pardyn::io::{self, NumericLayout, Provenance};
 use pardyn::output::{self, per_leg};
 use pardyn::state::Status;
@@ -71,20 +73,20 @@ fn provenance(loaded: &super::LoadedRobot, command: &str, inputs: &[(&str, &Path
     p
 }
 
-/// Prints what became of the samples; the exit code says whether all were
-/// computed.
-fn report(out: &Path, status: &[Status], quiet: bool) -> ExitCode {
-    let counts = status_counts(status);
-    let failed = status.len() as u64 - counts[Status::Ok as usize];
+/// Prints what became of the samples (`counts` per status, in
+/// `Status::ALL` order); the exit code says whether all were computed.
+pub(crate) fn report(out: &Path, counts: &[u64], quiet: bool) -> ExitCode {
+    let rows: u64 = counts.iter().sum();
+    let failed = rows - counts[Status::Ok as usize];
     if !quiet {
         eprintln!(
             "wrote {} rows to {}: {} ok",
-            status.len(),
+            rows,
             out.display(),
             counts[Status::Ok as usize]
         );
         for (s, n) in Status::ALL.iter().zip(counts).skip(1) {
-            if n > 0 {
+            if *n > 0 {
                 eprintln!("  {n} {s}");
             }
         }
@@ -96,25 +98,66 @@ fn report(out: &Path, status: &[Status], quiet: bool) -> ExitCode {
     }
 }
 
+/// Streams a state file through `compute` piece by piece
+/// ([`io::PIECE_ROWS`] rows) into `out`: memory is bounded by a piece
+/// whatever the file's size, rows stay in input order, and nothing is under
+/// `out` until every piece is written. `compute` turns a piece into its
+/// output batch and statuses. Returns the number of rows per status.
+pub(crate) fn stream_states(
+    states_path: &Path,
+    out: &Path,
+    provenance: &Provenance,
+    quiet: bool,
+    mut compute: impl FnMut(
+        &io::StateTable,
+        exec::Progress<'_>,
+    ) -> anyhow::Result<(RecordBatch, Vec<Status>)>,
+) -> anyhow::Result<Vec<u64>> {
+    let pieces = io::read_numeric_pieces(states_path, &NumericLayout::states(), io::PIECE_ROWS)?;
+    let bar = progress_bar(pieces.total_rows().unwrap_or(0), quiet);
+    let mut writer: Option<io::TableWriter> = None;
+    let mut counts = vec![0; Status::ALL.len()];
+    for piece in pieces {
+        let piece = io::StateTable::from(piece?);
+        let (batch, status) = compute(&piece, &|n| bar.inc(n))
+            .with_context(|| format!("{}", states_path.display()))?;
+        let writer = match &mut writer {
+            Some(w) => w,
+            None => writer.insert(io::TableWriter::create(out, batch.schema(), provenance)?),
+        };
+        writer.write(&batch)?;
+        for (c, n) in counts.iter_mut().zip(status_counts(&status)) {
+            *c += n;
+        }
+    }
+    bar.finish_and_clear();
+    if let Some(writer) = writer {
+        writer.finish()?;
+    }
+    Ok(counts)
+}
+
 /// `pardyn inverse`.
 pub fn inverse(args: InverseArgs) -> anyhow::Result<ExitCode> {
     let loaded = load_robot(&args.robot)?;
-    let table = io::read_states(&args.states)?;
-    let states = StateColumns::new(table.columns.each_ref().map(Vec::as_slice))
-        .context("state columns of unequal length")?;
     let pool = thread_pool(args.run.threads)?;
-    let bar = progress_bar(states.len() as u64, args.run.quiet);
-    let results = pool.install(|| {
-        exec::inverse_columns(&loaded.robot, states, args.run.chunk as usize, &|n| {
-            bar.inc(n)
-        })
-    });
-    bar.finish_and_clear();
-    let batch = output::inverse_table(&loaded.robot, &table.passthrough, &results)
-        .with_context(|| format!("{}", args.states.display()))?;
     let prov = provenance(&loaded, "inverse", &[("states_file", &args.states)]);
-    io::write_batch(&args.out, &batch, &prov)?;
-    Ok(report(&args.out, &results.status, args.run.quiet))
+    let counts = stream_states(
+        &args.states,
+        &args.out,
+        &prov,
+        args.run.quiet,
+        |table, progress| {
+            let states = StateColumns::new(table.columns.each_ref().map(Vec::as_slice))
+                .context("state columns of unequal length")?;
+            let results = pool.install(|| {
+                exec::inverse_columns(&loaded.robot, states, args.run.chunk as usize, progress)
+            });
+            let batch = output::inverse_table(&loaded.robot, &table.passthrough, &results)?;
+            Ok((batch, results.status))
+        },
+    )?;
+    Ok(report(&args.out, &counts, args.run.quiet))
 }
 
 /// `pardyn direct`.
@@ -161,5 +204,9 @@ pub fn direct(args: DirectArgs) -> anyhow::Result<ExitCode> {
         &[("states_file", &args.states), ("tau_file", &args.tau)],
     );
     io::write_batch(&args.out, &batch, &prov)?;
-    Ok(report(&args.out, &results.status, args.run.quiet))
+    Ok(report(
+        &args.out,
+        &status_counts(&results.status),
+        args.run.quiet,
+    ))
 }

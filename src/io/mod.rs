@@ -20,8 +20,8 @@ mod writer;
 pub use error::IoError;
 pub use pardyn_core::files::NumericLayout;
 pub use states::{
-    read_numeric, read_states, read_states_with, NumericTable, StateTable, STATE_COLUMNS,
-    STATE_UNITS, TIME_COLUMN, TIME_UNIT,
+    read_numeric, read_numeric_pieces, read_states, read_states_with, NumericPieces, NumericTable,
+    StateTable, PIECE_ROWS, STATE_COLUMNS, STATE_UNITS, TIME_COLUMN, TIME_UNIT,
 };
 pub use writer::{field_with_unit, sha256_hex, write_batch, Provenance, TableWriter, UNIT_KEY};
 

@@ -2,7 +2,7 @@
 
 use std::collections::HashMap;
 use std::fs::File;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use arrow::array::{Array, ArrayRef, Float64Array, StringBuilder};
@@ -10,7 +10,7 @@ use arrow::compute::{cast, concat_batches};
 use arrow::datatypes::{DataType, Field, Schema, SchemaRef};
 use arrow::error::ArrowError;
 use arrow::record_batch::RecordBatch;
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use parquet::arrow::arrow_reader::{ParquetRecordBatchReader, ParquetRecordBatchReaderBuilder};
 use parquet::errors::ParquetError;
 
 use super::error::IoError;
@@ -72,47 +72,17 @@ pub fn read_numeric(path: &Path, layout: &NumericLayout) -> Result<NumericTable,
 /// order (runs of digits compared as numbers, so `shard=2` comes before
 /// `shard=10`). Every part must have the same columns.
 fn read_dataset(dir: &Path, layout: &NumericLayout) -> Result<NumericTable, IoError> {
-    fn parts_under(dir: &Path, out: &mut Vec<std::path::PathBuf>) -> Result<(), IoError> {
-        let entries = std::fs::read_dir(dir).map_err(io_error(dir, "cannot read the folder"))?;
-        for entry in entries {
-            let path = entry
-                .map_err(io_error(dir, "cannot read the folder"))?
-                .path();
-            let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
-            if name.is_none_or(|n| n.starts_with('.') || n.starts_with('_')) {
-                continue;
-            }
-            if path.is_dir() {
-                parts_under(&path, out)?;
-            } else if Format::of(&path) == Some(Format::Parquet) {
-                out.push(path);
-            }
-        }
-        Ok(())
-    }
-    let mut parts = Vec::new();
-    parts_under(dir, &mut parts)?;
-    parts.sort_by(|a, b| natural_order(&a.to_string_lossy(), &b.to_string_lossy()));
+    let parts = dataset_parts(dir)?;
     let mut tables = parts.iter().map(|p| read_numeric(p, layout));
     let mut whole = tables.next().ok_or_else(|| IoError::Dataset {
         path: dir.to_path_buf(),
         detail: "no .parquet file in this folder or below it".into(),
     })??;
     let schema = whole.passthrough.schema();
-    // The passthrough holds every input column, `t` included, so equal
-    // names and types mean equal layouts.
-    let same_columns = |other: &Schema| {
-        schema.fields().len() == other.fields().len()
-            && schema
-                .fields()
-                .iter()
-                .zip(other.fields())
-                .all(|(x, y)| x.name() == y.name() && x.data_type() == y.data_type())
-    };
     let mut batches = vec![whole.passthrough.clone()];
     for (path, table) in parts.iter().skip(1).zip(tables) {
         let table = table?;
-        if !same_columns(&table.passthrough.schema()) {
+        if !same_columns(&schema, &table.passthrough.schema()) {
             return Err(IoError::Dataset {
                 path: path.clone(),
                 detail: format!(
@@ -135,6 +105,33 @@ fn read_dataset(dir: &Path, layout: &NumericLayout) -> Result<NumericTable, IoEr
     }
     whole.passthrough = concat_batches(&schema, &batches).map_err(arrow_error(dir))?;
     Ok(whole)
+}
+
+/// Every `.parquet` file below `dir` (names that start with `.` or `_`
+/// skipped), in natural path order.
+fn dataset_parts(dir: &Path) -> Result<Vec<PathBuf>, IoError> {
+    fn parts_under(dir: &Path, out: &mut Vec<PathBuf>) -> Result<(), IoError> {
+        let entries = std::fs::read_dir(dir).map_err(io_error(dir, "cannot read the folder"))?;
+        for entry in entries {
+            let path = entry
+                .map_err(io_error(dir, "cannot read the folder"))?
+                .path();
+            let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
+            if name.is_none_or(|n| n.starts_with('.') || n.starts_with('_')) {
+                continue;
+            }
+            if path.is_dir() {
+                parts_under(&path, out)?;
+            } else if Format::of(&path) == Some(Format::Parquet) {
+                out.push(path);
+            }
+        }
+        Ok(())
+    }
+    let mut parts = Vec::new();
+    parts_under(dir, &mut parts)?;
+    parts.sort_by(|a, b| natural_order(&a.to_string_lossy(), &b.to_string_lossy()));
+    Ok(parts)
 }
 
 /// Orders paths as people read them: runs of digits compare as numbers.
@@ -216,14 +213,21 @@ pub fn read_states(path: &Path) -> Result<StateTable, IoError> {
 /// Reads a state file whose layout may leave some state columns optional
 /// (see [`NumericLayout::motion_states`]); absent ones are zeros.
 pub fn read_states_with(path: &Path, layout: &NumericLayout) -> Result<StateTable, IoError> {
-    let table = read_numeric(path, layout)?;
-    let mut columns = table.columns.into_iter();
-    Ok(StateTable {
-        rows: table.rows,
-        columns: std::array::from_fn(|_| columns.next().unwrap_or_default()),
-        time: table.time,
-        passthrough: table.passthrough,
-    })
+    read_numeric(path, layout).map(StateTable::from)
+}
+
+impl From<NumericTable> for StateTable {
+    /// A table read with [`NumericLayout::states`] (or a layout of the
+    /// same 18 columns).
+    fn from(table: NumericTable) -> Self {
+        let mut columns = table.columns.into_iter();
+        StateTable {
+            rows: table.rows,
+            columns: std::array::from_fn(|_| columns.next().unwrap_or_default()),
+            time: table.time,
+            passthrough: table.passthrough,
+        }
+    }
 }
 
 /// What a column of a state file is.
@@ -480,6 +484,7 @@ fn to_f64(
     name: &str,
     array: &ArrayRef,
     missing_as_nan: bool,
+    first_row: u64,
 ) -> Result<Vec<f64>, IoError> {
     if array.null_count() > 0 && !missing_as_nan {
         let first_null = (0..array.len())
@@ -487,7 +492,7 @@ fn to_f64(
             .unwrap_or_default();
         return Err(IoError::NullValue {
             path: path.to_path_buf(),
-            row: first_null as u64 + 1,
+            row: first_row + first_null as u64 + 1,
             column: name.to_string(),
         });
     }
@@ -547,39 +552,66 @@ fn read_parquet(path: &Path, layout: &NumericLayout) -> Result<NumericTable, IoE
         });
     }
     let (schema, roles, batch) = decoding(path, || {
-        let builder =
-            ParquetRecordBatchReaderBuilder::try_new(file).map_err(parquet_error(path))?;
-        let schema: SchemaRef = Arc::clone(builder.schema());
-        let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
-        let roles = assign_roles(path, &names, layout)?;
-        for (field, role) in schema.fields().iter().zip(&roles) {
-            if *role != Role::Other && !is_numeric(field.data_type()) {
-                return Err(IoError::UnsupportedStateType {
-                    path: path.to_path_buf(),
-                    column: field.name().clone(),
-                    data_type: field.data_type().clone(),
-                });
-            }
-        }
-        let reader = builder.build().map_err(parquet_error(path))?;
+        let (schema, roles, reader) = open_parquet(path, file, layout, None)?;
         let batches = reader
             .collect::<Result<Vec<RecordBatch>, ArrowError>>()
             .map_err(arrow_error(path))?;
         let batch = concat_batches(&schema, &batches).map_err(arrow_error(path))?;
         Ok((schema, roles, batch))
     })?;
+    parquet_piece(path, &schema, &roles, layout, &batch, 0)
+}
 
+/// Opens a Parquet state file's reader (record batches of `batch_rows`
+/// rows where given) after checking its columns' roles and types.
+fn open_parquet(
+    path: &Path,
+    file: File,
+    layout: &NumericLayout,
+    batch_rows: Option<usize>,
+) -> Result<(SchemaRef, Vec<Role>, ParquetRecordBatchReader), IoError> {
+    let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(parquet_error(path))?;
+    let schema: SchemaRef = Arc::clone(builder.schema());
+    let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
+    let roles = assign_roles(path, &names, layout)?;
+    for (field, role) in schema.fields().iter().zip(&roles) {
+        if *role != Role::Other && !is_numeric(field.data_type()) {
+            return Err(IoError::UnsupportedStateType {
+                path: path.to_path_buf(),
+                column: field.name().clone(),
+                data_type: field.data_type().clone(),
+            });
+        }
+    }
+    let builder = match batch_rows {
+        Some(rows) => builder.with_batch_size(rows.max(1)),
+        None => builder,
+    };
+    let reader = builder.build().map_err(parquet_error(path))?;
+    Ok((schema, roles, reader))
+}
+
+/// One batch of a Parquet state file as a [`NumericTable`]; `first_row` is
+/// the batch's first row in the file (0-based), for errors.
+fn parquet_piece(
+    path: &Path,
+    schema: &SchemaRef,
+    roles: &[Role],
+    layout: &NumericLayout,
+    batch: &RecordBatch,
+    first_row: u64,
+) -> Result<NumericTable, IoError> {
     let mut columns: Vec<Vec<f64>> = vec![Vec::new(); layout.names.len()];
     let mut time = None;
     let mut fields = Vec::with_capacity(schema.fields().len());
-    for ((field, role), array) in schema.fields().iter().zip(&roles).zip(batch.columns()) {
+    for ((field, role), array) in schema.fields().iter().zip(roles).zip(batch.columns()) {
         let unit = match *role {
             Role::State(k) => {
-                columns[k] = to_f64(path, field.name(), array, layout.missing_as_nan)?;
+                columns[k] = to_f64(path, field.name(), array, layout.missing_as_nan, first_row)?;
                 Some(layout.units[k].as_str())
             }
             Role::Time => {
-                time = Some(to_f64(path, field.name(), array, false)?);
+                time = Some(to_f64(path, field.name(), array, false, first_row)?);
                 Some(TIME_UNIT)
             }
             Role::Other => None,
@@ -596,12 +628,234 @@ fn read_parquet(path: &Path, layout: &NumericLayout) -> Result<NumericTable, IoE
     }
     let passthrough = RecordBatch::try_new(Arc::new(Schema::new(fields)), batch.columns().to_vec())
         .map_err(arrow_error(path))?;
+    let rows = batch.num_rows();
+    for column in &mut columns {
+        if column.len() != rows {
+            *column = vec![0.0; rows];
+        }
+    }
     Ok(NumericTable {
-        rows: batch.num_rows(),
+        rows,
         columns,
         time,
         passthrough,
     })
+}
+
+/// Rows per piece when a state file is read piece by piece.
+pub const PIECE_ROWS: usize = 65_536;
+
+/// A state file read piece by piece ([`read_numeric_pieces`]): each item
+/// is a [`NumericTable`] of consecutive rows, in file order, so that a
+/// command's memory is bounded by a piece whatever the file's size.
+/// Parquet files give record batches of at most the piece size, a folder's
+/// parts one after another (every part's columns checked against the
+/// first's); a CSV file is read whole, as one piece. Every source gives at
+/// least one piece (an empty one for zero rows), so that its columns are
+/// known.
+pub struct NumericPieces {
+    layout: NumericLayout,
+    rows: usize,
+    total: Option<u64>,
+    whole: Option<Result<NumericTable, IoError>>,
+    parts: std::vec::IntoIter<PathBuf>,
+    current: Option<ParquetPieces>,
+    /// The first piece's columns, and the part it came from.
+    first: Option<(SchemaRef, PathBuf)>,
+}
+
+/// An open Parquet file's remaining batches.
+struct ParquetPieces {
+    path: PathBuf,
+    schema: SchemaRef,
+    roles: Vec<Role>,
+    reader: ParquetRecordBatchReader,
+    next_row: u64,
+    yielded: bool,
+}
+
+/// Opens `path` (a CSV or Parquet file, or a folder of Parquet parts, by
+/// the rules of [`read_numeric`]) to be read in pieces of at most `rows`
+/// rows.
+pub fn read_numeric_pieces(
+    path: &Path,
+    layout: &NumericLayout,
+    rows: usize,
+) -> Result<NumericPieces, IoError> {
+    let mut pieces = NumericPieces {
+        layout: layout.clone(),
+        rows: rows.max(1),
+        total: None,
+        whole: None,
+        parts: Vec::new().into_iter(),
+        current: None,
+        first: None,
+    };
+    let parts = if path.is_dir() {
+        let parts = dataset_parts(path)?;
+        if parts.is_empty() {
+            return Err(IoError::Dataset {
+                path: path.to_path_buf(),
+                detail: "no .parquet file in this folder or below it".into(),
+            });
+        }
+        parts
+    } else {
+        match Format::of(path) {
+            Some(Format::Parquet) => vec![path.to_path_buf()],
+            Some(Format::Csv) => {
+                let table = read_csv(path, layout)?;
+                pieces.total = Some(table.rows as u64);
+                pieces.whole = Some(Ok(table));
+                return Ok(pieces);
+            }
+            None => {
+                return Err(IoError::UnknownStateFormat {
+                    path: path.to_path_buf(),
+                })
+            }
+        }
+    };
+    let mut total = 0;
+    for part in &parts {
+        total += parquet_rows(part)?;
+    }
+    pieces.total = Some(total);
+    pieces.parts = parts.into_iter();
+    Ok(pieces)
+}
+
+/// The number of rows a Parquet file's footer declares.
+fn parquet_rows(path: &Path) -> Result<u64, IoError> {
+    let file = File::open(path).map_err(io_error(path, "cannot open"))?;
+    if file
+        .metadata()
+        .map_err(io_error(path, "cannot read"))?
+        .len()
+        == 0
+    {
+        return Err(IoError::Empty {
+            path: path.to_path_buf(),
+        });
+    }
+    decoding(path, || {
+        let builder =
+            ParquetRecordBatchReaderBuilder::try_new(file).map_err(parquet_error(path))?;
+        Ok(builder.metadata().file_metadata().num_rows().max(0) as u64)
+    })
+}
+
+impl NumericPieces {
+    /// The number of rows of the whole source.
+    pub fn total_rows(&self) -> Option<u64> {
+        self.total
+    }
+
+    fn open_next_part(&mut self) -> Option<Result<(), IoError>> {
+        let path = self.parts.next()?;
+        let opened = File::open(&path)
+            .map_err(io_error(&path, "cannot open"))
+            .and_then(|file| {
+                decoding(&path, || {
+                    open_parquet(&path, file, &self.layout, Some(self.rows))
+                })
+            });
+        Some(opened.map(|(schema, roles, reader)| {
+            self.current = Some(ParquetPieces {
+                path,
+                schema,
+                roles,
+                reader,
+                next_row: 0,
+                yielded: false,
+            });
+        }))
+    }
+
+    /// The next piece of the current part, `None` when it has no more.
+    fn next_of_part(&mut self) -> Option<Result<NumericTable, IoError>> {
+        let part = self.current.as_mut()?;
+        let batch = decoding(&part.path, || {
+            part.reader
+                .next()
+                .transpose()
+                .map_err(arrow_error(&part.path))
+        });
+        let batch = match batch {
+            Ok(Some(batch)) => batch,
+            Ok(None) if part.yielded => return None,
+            Ok(None) => RecordBatch::new_empty(Arc::clone(&part.schema)),
+            Err(e) => return Some(Err(e)),
+        };
+        part.yielded = true;
+        let first_row = part.next_row;
+        part.next_row += batch.num_rows() as u64;
+        let piece = parquet_piece(
+            &part.path,
+            &part.schema,
+            &part.roles,
+            &self.layout,
+            &batch,
+            first_row,
+        );
+        Some(piece.and_then(|mut piece| {
+            match &self.first {
+                None => self.first = Some((piece.passthrough.schema(), part.path.clone())),
+                Some((schema, first)) => {
+                    if !same_columns(schema, &piece.passthrough.schema()) {
+                        return Err(IoError::Dataset {
+                            path: part.path.clone(),
+                            detail: format!(
+                                "its columns differ from those of {}, the dataset's first part",
+                                first.display()
+                            ),
+                        });
+                    }
+                    piece.passthrough = RecordBatch::try_new(
+                        Arc::clone(schema),
+                        piece.passthrough.columns().to_vec(),
+                    )
+                    .map_err(arrow_error(&part.path))?;
+                }
+            }
+            Ok(piece)
+        }))
+    }
+}
+
+impl Iterator for NumericPieces {
+    type Item = Result<NumericTable, IoError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        if let Some(whole) = self.whole.take() {
+            return Some(whole);
+        }
+        loop {
+            if let Some(piece) = self.next_of_part() {
+                if piece.is_err() {
+                    self.current = None;
+                    self.parts = Vec::new().into_iter();
+                }
+                return Some(piece);
+            }
+            self.current = None;
+            if let Err(e) = self.open_next_part()? {
+                self.parts = Vec::new().into_iter();
+                return Some(Err(e));
+            }
+        }
+    }
+}
+
+/// True if two passthrough schemas have the same column names and types
+/// (the passthrough holds every input column, `t` included, so equal names
+/// and types mean equal layouts).
+fn same_columns(a: &Schema, b: &Schema) -> bool {
+    a.fields().len() == b.fields().len()
+        && a.fields()
+            .iter()
+            .zip(b.fields())
+            .all(|(x, y)| x.name() == y.name() && x.data_type() == y.data_type())
 }
 
 #[cfg(test)]

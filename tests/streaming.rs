@@ -1,0 +1,193 @@
+//! `pardyn inverse` and `pardyn capacity` read their state files piece by
+//! piece (`io::PIECE_ROWS` rows): a file of several pieces, in small row
+//! groups, gives row for row the bits of the same states read whole (from
+//! CSV, one piece), and an error in a later piece names its row in the
+//! file and leaves no output.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use arrow::array::{Array, ArrayRef, Float64Array, Int64Array};
+use arrow::datatypes::{DataType, Field, Schema};
+use arrow::record_batch::RecordBatch;
+use pardyn::io::{PIECE_ROWS, STATE_COLUMNS};
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use parquet::arrow::ArrowWriter;
+use parquet::file::properties::WriterProperties;
+
+use crate::support::{run, s, stderr, tmp};
+
+/// Rows: two whole pieces and part of a third.
+const ROWS: usize = 2 * PIECE_ROWS + 4321;
+
+/// States about the seed robot's home, moving; every 1000th row far out of
+/// reach (so that statuses vary within pieces).
+fn state_columns() -> Vec<Vec<f64>> {
+    let home = [0.0, 0.0, 0.533, 0.0, 0.0, 0.0];
+    (0..18)
+        .map(|c| {
+            (0..ROWS)
+                .map(|r| {
+                    let wave = ((r * (c + 3)) as f64 * 0.001).sin();
+                    match c {
+                        2 if r % 1000 == 7 => 3.0,
+                        0..6 => home[c] + 0.02 * wave,
+                        _ => 0.5 * wave,
+                    }
+                })
+                .collect()
+        })
+        .collect()
+}
+
+fn write_parquet(path: &Path, columns: &[Vec<f64>], null_at: Option<usize>) {
+    let mut fields: Vec<Field> = STATE_COLUMNS
+        .iter()
+        .map(|n| Field::new(*n, DataType::Float64, true))
+        .collect();
+    fields.push(Field::new("id", DataType::Int64, false));
+    let schema = Arc::new(Schema::new(fields));
+    let mut arrays: Vec<ArrayRef> = columns
+        .iter()
+        .enumerate()
+        .map(|(c, v)| {
+            let values = v
+                .iter()
+                .enumerate()
+                .map(|(r, x)| (null_at != Some(r) || c != 4).then_some(*x));
+            Arc::new(Float64Array::from_iter(values)) as ArrayRef
+        })
+        .collect();
+    arrays.push(Arc::new(Int64Array::from_iter_values(0..ROWS as i64)));
+    let batch = RecordBatch::try_new(Arc::clone(&schema), arrays).expect("batch");
+    let props = WriterProperties::builder()
+        .set_max_row_group_row_count(Some(10_000))
+        .build();
+    let file = std::fs::File::create(path).expect("create");
+    let mut w = ArrowWriter::try_new(file, schema, Some(props)).expect("writer");
+    w.write(&batch).expect("write");
+    w.close().expect("close");
+}
+
+fn write_csv(path: &Path, columns: &[Vec<f64>]) {
+    let mut text = STATE_COLUMNS.join(",") + ",id\n";
+    for r in 0..ROWS {
+        for column in columns {
+            text.push_str(&format!("{:?},", column[r]));
+        }
+        text.push_str(&format!("{r}\n"));
+    }
+    std::fs::write(path, text).expect("write csv");
+}
+
+fn read(path: &Path) -> RecordBatch {
+    let file = std::fs::File::open(path).expect("open output");
+    let reader = ParquetRecordBatchReaderBuilder::try_new(file)
+        .expect("parquet")
+        .build()
+        .expect("reader");
+    let batches: Vec<RecordBatch> = reader.map(|b| b.expect("batch")).collect();
+    arrow::compute::concat_batches(&batches[0].schema(), &batches).expect("concat")
+}
+
+/// Every Float64 output column, compared bit for bit (nulls included).
+fn assert_same_results(a: &RecordBatch, b: &RecordBatch, from: &str) {
+    assert_eq!(a.num_rows(), ROWS);
+    assert_eq!(b.num_rows(), ROWS);
+    let mut compared = 0;
+    for field in a.schema().fields() {
+        let name = field.name();
+        if STATE_COLUMNS.contains(&name.as_str()) || name == "id" {
+            continue;
+        }
+        let (x, y) = (
+            a.column_by_name(name).expect("column"),
+            b.column_by_name(name)
+                .unwrap_or_else(|| panic!("{name} in {from}")),
+        );
+        if let (Some(x), Some(y)) = (
+            x.as_any().downcast_ref::<Float64Array>(),
+            y.as_any().downcast_ref::<Float64Array>(),
+        ) {
+            for r in 0..ROWS {
+                assert_eq!(x.is_null(r), y.is_null(r), "{name} row {r}");
+                assert_eq!(x.value(r).to_bits(), y.value(r).to_bits(), "{name} row {r}");
+            }
+            compared += 1;
+        } else {
+            assert_eq!(x.as_ref(), y.as_ref(), "{name}");
+        }
+    }
+    assert!(compared >= 10, "{compared} numeric output columns compared");
+}
+
+#[test]
+fn pieces_give_the_bits_of_the_whole_file() {
+    let dir = tmp();
+    let columns = state_columns();
+    let (parquet, csv) = (dir.path().join("s.parquet"), dir.path().join("s.csv"));
+    write_parquet(&parquet, &columns, None);
+    write_csv(&csv, &columns);
+    for command in ["inverse", "capacity"] {
+        let robot = if command == "inverse" {
+            "workloads/robots/seed.toml"
+        } else {
+            "workloads/robots/industrial.toml"
+        };
+        let outs = [&parquet, &csv].map(|input| {
+            let out = dir.path().join(format!(
+                "{command}-{}.parquet",
+                input.extension().and_then(|e| e.to_str()).unwrap_or("")
+            ));
+            let o = run(&[command, "-r", robot, "-s", s(input), "-o", s(&out), "-q"]);
+            assert!(matches!(o.status.code(), Some(0 | 3)), "{}", stderr(&o));
+            out
+        });
+        let (a, b) = (read(&outs[0]), read(&outs[1]));
+        assert_same_results(&a, &b, command);
+        let ids = a
+            .column_by_name("id")
+            .and_then(|c| c.as_any().downcast_ref::<Int64Array>().cloned())
+            .expect("id passes through");
+        assert!(ids
+            .values()
+            .iter()
+            .enumerate()
+            .all(|(r, id)| *id == r as i64));
+        let status = a.column_by_name("status").expect("status");
+        assert_eq!(status.null_count(), 0);
+    }
+}
+
+#[test]
+fn an_error_in_a_later_piece_names_its_row_and_leaves_no_output() {
+    let dir = tmp();
+    let input = dir.path().join("s.parquet");
+    let row = PIECE_ROWS + 777;
+    write_parquet(&input, &state_columns(), Some(row));
+    let out = dir.path().join("out.parquet");
+    let o = run(&[
+        "inverse",
+        "-r",
+        "workloads/robots/seed.toml",
+        "-s",
+        s(&input),
+        "-o",
+        s(&out),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let message = stderr(&o);
+    assert!(
+        message.contains(&format!("row {}", row + 1)) && message.contains("pitch"),
+        "{message}"
+    );
+    let left: Vec<_> = std::fs::read_dir(dir.path())
+        .expect("list")
+        .map(|e| e.expect("entry").file_name())
+        .collect();
+    assert_eq!(
+        left,
+        vec![std::ffi::OsString::from("s.parquet")],
+        "{left:?}"
+    );
+}
