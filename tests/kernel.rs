@@ -4,7 +4,8 @@
 //! on random robots and states, with batches whose lanes mix statuses and
 //! tails shorter than a lane.
 
-use pardyn::kernel::{KernelOutput, UpsModel};
+use pardyn::kernel::{Condition, KernelOutput, UpsModel};
+use pardyn::kinematics::{robot_geometry_into, RobotGeometry, JACOBIAN_CONDITION_LIMIT};
 use pardyn::lanes::Isa;
 use pardyn::{inverse_dynamics, Robot, State, Status};
 use rand::{Rng, SeedableRng};
@@ -27,11 +28,30 @@ fn columns(states: &[State]) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// The kernel with the condition number; checks on the way that without
+/// it (`Condition::Omitted`) the statuses and values are the same, bit for
+/// bit.
 fn run(model: &UpsModel, isa: Isa, states: &[State]) -> KernelOutput {
     let cols = columns(states);
     let refs: [&[f64]; 18] = std::array::from_fn(|c| cols[c].as_slice());
     let mut out = KernelOutput::default();
     model.inverse(isa, refs, &mut out);
+    let mut cheap = KernelOutput::default();
+    model.inverse_with(isa, refs, Condition::Omitted, &mut cheap);
+    assert!(cheap.condition.is_empty());
+    assert_eq!(cheap.status, out.status, "{}", isa.name());
+    let bits = |v: &[Vec<f64>; 6]| -> Vec<Vec<u64>> {
+        v.iter()
+            .map(|c| c.iter().map(|x| x.to_bits()).collect())
+            .collect()
+    };
+    for (a, b) in [
+        (&out.q, &cheap.q),
+        (&out.qd, &cheap.qd),
+        (&out.tau, &cheap.tau),
+    ] {
+        assert_eq!(bits(a), bits(b), "{}", isa.name());
+    }
     out
 }
 
@@ -201,6 +221,78 @@ fn singular_poses_get_the_reference_status() {
         matches!(reference, Status::SingularUjoint | Status::OutOfStroke),
         "{reference}"
     );
+}
+
+/// Poses on both sides of the condition limit (the seed robot without
+/// its strokes, turned about z towards its singular yaw of 90 degrees),
+/// alone and in batches with ordinary poses and with one another: the
+/// kernel's statuses are the reference's in both modes (`run`), and its
+/// exact condition number is the reference's. Values are not compared:
+/// at a condition of 1e8 two sound solvers differ by more than 1e-12.
+#[test]
+fn statuses_agree_with_the_reference_near_the_condition_limit() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/workloads/robots/seed.toml");
+    let mut robot = Robot::from_file(std::path::Path::new(path)).expect("seed");
+    for leg in robot.legs.iter_mut() {
+        leg.stroke = None;
+    }
+    let model = UpsModel::new(&robot).expect("UPS");
+    let pose = |yaw: f64| State::at_rest([0.0, 0.0, 0.533].into(), [0.0, 0.0, yaw].into());
+    let condition = |yaw: f64| {
+        let mut g = RobotGeometry::default();
+        let mut q = [0.0; 6];
+        let _ = robot_geometry_into(&robot, &pose(yaw), &mut g, &mut q);
+        g.condition
+    };
+    let singular = std::f64::consts::FRAC_PI_2;
+    let mut near = Vec::new();
+    for side in [1.0, -1.0] {
+        // The offset from the singular yaw where the condition is the limit.
+        let (mut close, mut far) = (1e-12, 1e-2);
+        assert!(condition(singular + side * close) > JACOBIAN_CONDITION_LIMIT);
+        assert!(condition(singular + side * far) < JACOBIAN_CONDITION_LIMIT);
+        for _ in 0..100 {
+            let mid = (close * far).sqrt();
+            if condition(singular + side * mid) > JACOBIAN_CONDITION_LIMIT {
+                close = mid;
+            } else {
+                far = mid;
+            }
+        }
+        for f in [0.5, 0.9, 0.999, 1.001, 1.1, 1.5, 1.9, 2.5, 10.0, 1e3] {
+            near.push(pose(singular + side * far * f));
+        }
+    }
+    let ordinary = |k: usize| pose(0.01 * k as f64);
+    let mut batches = vec![near.clone()];
+    for (k, s) in near.iter().enumerate() {
+        // Alone, then with ordinary poses before and after (every lane of
+        // a full batch of either width, and tails).
+        batches.push(vec![*s]);
+        let mut batch: Vec<State> = (0..11).map(ordinary).collect();
+        batch.insert(k % 12, *s);
+        batches.push(batch);
+    }
+    let mut seen = std::collections::BTreeSet::new();
+    for isa in isas() {
+        for states in &batches {
+            let out = run(&model, isa, states);
+            for (k, s) in states.iter().enumerate() {
+                let reference = inverse_dynamics(&robot, s).status;
+                assert_eq!(out.status[k], reference, "{}: {s:?}", isa.name());
+                if reference == Status::Ok {
+                    let expected = condition(s.orientation.z);
+                    assert!(
+                        (out.condition[k] - expected).abs() <= 1e-6 * expected,
+                        "{} vs {expected}",
+                        out.condition[k]
+                    );
+                }
+                seen.insert(reference);
+            }
+        }
+    }
+    assert!(seen.contains(&Status::Ok) && seen.contains(&Status::SingularJacobian));
 }
 
 #[test]

@@ -6,7 +6,7 @@
 //! Robots with RUS or PUS legs have no batched form; [`UpsModel::new`]
 //! says so and callers use `dynamics::inverse_dynamics_with`.
 
-mod gauss_jordan;
+mod lu;
 mod ups;
 mod vec3;
 
@@ -40,6 +40,7 @@ struct UpsLeg {
 /// A 6-UPS robot in the form the batched kernel reads.
 #[derive(Clone, Debug)]
 pub struct UpsModel {
+    /// In the kernel's row order (`order`).
     legs: [UpsLeg; LEGS],
     gravity: [Real; 3],
     mass: Real,
@@ -54,18 +55,20 @@ pub struct UpsModel {
     platform_radius: Real,
     ujoint_threshold_sq: Real,
     condition_limit: Real,
-    /// `slot[i]`: the row of leg `i` in the kernel's `J_r^{-1}`, in the
-    /// order partial pivoting takes at `home` (see `gauss_jordan`).
-    slot: [usize; LEGS],
+    /// `order[j]`: the robot's leg that is row `j` of the kernel's
+    /// `J_r^{-1}`, in the order partial pivoting takes at `home` (see
+    /// `lu`). The kernel computes the legs in this order, so that every
+    /// index into its lanes is a constant and they can stay in registers;
+    /// the results go back to the robot's order as they are stored.
+    order: [usize; LEGS],
 }
 
-/// Where each leg's row goes so that the diagonal is the pivot partial
-/// pivoting picks at `home` (legs in order if there is no home or it is
-/// not a valid pose).
-fn pivot_slots(robot: &Robot) -> [usize; LEGS] {
-    let mut slot = [0, 1, 2, 3, 4, 5];
+/// The legs in the order of the pivots partial pivoting picks at `home`
+/// (the robot's order if there is no home or it is not a valid pose).
+fn pivot_order(robot: &Robot) -> [usize; LEGS] {
+    let order = [0, 1, 2, 3, 4, 5];
     let Some(home) = robot.home else {
-        return slot;
+        return order;
     };
     let pose = State::at_rest(
         Vec3::new(home[0], home[1], home[2]),
@@ -73,12 +76,9 @@ fn pivot_slots(robot: &Robot) -> [usize; LEGS] {
     );
     if let Ok(g) = robot_geometry(robot, &pose).geometry {
         let rows = std::array::from_fn(|r| std::array::from_fn(|c| g.jacobian_inv[(r, c)]));
-        let order = gauss_jordan::partial_pivoting_order(&rows);
-        for (j, leg) in order.iter().enumerate() {
-            slot[*leg] = j;
-        }
+        return lu::partial_pivoting_order(&rows);
     }
-    slot
+    order
 }
 
 fn array3(v: &crate::math::Vec3) -> [Real; 3] {
@@ -119,9 +119,11 @@ impl UpsModel {
                 inertia_diagonal: vec3::is_diagonal(&array9(&(cylinder.inertia + rod.inertia))),
             });
         }
+        let legs: [UpsLeg; LEGS] = legs.try_into().ok()?;
+        let order = pivot_order(robot);
         let w = &robot.wrench;
         Some(Self {
-            legs: legs.try_into().ok()?,
+            legs: order.map(|i| legs[i]),
             gravity: array3(&robot.gravity),
             mass: robot.carried.mass,
             first_moment: array3(&robot.carried.first_moment),
@@ -134,7 +136,7 @@ impl UpsModel {
             platform_radius: robot.platform_radius,
             ujoint_threshold_sq: UJOINT_THRESHOLD * UJOINT_THRESHOLD,
             condition_limit: JACOBIAN_CONDITION_LIMIT,
-            slot: pivot_slots(robot),
+            order,
         })
     }
 }
@@ -151,16 +153,34 @@ pub struct KernelOutput {
     /// `tau_i` (N); NaN unless ok.
     pub tau: [Vec<Real>; LEGS],
     /// 1-norm condition number of the scaled `J_r^{-1}`; NaN unless ok.
+    /// Empty after a batch with [`Condition::Omitted`].
     pub condition: Vec<Real>,
 }
 
+/// Whether a batch computes the condition number column.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Condition {
+    /// `KernelOutput::condition` holds the exact 1-norm condition number
+    /// of every ok sample, from the full inverse of `J_r^{-1}`.
+    Exact,
+    /// `KernelOutput::condition` is left empty. Statuses (the
+    /// `singular_jacobian` limit included), `q`, `qd` and `tau` are those
+    /// of [`Condition::Exact`], bit for bit: the limit is decided on a
+    /// cheap upper bound of the condition number, and on the exact figure
+    /// only in batches where a lane's bound does not clear it.
+    Omitted,
+}
+
 impl KernelOutput {
-    fn resize(&mut self, n: usize) {
+    fn resize(&mut self, n: usize, condition: Condition) {
         self.status.resize(n, Status::Ok);
         for column in self.q.iter_mut().chain(&mut self.qd).chain(&mut self.tau) {
             column.resize(n, 0.0);
         }
-        self.condition.resize(n, 0.0);
+        match condition {
+            Condition::Exact => self.condition.resize(n, 0.0),
+            Condition::Omitted => self.condition.clear(),
+        }
     }
 
     /// Number of samples.
@@ -179,18 +199,38 @@ impl UpsModel {
     /// in `State::COLUMNS` order, of equal lengths) with the instruction
     /// set `isa`, into `out` (resized to the number of samples). Falls
     /// back to the widest available set if `isa` is not available here.
+    /// With the exact condition number: `inverse_with(.., Condition::Exact, ..)`.
     pub fn inverse(&self, isa: Isa, states: [&[Real]; 18], out: &mut KernelOutput) {
+        self.inverse_with(isa, states, Condition::Exact, out);
+    }
+
+    /// [`UpsModel::inverse`], with the condition number column as asked
+    /// (`Condition::Omitted` is the cheaper, for callers that only need
+    /// the statuses and efforts).
+    pub fn inverse_with(
+        &self,
+        isa: Isa,
+        states: [&[Real]; 18],
+        condition: Condition,
+        out: &mut KernelOutput,
+    ) {
         let n = states.iter().map(|c| c.len()).min().unwrap_or(0);
-        out.resize(n);
+        out.resize(n, condition);
         let isa = if isa.available() { isa } else { Isa::detect() };
-        match isa {
+        let exact = condition == Condition::Exact;
+        match (isa, exact) {
             // SAFETY: `available` checked the instruction sets these
             // functions are compiled for.
             #[cfg(target_arch = "x86_64")]
-            Isa::Avx512 => unsafe { inverse_avx512(self, &states, n, out) },
+            (Isa::Avx512, true) => unsafe { inverse_avx512::<true>(self, &states, n, out) },
             #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 => unsafe { inverse_avx2(self, &states, n, out) },
-            _ => inverse_lanes::<f64>(self, &states, n, out),
+            (Isa::Avx512, false) => unsafe { inverse_avx512::<false>(self, &states, n, out) },
+            #[cfg(target_arch = "x86_64")]
+            (Isa::Avx2, true) => unsafe { inverse_avx2::<true>(self, &states, n, out) },
+            #[cfg(target_arch = "x86_64")]
+            (Isa::Avx2, false) => unsafe { inverse_avx2::<false>(self, &states, n, out) },
+            (_, true) => inverse_lanes::<f64, true>(self, &states, n, out),
+            (_, false) => inverse_lanes::<f64, false>(self, &states, n, out),
         }
     }
 }
@@ -216,7 +256,12 @@ impl UpsModel {
         for k in 0..6 {
             columns[12 + k][1 + k] = 1.0;
         }
-        self.inverse(isa, columns.each_ref().map(|c| c.as_slice()), out);
+        self.inverse_with(
+            isa,
+            columns.each_ref().map(|c| c.as_slice()),
+            Condition::Omitted,
+            out,
+        );
         if let Some(s) = out.status.iter().find(|s| **s != Status::Ok) {
             return Err(*s);
         }
@@ -225,33 +270,64 @@ impl UpsModel {
         Ok((inertia, bias))
     }
 
-    /// What the kernel does for one sample, counted operation by
-    /// operation on one lane (`docs/performance.md`). Also returns the
+    /// What [`UpsModel::inverse`] does for one sample, counted operation
+    /// by operation on one lane (`docs/performance.md`). Also returns the
     /// efforts, which equal the kernel's.
     pub fn operation_count(&self, state: &[Real; 18]) -> ([Real; LEGS], OperationCount) {
+        self.operation_count_with(state, Condition::Exact)
+    }
+
+    /// [`UpsModel::operation_count`] of [`UpsModel::inverse_with`].
+    pub fn operation_count_with(
+        &self,
+        state: &[Real; 18],
+        condition: Condition,
+    ) -> ([Real; LEGS], OperationCount) {
         let x = state.map(Counted);
-        let (r, n) = count(|| ups_inverse(self, &x));
-        (r.tau.map(|t| t.0), n)
+        let (r, n) = match condition {
+            Condition::Exact => count(|| ups_inverse::<_, true>(self, &x)),
+            Condition::Omitted => count(|| ups_inverse::<_, false>(self, &x)),
+        };
+        let mut tau = [0.0; LEGS];
+        for (j, leg) in self.order.iter().enumerate() {
+            tau[*leg] = r.tau[j].0;
+        }
+        (tau, n)
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-fn inverse_avx512(m: &UpsModel, states: &[&[Real]; 18], n: usize, out: &mut KernelOutput) {
-    inverse_lanes::<crate::lanes::F64x8>(m, states, n, out)
+fn inverse_avx512<const EXACT: bool>(
+    m: &UpsModel,
+    states: &[&[Real]; 18],
+    n: usize,
+    out: &mut KernelOutput,
+) {
+    inverse_lanes::<crate::lanes::F64x8, EXACT>(m, states, n, out)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn inverse_avx2(m: &UpsModel, states: &[&[Real]; 18], n: usize, out: &mut KernelOutput) {
-    inverse_lanes::<crate::lanes::F64x4>(m, states, n, out)
+fn inverse_avx2<const EXACT: bool>(
+    m: &UpsModel,
+    states: &[&[Real]; 18],
+    n: usize,
+    out: &mut KernelOutput,
+) {
+    inverse_lanes::<crate::lanes::F64x4, EXACT>(m, states, n, out)
 }
 
 /// Runs the kernel over `n` samples, `L::WIDTH` at a time; the tail is
 /// padded with copies of its first sample, whose results are dropped.
-/// One call site, so that the kernel is inlined once.
+/// One call site per mode, so that the kernel is inlined once in each.
 #[inline(always)]
-fn inverse_lanes<L: Lanes>(m: &UpsModel, states: &[&[Real]; 18], n: usize, out: &mut KernelOutput) {
+fn inverse_lanes<L: Lanes, const EXACT: bool>(
+    m: &UpsModel,
+    states: &[&[Real]; 18],
+    n: usize,
+    out: &mut KernelOutput,
+) {
     let width = L::WIDTH;
     let mut padded = [[0.0; 8]; 18];
     let mut start = 0;
@@ -269,17 +345,23 @@ fn inverse_lanes<L: Lanes>(m: &UpsModel, states: &[&[Real]; 18], n: usize, out: 
                 L::load(&padded[c])
             };
         }
-        let r = ups_inverse(m, &x);
-        scatter(&r, out, start, len);
+        let r = ups_inverse::<L, EXACT>(m, &x);
+        scatter(&r, &m.order, out, start, len);
         start += len;
     }
 }
 
-/// Writes lanes `0..len` of `r` into rows `start..start + len` of `out`:
-/// statuses from the masks in reporting order, and NaN in place of the
-/// values a status withholds.
+/// Writes lanes `0..len` of `r` into rows `start..start + len` of `out`,
+/// its legs in `order` (see `UpsModel::order`): statuses from the masks in
+/// reporting order, and NaN in place of the values a status withholds.
 #[inline(always)]
-fn scatter<L: Lanes>(r: &LaneResults<L>, out: &mut KernelOutput, start: usize, len: usize) {
+fn scatter<L: Lanes>(
+    r: &LaneResults<L>,
+    order: &[usize; LEGS],
+    out: &mut KernelOutput,
+    start: usize,
+    len: usize,
+) {
     let bits = [
         L::bits(r.non_finite),
         L::bits(r.out_of_stroke),
@@ -298,17 +380,22 @@ fn scatter<L: Lanes>(r: &LaneResults<L>, out: &mut KernelOutput, start: usize, l
     if len == L::WIDTH && bits.iter().all(|b| *b == 0) {
         // Every lane computed: stores of whole lanes, unless a value
         // overflowed somewhere.
-        let mut finite = r.condition.is_finite();
+        let mut finite = r.tau[0].is_finite();
+        if let Some(condition) = r.condition {
+            finite = L::and(finite, condition.is_finite());
+        }
         for i in 0..LEGS {
             finite = L::and(finite, L::and(r.tau[i].is_finite(), r.qd[i].is_finite()));
         }
         if L::bits(finite) == all {
-            for i in 0..LEGS {
-                r.q[i].store(&mut out.q[i][start..]);
-                r.qd[i].store(&mut out.qd[i][start..]);
-                r.tau[i].store(&mut out.tau[i][start..]);
+            for (j, &i) in order.iter().enumerate() {
+                r.q[j].store(&mut out.q[i][start..]);
+                r.qd[j].store(&mut out.qd[i][start..]);
+                r.tau[j].store(&mut out.tau[i][start..]);
             }
-            r.condition.store(&mut out.condition[start..]);
+            if let Some(condition) = r.condition {
+                condition.store(&mut out.condition[start..]);
+            }
             out.status[start..start + len].fill(Status::Ok);
             return;
         }
@@ -316,13 +403,15 @@ fn scatter<L: Lanes>(r: &LaneResults<L>, out: &mut KernelOutput, start: usize, l
     let mut q = [[0.0; 8]; LEGS];
     let mut qd = [[0.0; 8]; LEGS];
     let mut tau = [[0.0; 8]; LEGS];
-    for i in 0..LEGS {
-        r.q[i].store(&mut q[i]);
-        r.qd[i].store(&mut qd[i]);
-        r.tau[i].store(&mut tau[i]);
+    for (j, &i) in order.iter().enumerate() {
+        r.q[j].store(&mut q[i]);
+        r.qd[j].store(&mut qd[i]);
+        r.tau[j].store(&mut tau[i]);
     }
     let mut condition = [0.0; 8];
-    r.condition.store(&mut condition);
+    if let Some(c) = r.condition {
+        c.store(&mut condition);
+    }
     for k in 0..len {
         let row = start + k;
         let failed = KINDS
@@ -343,6 +432,8 @@ fn scatter<L: Lanes>(r: &LaneResults<L>, out: &mut KernelOutput, start: usize, l
             out.qd[i][row] = if ok { qd[i][k] } else { Real::NAN };
             out.tau[i][row] = if ok { tau[i][k] } else { Real::NAN };
         }
-        out.condition[row] = if ok { condition[k] } else { Real::NAN };
+        if r.condition.is_some() {
+            out.condition[row] = if ok { condition[k] } else { Real::NAN };
+        }
     }
 }

@@ -22,7 +22,7 @@
 //!   frame `[s2, -t, u]`): `h0 = s1 . M = n (X . s2 + sigma_y) +
 //!   (s1.u) sigma_z`, `h1 = s2 . M = X . t + sigma_x`.
 
-use super::gauss_jordan::invert6;
+use super::lu::{max, Lu};
 use super::vec3::{inertia_mul, Rot, V3};
 use super::UpsModel;
 use crate::lanes::{trig::sin_cos, Lanes};
@@ -32,8 +32,8 @@ pub struct LaneResults<L: Lanes> {
     pub q: [L; 6],
     pub qd: [L; 6],
     pub tau: [L; 6],
-    /// 1-norm condition number of the scaled `J_r^{-1}`.
-    pub condition: L,
+    /// 1-norm condition number of the scaled `J_r^{-1}`, if asked for.
+    pub condition: Option<L>,
     /// A non-finite input.
     pub non_finite: L::Mask,
     /// Some leg outside its stroke.
@@ -76,15 +76,18 @@ fn leg_frame<L: Lanes>(x: V3<L>, s2: V3<L>, t: V3<L>, u: V3<L>) -> V3<L> {
     V3::new(x.dot(s2), -x.dot(t), x.dot(u))
 }
 
-/// The larger of `a` and `b`, `a` if `b` is NaN.
-#[inline(always)]
-fn max<L: Lanes>(a: L, b: L) -> L {
-    L::select(b.gt(a), b, a)
-}
+/// Below this fraction of the condition limit, the upper bound of
+/// `Lu::inverse_norm_bound` clears a lane without the exact figure. The
+/// bound holds for the computed factors, whose product differs from
+/// `J_r^{-1}` by rounding (Higham 9.3); the inverse's norm then differs
+/// from theirs by a relative `~ condition * eps`, some 1e-8 at the limit,
+/// so that half the limit leaves a margin of seven orders of magnitude.
+const BOUND_MARGIN: f64 = 0.5;
 
-/// Inverse dynamics of `L::WIDTH` samples, `x` the 18 state columns.
+/// Inverse dynamics of `L::WIDTH` samples, `x` the 18 state columns; with
+/// the exact condition number if `EXACT`.
 #[inline(always)]
-pub fn ups_inverse<L: Lanes>(m: &UpsModel, x: &[L; 18]) -> LaneResults<L> {
+pub fn ups_inverse<L: Lanes, const EXACT: bool>(m: &UpsModel, x: &[L; 18]) -> LaneResults<L> {
     let zero = L::splat(0.0);
     let mut finite = x[0].is_finite();
     for v in &x[1..] {
@@ -203,10 +206,11 @@ pub fn ups_inverse<L: Lanes>(m: &UpsModel, x: &[L; 18]) -> LaneResults<L> {
         qd[i] = qdi;
         h_actuated[i] = u.dot(rod_force);
         let angular = arm.cross(u);
-        jr_inv[m.slot[i]] = [u.x, u.y, u.z, angular.x, angular.y, angular.z];
+        jr_inv[i] = [u.x, u.y, u.z, angular.x, angular.y, angular.z];
     }
 
-    // Condition number of the scaled J_r^{-1} (angular columns over rho).
+    // Condition number of the scaled J_r^{-1} (angular columns over rho):
+    // its 1-norm here, its inverse's from the factors below.
     let rho = L::splat(m.platform_radius);
     let inv_rho = L::splat(1.0 / m.platform_radius);
     let mut norm = zero;
@@ -217,38 +221,46 @@ pub fn ups_inverse<L: Lanes>(m: &UpsModel, x: &[L; 18]) -> LaneResults<L> {
         }
         norm = max(norm, if k < 3 { column } else { column * inv_rho });
     }
-    let mut jp = [[zero; 6]; 6];
-    let pivot_failed = invert6(&mut jr_inv, &mut jp);
-    let mut norm_inv = zero;
-    for k in 0..6 {
-        let mut column = zero;
-        for (r, row) in jp.iter().enumerate() {
-            column = if r < 3 {
-                column + row[k].abs()
-            } else {
-                row[k].abs().mul_add(rho, column)
-            };
+    let lu = Lu::new(&mut jr_inv);
+    let non_finite = L::not(finite);
+    let limit = L::splat(m.condition_limit);
+    let exact = || {
+        let condition = norm * lu.inverse_norm(rho);
+        let singular = L::or(lu.singular, L::not(condition.le(limit)));
+        (condition, singular)
+    };
+    let (condition, singular_jacobian) = if EXACT {
+        let (condition, singular) = exact();
+        (Some(condition), singular)
+    } else {
+        // The exact figure only where the bound does not clear a lane that
+        // no earlier status has failed (statuses are reported in order).
+        let failed = L::or(
+            L::or(non_finite, out_of_stroke),
+            L::or(singular_ujoint, singular_leg),
+        );
+        let bound = norm * lu.inverse_norm_bound(rho);
+        let cleared = bound.le(L::splat(m.condition_limit * BOUND_MARGIN));
+        let unsure = L::and(L::not(cleared), L::not(failed));
+        if L::bits(unsure) != 0 {
+            (None, exact().1)
+        } else {
+            (None, zero.lt(zero))
         }
-        norm_inv = max(norm_inv, column);
-    }
-    let condition = norm * norm_inv;
-    let singular_jacobian = L::or(
-        pivot_failed,
-        L::not(condition.le(L::splat(m.condition_limit))),
-    );
+    };
 
-    // Eq. (16): Gamma = H^a + J_p^T W, plus friction.
+    // Eq. (16): Gamma = H^a + J_p^T W, plus friction; J_p^T W solves
+    // J_r^{-T} x = W (J_p = (J_r^{-1})^{-1}), x in the legs' (rows') order.
     let wrench = [force.x, force.y, force.z, moment.x, moment.y, moment.z];
+    let projected = lu.solve_transposed(wrench);
     let mut tau = [zero; 6];
     for (i, leg) in m.legs.iter().enumerate() {
-        let mut projected = h_actuated[i];
-        for (k, w_k) in wrench.iter().enumerate() {
-            projected = jp[k][m.slot[i]].mul_add(*w_k, projected);
-        }
         let sign = L::select(qd[i].gt(zero), L::splat(1.0), zero)
             - L::select(qd[i].lt(zero), L::splat(1.0), zero);
-        tau[i] =
-            L::splat(leg.viscous).mul_add(qd[i], L::splat(leg.coulomb).mul_add(sign, projected));
+        tau[i] = L::splat(leg.viscous).mul_add(
+            qd[i],
+            L::splat(leg.coulomb).mul_add(sign, h_actuated[i] + projected[i]),
+        );
     }
 
     LaneResults {
@@ -256,7 +268,7 @@ pub fn ups_inverse<L: Lanes>(m: &UpsModel, x: &[L; 18]) -> LaneResults<L> {
         qd,
         tau,
         condition,
-        non_finite: L::not(finite),
+        non_finite,
         out_of_stroke,
         singular_ujoint,
         singular_leg,
