@@ -46,6 +46,63 @@ pub struct LaneResults<L: Lanes> {
     pub singular_jacobian: L::Mask,
 }
 
+/// A leg's geometry at the pose (see the module's header).
+#[derive(Clone, Copy)]
+struct LegGeometry<L> {
+    /// `R b_i`.
+    arm: V3<L>,
+    u: V3<L>,
+    s2: V3<L>,
+    q: L,
+    inv_q: L,
+    /// `1 / |s1 x l|`.
+    inv_c: L,
+    /// `|s1 x l|`.
+    cn: L,
+    s1_l: L,
+}
+
+/// Leg `i`'s geometry at the pose of `r` and `p`; or-s into `failed` the
+/// lanes where the leg is out of its stroke, along its U-joint's first
+/// axis, or of zero length.
+#[inline(always)]
+fn leg_geometry<L: Lanes>(
+    m: &UpsModel,
+    i: usize,
+    r: &Rot<L>,
+    p: V3<L>,
+    failed: &mut [L::Mask; 3],
+) -> LegGeometry<L> {
+    let zero = L::splat(0.0);
+    let leg = &m.legs[i];
+    let arm = r.apply_const(&leg.platform_point);
+    let l = p.sub(V3::splat(&leg.base)).add(arm);
+    let s1 = V3::splat(&leg.s1);
+    let q2 = l.dot(l);
+    let q = q2.sqrt();
+    let c = s1.cross(l);
+    let c2 = c.dot(c);
+    let in_stroke = L::and(L::splat(leg.stroke[0]).le(q), q.le(L::splat(leg.stroke[1])));
+    failed[0] = L::or(failed[0], L::not(in_stroke));
+    // |s1 x u| < threshold, squared and times q^2.
+    failed[1] = L::or(failed[1], c2.lt(L::splat(m.ujoint_threshold_sq) * q2));
+    failed[2] = L::or(failed[2], L::not(zero.lt(q2)));
+    let cn = c2.sqrt();
+    let reciprocal = L::splat(1.0) / (q * cn);
+    let inv_q = cn * reciprocal;
+    let inv_c = q * reciprocal;
+    LegGeometry {
+        arm,
+        u: l.scale(inv_q),
+        s2: c.scale(inv_c),
+        q,
+        inv_q,
+        inv_c,
+        cn,
+        s1_l: s1.dot(l),
+    }
+}
+
 /// `R = Rz(yaw) Ry(pitch) Rx(roll)` by columns.
 #[inline(always)]
 fn rotation<L: Lanes>(roll: L, pitch: L, yaw: L) -> Rot<L> {
@@ -106,9 +163,6 @@ pub fn ups_inverse<L: Lanes, const EXACT: bool>(m: &UpsModel, x: &[L; 18]) -> La
     let mut qd = [zero; 6];
     let mut h_actuated = [zero; 6];
     let mut jr_inv = [[zero; 6]; 6];
-    let mut out_of_stroke = zero.lt(zero);
-    let mut singular_ujoint = zero.lt(zero);
-    let mut singular_leg = zero.lt(zero);
 
     // F_p of eq. (6) with the external wrench taken off; the legs add theirs.
     let ms = r.apply_const(&m.first_moment);
@@ -131,30 +185,35 @@ pub fn ups_inverse<L: Lanes, const EXACT: bool>(m: &UpsModel, x: &[L; 18]) -> La
             .sub(V3::splat(&m.wrench_moment));
     }
 
-    for (i, leg) in m.legs.iter().enumerate() {
-        let arm = r.apply_const(&leg.platform_point);
-        let l = p.sub(V3::splat(&leg.base)).add(arm);
+    // The legs' geometry first, all six: their square roots and divisions
+    // are then independent of one another and overlap, rather than each
+    // leg's long chain waiting on its own. (An array built whole, so that
+    // it is not first zeroed.)
+    let mut failed = [zero.lt(zero); 3];
+    let mut geometry = |i: usize| leg_geometry(m, i, &r, p, &mut failed);
+    let geometry = [
+        geometry(0),
+        geometry(1),
+        geometry(2),
+        geometry(3),
+        geometry(4),
+        geometry(5),
+    ];
+    let [out_of_stroke, singular_ujoint, singular_leg] = failed;
+
+    for (i, (g, leg)) in geometry.iter().zip(&m.legs).enumerate() {
+        let LegGeometry {
+            arm,
+            u,
+            s2,
+            q: qi,
+            inv_q,
+            inv_c,
+            cn,
+            s1_l,
+        } = *g;
         let s1 = V3::splat(&leg.s1);
-        let q2 = l.dot(l);
-        let qi = q2.sqrt();
-        let c = s1.cross(l);
-        let c2 = c.dot(c);
-        // |s1 x u| < threshold, squared and times q^2.
-        singular_ujoint = L::or(singular_ujoint, c2.lt(L::splat(m.ujoint_threshold_sq) * q2));
-        singular_leg = L::or(singular_leg, L::not(zero.lt(q2)));
-        let in_stroke = L::and(
-            L::splat(leg.stroke[0]).le(qi),
-            qi.le(L::splat(leg.stroke[1])),
-        );
-        out_of_stroke = L::or(out_of_stroke, L::not(in_stroke));
-        let cn = c2.sqrt();
-        let reciprocal = L::splat(1.0) / (qi * cn);
-        let inv_q = cn * reciprocal;
-        let inv_c = qi * reciprocal;
-        let u = l.scale(inv_q);
-        let s2 = c.scale(inv_c);
         let t = s2.cross(u);
-        let s1_l = s1.dot(l);
         let s1_u = s1_l * inv_q;
         let n = cn * inv_q;
         let k = s1_l * inv_c;
