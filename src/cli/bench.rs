@@ -4,8 +4,10 @@
 //! - `reference`: one thread, a plain loop of `inverse_dynamics_with` (the
 //!   nalgebra path that the tests hold to the oracle);
 //! - `scalar`: one thread, the batched kernel's one-lane instantiation;
-//! - `batched (1 thread)`: the batched kernel with the widest lanes here;
-//! - `batched`: the batched kernel across the thread pool, each thread
+//! - `batched (1 thread)`: the batched kernel with the widest lanes here,
+//!   without the condition number column (`Condition::Omitted`, as
+//!   `pardyn inverse` runs it; the statuses are the same);
+//! - `batched`: the same across the thread pool, each thread
 //!   reusing its buffers, wall time per sample (for robots without a
 //!   batched form, `exec::inverse_columns`);
 //! - `sweep`: an envelope-only workspace sweep end to end through
@@ -27,7 +29,7 @@ use anyhow::Context;
 
 use pardyn::dynamics::{inverse_dynamics_with, Workspace};
 use pardyn::exec::{self, StateColumns};
-use pardyn::kernel::{KernelOutput, UpsModel};
+use pardyn::kernel::{Condition, KernelOutput, UpsModel};
 use pardyn::lanes::Isa;
 use pardyn::pipeline;
 use pardyn::state::Status;
@@ -116,7 +118,7 @@ fn time_kernel(model: &UpsModel, isa: Isa, columns: &[Vec<f64>; 18]) -> Duration
     while row < n {
         let end = (row + exec::DEFAULT_CHUNK).min(n);
         let chunk: [&[f64]; 18] = std::array::from_fn(|c| &columns[c][row..end]);
-        model.inverse(isa, chunk, &mut out);
+        model.inverse_with(isa, chunk, Condition::Omitted, &mut out);
         sum += out.tau[0][0];
         row = end;
     }
@@ -137,7 +139,7 @@ fn time_kernel_parallel(model: &UpsModel, isa: Isa, columns: &[Vec<f64>; 18]) ->
         .map_init(KernelOutput::default, |out, c| {
             let rows = c * exec::DEFAULT_CHUNK..((c + 1) * exec::DEFAULT_CHUNK).min(n);
             let chunk: [&[f64]; 18] = std::array::from_fn(|k| &columns[k][rows.clone()]);
-            model.inverse(isa, chunk, out);
+            model.inverse_with(isa, chunk, Condition::Omitted, out);
             out.tau[0][0]
         })
         .sum();
@@ -331,7 +333,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
     };
     let operations = model.as_ref().map(|m| {
         let first: [f64; 18] = std::array::from_fn(|c| columns[c][0]);
-        m.operation_count(&first).1
+        m.operation_count_with(&first, Condition::Omitted).1
     });
     let flops = operations.map_or("null".to_string(), |o| o.flops().to_string());
     if failed > 0 {

@@ -19,7 +19,7 @@ pub use run::{
 use crate::dynamics::{
     direct_dynamics_with, inverse_dynamics_with, solve_for_acceleration, DirectSample, Workspace,
 };
-use crate::kernel::{KernelOutput, UpsModel};
+use crate::kernel::{Condition, KernelOutput, UpsModel};
 use crate::lanes::Isa;
 use crate::math::{Mat6, Real, Vec6, LEGS};
 use crate::model::Robot;
@@ -203,7 +203,8 @@ pub fn inverse_columns(
             match &model {
                 Some(model) => {
                     let columns = states.columns().map(|c| &c[rows.clone()]);
-                    model.inverse(kernel_isa(), columns, scratch);
+                    // No condition column in `pardyn inverse`'s outputs.
+                    model.inverse_with(kernel_isa(), columns, Condition::Omitted, scratch);
                     piece.status.copy_from_slice(&scratch.status);
                     for i in 0..LEGS {
                         piece.q[i].copy_from_slice(&scratch.q[i]);
