@@ -104,7 +104,7 @@ fn batched_one(model: &UpsModel, states: &[State]) -> Real {
         for (row, s) in chunk.iter().enumerate() {
             batch.set(row, s);
         }
-        batch.run(model);
+        batch.run(model, pardyn::kernel::Condition::Omitted);
         let o = &batch.out;
         for row in 0..chunk.len() {
             let d: [Demand; LEGS] = std::array::from_fn(|i| Demand {

@@ -245,7 +245,7 @@ proptest! {
             for (row, s) in states.iter().enumerate() {
                 batch.set(row, &State::from_array(s));
             }
-            batch.run(&model);
+            batch.run(&model, pardyn::kernel::Condition::Exact);
             let o = &batch.out;
             for (row, s) in states.iter().enumerate() {
                 let values = (0..6).flat_map(|i| [o.q[i][row], o.qd[i][row], o.tau[i][row]]);

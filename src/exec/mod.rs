@@ -17,7 +17,7 @@ pub use run::{
 };
 
 use crate::dynamics::{inverse_dynamics_with, RobotDynamics, Workspace};
-use crate::kernel::{KernelOutput, UpsModel};
+use crate::kernel::{Condition, KernelOutput, UpsModel};
 use crate::lanes::Isa;
 use crate::math::{Real, LEGS};
 use crate::model::Robot;
@@ -144,10 +144,11 @@ impl BatchScratch {
     }
 
     /// The batched kernel on the gathered states, into `self.out`.
-    pub fn run(&mut self, model: &UpsModel) {
-        model.inverse(
+    pub fn run(&mut self, model: &UpsModel, condition: Condition) {
+        model.inverse_with(
             kernel_isa(),
             self.columns.each_ref().map(Vec::as_slice),
+            condition,
             &mut self.out,
         );
     }
@@ -201,7 +202,8 @@ pub fn inverse_columns(
             match &model {
                 Some(model) => {
                     let columns = states.columns().map(|c| &c[rows.clone()]);
-                    model.inverse(kernel_isa(), columns, scratch);
+                    // No condition column in `pardyn inverse`'s outputs.
+                    model.inverse_with(kernel_isa(), columns, Condition::Omitted, scratch);
                     piece.status.copy_from_slice(&scratch.status);
                     for i in 0..LEGS {
                         piece.q[i].copy_from_slice(&scratch.q[i]);

@@ -22,7 +22,7 @@ use crate::dynamics::payload_regressor::{inertial_parameters, wrench_regressor, 
 use crate::dynamics::{actuator_efforts, Workspace};
 use crate::envelope::{ActuatorEnvelope, CaseEnvelope, Place};
 use crate::exec::REDUCTION_BLOCK;
-use crate::kernel::{KernelOutput, UpsModel};
+use crate::kernel::{Condition, KernelOutput, UpsModel};
 use crate::kinematics::robot_geometry_into;
 #[cfg(target_arch = "x86_64")]
 use crate::lanes::{F64x4, F64x8};
@@ -331,11 +331,13 @@ impl VariantEnvelopes {
     fn run_pending(&mut self, kernels: &PayloadKernels) {
         let n = std::mem::take(&mut self.pending);
         let columns = self.states.each_ref().map(|c| &c[..n]);
-        kernels.bare.inverse(kernels.isa, columns, &mut self.bare);
+        kernels
+            .bare
+            .inverse_with(kernels.isa, columns, Condition::Omitted, &mut self.bare);
         let bare = &self.bare;
         let mut rw = [[[0.0; LEGS]; 10]; BLOCK];
         for (s, (model, c)) in kernels.loaded.iter().enumerate() {
-            model.inverse(kernels.isa, columns, &mut self.loaded);
+            model.inverse_with(kernels.isa, columns, Condition::Omitted, &mut self.loaded);
             let loaded = &self.loaded;
             for (j, rw) in rw.iter_mut().take(n).enumerate() {
                 rw[s] = std::array::from_fn(|i| (loaded.tau[i][j] - bare.tau[i][j]) / c);

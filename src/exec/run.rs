@@ -26,6 +26,7 @@ use crate::workload::{LoadKind, Workload};
 use rayon::prelude::*;
 
 use super::{BatchScratch, Progress};
+use crate::kernel::Condition;
 
 /// Why a run stopped.
 #[derive(Debug, thiserror::Error)]
@@ -227,12 +228,21 @@ fn compute_chunk(
                     None => batch.set(row, &state),
                 }
             }
-            batch.run(model);
+            // Only sweeps write the condition number, once per pose.
+            let wanted = loads.is_some() && !condition_known;
+            batch.run(
+                model,
+                if wanted {
+                    Condition::Exact
+                } else {
+                    Condition::Omitted
+                },
+            );
             for s in 0..n {
                 r.status[s * cases + c] = batch.out.status[s];
                 r.demand[s * cases + c] = batch_demand(batch, s);
             }
-            if !condition_known {
+            if wanted {
                 r.condition.copy_from_slice(&batch.out.condition[..n]);
                 condition_known = true;
             }
@@ -265,9 +275,19 @@ fn compute_chunk(
                     continue;
                 };
                 let k = s * cases + c;
+                let asked = if condition_known {
+                    Condition::Omitted
+                } else {
+                    Condition::Exact
+                };
                 let condition;
-                (r.status[k], r.demand[k], condition) =
-                    worst_case_load(dynamics, ws, &load_state(&state, kind), *linear, *angular);
+                (r.status[k], r.demand[k], condition) = worst_case_load(
+                    dynamics,
+                    ws,
+                    &load_state(&state, kind),
+                    (*linear, *angular),
+                    asked,
+                );
                 if !condition_known {
                     r.condition[s] = condition;
                 }
@@ -298,16 +318,16 @@ fn compute_chunk(
 
 /// A worst-case-acceleration load at the pose and twist of `s`, from the
 /// actuator-space model of `dynamics`. Also returns the pose's condition
-/// number (NaN where the load has no efforts).
+/// number as `condition` asks (NaN where the load has no efforts).
 fn worst_case_load(
     dynamics: &RobotDynamics,
     ws: &mut Workspace,
     s: &State,
-    linear: Real,
-    angular: Real,
+    (linear, angular): (Real, Real),
+    condition: Condition,
 ) -> (Status, [Demand; LEGS], Real) {
     let nan = [Real::NAN; LEGS];
-    match dynamics.worst_case_efforts(ws, s, linear, angular) {
+    match dynamics.worst_case_efforts(ws, s, linear, angular, condition) {
         Ok((lo, hi, m)) if lo.iter().chain(&hi).all(|x| x.is_finite()) => {
             (Status::Ok, demand_from(&m.q, &m.qd, &lo, &hi), m.condition)
         }

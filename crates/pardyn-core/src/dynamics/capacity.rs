@@ -24,6 +24,7 @@
 
 use super::inverse::Workspace;
 use super::robot_dynamics::RobotDynamics;
+use crate::kernel::Condition;
 use crate::math::{Real, Vec3, Vec6, ACTUATOR_TIE, LEGS};
 use crate::model::{RigidBody, Robot};
 use crate::state::{State, Status};
@@ -243,7 +244,7 @@ impl CapacityModel {
             return out;
         }
         let tau = sample.tau;
-        let model = match self.robot.actuator_space(ws, state) {
+        let model = match self.robot.actuator_space(ws, state, Condition::Omitted) {
             Ok(m) => m,
             Err(u) => {
                 out.status = u.status;

@@ -8,7 +8,7 @@
 use super::acceleration_set::efforts_over_accelerations;
 use super::direct::{actuator_space_model, solve_for_acceleration, DirectSample};
 use super::inverse::{inverse_dynamics_with, InverseSample, Workspace};
-use crate::kernel::UpsModel;
+use crate::kernel::{Condition, UpsModel};
 use crate::kinematics::robot_geometry_into;
 use crate::lanes::Isa;
 use crate::math::{Mat6, Real, Vec3, Vec6, LEGS};
@@ -27,7 +27,8 @@ pub struct ActuatorSpace {
     pub q: [Real; LEGS],
     /// `qd_i` (m/s or rad/s).
     pub qd: [Real; LEGS],
-    /// 1-norm condition number of the scaled `J_r^{-1}` at the pose.
+    /// 1-norm condition number of the scaled `J_r^{-1}` at the pose; NaN
+    /// unless asked for (`Condition::Exact`).
     pub condition: Real,
 }
 
@@ -89,9 +90,10 @@ impl RobotDynamics {
             return inverse_dynamics_with(&self.robot, ws, state);
         };
         let x = state.to_array();
-        kernel.inverse(
+        kernel.inverse_with(
             Isa::Scalar,
             x.each_ref().map(std::slice::from_ref),
+            Condition::Omitted,
             &mut ws.kernel,
         );
         let k = &ws.kernel;
@@ -104,12 +106,14 @@ impl RobotDynamics {
     }
 
     /// `A`, `h`, `q` and `qd` at the pose and twist of `state` (its
-    /// acceleration is not used), or why there are none. Non-finite input
-    /// or model values fail with `non_finite`.
+    /// acceleration is not used), and the condition number as `condition`
+    /// asks, or why there are none. Non-finite input or model values fail
+    /// with `non_finite`.
     pub fn actuator_space(
         &self,
         ws: &mut Workspace,
         state: &State,
+        condition: Condition,
     ) -> Result<ActuatorSpace, Unsolved> {
         let mut x = state.to_array();
         x[12..].fill(0.0);
@@ -122,7 +126,7 @@ impl RobotDynamics {
         }
         let model = match &self.kernel {
             Some(kernel) => {
-                let solved = kernel.actuator_space_model(self.isa, &x, &mut ws.kernel);
+                let solved = kernel.actuator_space_model(self.isa, &x, condition, &mut ws.kernel);
                 q = std::array::from_fn(|i| ws.kernel.q[i][0]);
                 let (a, h) = solved.map_err(|status| Unsolved { status, q })?;
                 ActuatorSpace {
@@ -130,7 +134,7 @@ impl RobotDynamics {
                     bias: Vec6::from(h),
                     q,
                     qd: std::array::from_fn(|i| ws.kernel.qd[i][0]),
-                    condition: ws.kernel.condition[0],
+                    condition: ws.kernel.condition.first().copied().unwrap_or(Real::NAN),
                 }
             }
             None => {
@@ -145,7 +149,10 @@ impl RobotDynamics {
                     bias,
                     q,
                     qd: ws.geometry.joint_rates(&s),
-                    condition: ws.geometry.condition,
+                    condition: match condition {
+                        Condition::Exact => ws.geometry.condition,
+                        Condition::Omitted => Real::NAN,
+                    },
                 }
             }
         };
@@ -173,7 +180,7 @@ impl RobotDynamics {
                 acceleration: [Real::NAN; 6],
             };
         }
-        match self.actuator_space(ws, state) {
+        match self.actuator_space(ws, state, Condition::Omitted) {
             Ok(m) => solve_for_acceleration(&m.inertia, &m.bias, tau),
             Err(u) => DirectSample {
                 status: u.status,
@@ -184,15 +191,17 @@ impl RobotDynamics {
 
     /// Lowest and highest effort of each actuator over every acceleration
     /// of magnitude up to `linear` (m/s^2) and `angular` (rad/s^2) at the
-    /// pose and twist of `state` (see `acceleration_set`).
+    /// pose and twist of `state` (see `acceleration_set`), with the model
+    /// they come from (its condition number as `condition` asks).
     pub fn worst_case_efforts(
         &self,
         ws: &mut Workspace,
         state: &State,
         linear: Real,
         angular: Real,
+        condition: Condition,
     ) -> Result<([Real; LEGS], [Real; LEGS], ActuatorSpace), Unsolved> {
-        let m = self.actuator_space(ws, state)?;
+        let m = self.actuator_space(ws, state, condition)?;
         let (lo, hi) = efforts_over_accelerations(&m.inertia, &m.bias, linear, angular);
         Ok((lo, hi, m))
     }
@@ -228,8 +237,17 @@ mod tests {
         state.acceleration = Vec3::new(1.0, 2.0, -3.0);
         state.angular_acceleration = Vec3::new(-2.0, 1.0, 0.5);
         let mut ws = Workspace::default();
-        let a = batched.actuator_space(&mut ws, &state).expect("reachable");
-        let b = chains.actuator_space(&mut ws, &state).expect("reachable");
+        let a = batched
+            .actuator_space(&mut ws, &state, Condition::Exact)
+            .expect("reachable");
+        let b = chains
+            .actuator_space(&mut ws, &state, Condition::Exact)
+            .expect("reachable");
+        assert!((a.condition - b.condition).abs() <= 1e-9 * b.condition);
+        let c = batched
+            .actuator_space(&mut ws, &state, Condition::Omitted)
+            .expect("reachable");
+        assert!(c.condition.is_nan() && c.bias == a.bias && c.inertia == a.inertia);
         let scale = b.inertia.norm() + b.bias.norm();
         assert!((a.inertia - b.inertia).norm() <= 1e-12 * scale);
         assert!((a.bias - b.bias).norm() <= 1e-12 * scale);

@@ -1,7 +1,13 @@
-//! Inverse dynamics of a 6-UPS robot on lanes of samples: the same model
-//! as `dynamics::inverse_dynamics` (its closed-form UPS path,
-//! `kinematics::ups` and `dynamics::ups`), written once over [`Lanes`]
-//! with every branch on data a mask.
+//! Inverse dynamics of a 6-UPS robot on lanes of samples: the model of
+//! `dynamics::inverse_dynamics` (MDH chains, recursive Newton-Euler, eq.
+//! 10-16) in closed form for UPS legs, written once over [`Lanes`] with
+//! every branch on data a mask.
+//!
+//! The leg turns with its U-joint, `w = th1' s1 + th2' s2`, so `w` has no
+//! component along `s1 x s2`. From `B = A + q u`: `qd = u . v_B`,
+//! `w x u = (v_B - qd u) / q`, `qdd = u . a_B + q |w x u|^2` and
+//! `dw x u = (a_B - qdd u - 2 qd (w x u)) / q - w x (w x u)`; `w` and `dw`
+//! are recovered from their parts across `u` by the constraint below.
 //!
 //! Per leg, with `l = B_i - A_i`, `q = |l|`, `u = l / q`:
 //! - `c = s1 x l = q |s1 x u| s2`, so `s2 = c / |c|` and `t = s2 x u`
@@ -15,14 +21,15 @@
 //!   `w = u x (w x u) + lambda u` has `w . nu = 0`, so
 //!   `lambda = -k (u x (w x u)) . t` with `k = (s1.l) / |c|`; likewise
 //!   for `dw`, whose constraint `d/dt (w . nu) = 0` adds
-//!   `-(w . s1)(w . s2) / n` (see `dynamics::ups`).
+//!   `-(w . s1)(w . s2) / n` (`s1 x s2` turns as `-(w . s1) s2`: `s1` is
+//!   fixed, `s2` turns about it).
 //! - The U-joint efforts about `A_i`, from the moment `M = u x X + R sigma`
 //!   of the leg's inertial and gravity wrenches (`X` the moment arms
 //!   times the bodies' forces, `sigma` the rotational terms in the leg
 //!   frame `[s2, -t, u]`): `h0 = s1 . M = n (X . s2 + sigma_y) +
 //!   (s1.u) sigma_z`, `h1 = s2 . M = X . t + sigma_x`.
 
-use super::gauss_jordan::invert6;
+use super::lu::{max, Lu};
 use super::vec3::{inertia_mul, Rot, V3};
 use super::UpsModel;
 use crate::lanes::{trig::sin_cos, Lanes};
@@ -32,8 +39,8 @@ pub struct LaneResults<L: Lanes> {
     pub q: [L; 6],
     pub qd: [L; 6],
     pub tau: [L; 6],
-    /// 1-norm condition number of the scaled `J_r^{-1}`.
-    pub condition: L,
+    /// 1-norm condition number of the scaled `J_r^{-1}`, if asked for.
+    pub condition: Option<L>,
     /// A non-finite input.
     pub non_finite: L::Mask,
     /// Some leg outside its stroke.
@@ -44,6 +51,63 @@ pub struct LaneResults<L: Lanes> {
     pub singular_leg: L::Mask,
     /// `J_r^{-1}` singular or too badly conditioned.
     pub singular_jacobian: L::Mask,
+}
+
+/// A leg's geometry at the pose (see the module's header).
+#[derive(Clone, Copy)]
+struct LegGeometry<L> {
+    /// `R b_i`.
+    arm: V3<L>,
+    u: V3<L>,
+    s2: V3<L>,
+    q: L,
+    inv_q: L,
+    /// `1 / |s1 x l|`.
+    inv_c: L,
+    /// `|s1 x l|`.
+    cn: L,
+    s1_l: L,
+}
+
+/// Leg `i`'s geometry at the pose of `r` and `p`; or-s into `failed` the
+/// lanes where the leg is out of its stroke, along its U-joint's first
+/// axis, or of zero length.
+#[inline(always)]
+fn leg_geometry<L: Lanes>(
+    m: &UpsModel,
+    i: usize,
+    r: &Rot<L>,
+    p: V3<L>,
+    failed: &mut [L::Mask; 3],
+) -> LegGeometry<L> {
+    let zero = L::splat(0.0);
+    let leg = &m.legs[i];
+    let arm = r.apply_const(&leg.platform_point);
+    let l = p.sub(V3::splat(&leg.base)).add(arm);
+    let s1 = V3::splat(&leg.s1);
+    let q2 = l.dot(l);
+    let q = q2.sqrt();
+    let c = s1.cross(l);
+    let c2 = c.dot(c);
+    let in_stroke = L::and(L::splat(leg.stroke[0]).le(q), q.le(L::splat(leg.stroke[1])));
+    failed[0] = L::or(failed[0], L::not(in_stroke));
+    // |s1 x u| < threshold, squared and times q^2.
+    failed[1] = L::or(failed[1], c2.lt(L::splat(m.ujoint_threshold_sq) * q2));
+    failed[2] = L::or(failed[2], L::not(zero.lt(q2)));
+    let cn = c2.sqrt();
+    let reciprocal = L::splat(1.0) / (q * cn);
+    let inv_q = cn * reciprocal;
+    let inv_c = q * reciprocal;
+    LegGeometry {
+        arm,
+        u: l.scale(inv_q),
+        s2: c.scale(inv_c),
+        q,
+        inv_q,
+        inv_c,
+        cn,
+        s1_l: s1.dot(l),
+    }
 }
 
 /// `R = Rz(yaw) Ry(pitch) Rx(roll)` by columns.
@@ -76,15 +140,18 @@ fn leg_frame<L: Lanes>(x: V3<L>, s2: V3<L>, t: V3<L>, u: V3<L>) -> V3<L> {
     V3::new(x.dot(s2), -x.dot(t), x.dot(u))
 }
 
-/// The larger of `a` and `b`, `a` if `b` is NaN.
-#[inline(always)]
-fn max<L: Lanes>(a: L, b: L) -> L {
-    L::select(b.gt(a), b, a)
-}
+/// Below this fraction of the condition limit, the upper bound of
+/// `Lu::inverse_norm_bound` clears a lane without the exact figure. The
+/// bound holds for the computed factors, whose product differs from
+/// `J_r^{-1}` by rounding (Higham 9.3); the inverse's norm then differs
+/// from theirs by a relative `~ condition * eps`, some 1e-8 at the limit,
+/// so that half the limit leaves a margin of seven orders of magnitude.
+const BOUND_MARGIN: f64 = 0.5;
 
-/// Inverse dynamics of `L::WIDTH` samples, `x` the 18 state columns.
+/// Inverse dynamics of `L::WIDTH` samples, `x` the 18 state columns; with
+/// the exact condition number if `EXACT`.
 #[inline(always)]
-pub fn ups_inverse<L: Lanes>(m: &UpsModel, x: &[L; 18]) -> LaneResults<L> {
+pub fn ups_inverse<L: Lanes, const EXACT: bool>(m: &UpsModel, x: &[L; 18]) -> LaneResults<L> {
     let zero = L::splat(0.0);
     let mut finite = x[0].is_finite();
     for v in &x[1..] {
@@ -103,9 +170,6 @@ pub fn ups_inverse<L: Lanes>(m: &UpsModel, x: &[L; 18]) -> LaneResults<L> {
     let mut qd = [zero; 6];
     let mut h_actuated = [zero; 6];
     let mut jr_inv = [[zero; 6]; 6];
-    let mut out_of_stroke = zero.lt(zero);
-    let mut singular_ujoint = zero.lt(zero);
-    let mut singular_leg = zero.lt(zero);
 
     // F_p of eq. (6) with the external wrench taken off; the legs add theirs.
     let ms = r.apply_const(&m.first_moment);
@@ -128,30 +192,35 @@ pub fn ups_inverse<L: Lanes>(m: &UpsModel, x: &[L; 18]) -> LaneResults<L> {
             .sub(V3::splat(&m.wrench_moment));
     }
 
-    for (i, leg) in m.legs.iter().enumerate() {
-        let arm = r.apply_const(&leg.platform_point);
-        let l = p.sub(V3::splat(&leg.base)).add(arm);
+    // The legs' geometry first, all six: their square roots and divisions
+    // are then independent of one another and overlap, rather than each
+    // leg's long chain waiting on its own. (An array built whole, so that
+    // it is not first zeroed.)
+    let mut failed = [zero.lt(zero); 3];
+    let mut geometry = |i: usize| leg_geometry(m, i, &r, p, &mut failed);
+    let geometry = [
+        geometry(0),
+        geometry(1),
+        geometry(2),
+        geometry(3),
+        geometry(4),
+        geometry(5),
+    ];
+    let [out_of_stroke, singular_ujoint, singular_leg] = failed;
+
+    for (i, (g, leg)) in geometry.iter().zip(&m.legs).enumerate() {
+        let LegGeometry {
+            arm,
+            u,
+            s2,
+            q: qi,
+            inv_q,
+            inv_c,
+            cn,
+            s1_l,
+        } = *g;
         let s1 = V3::splat(&leg.s1);
-        let q2 = l.dot(l);
-        let qi = q2.sqrt();
-        let c = s1.cross(l);
-        let c2 = c.dot(c);
-        // |s1 x u| < threshold, squared and times q^2.
-        singular_ujoint = L::or(singular_ujoint, c2.lt(L::splat(m.ujoint_threshold_sq) * q2));
-        singular_leg = L::or(singular_leg, L::not(zero.lt(q2)));
-        let in_stroke = L::and(
-            L::splat(leg.stroke[0]).le(qi),
-            qi.le(L::splat(leg.stroke[1])),
-        );
-        out_of_stroke = L::or(out_of_stroke, L::not(in_stroke));
-        let cn = c2.sqrt();
-        let reciprocal = L::splat(1.0) / (qi * cn);
-        let inv_q = cn * reciprocal;
-        let inv_c = qi * reciprocal;
-        let u = l.scale(inv_q);
-        let s2 = c.scale(inv_c);
         let t = s2.cross(u);
-        let s1_l = s1.dot(l);
         let s1_u = s1_l * inv_q;
         let n = cn * inv_q;
         let k = s1_l * inv_c;
@@ -178,7 +247,8 @@ pub fn ups_inverse<L: Lanes>(m: &UpsModel, x: &[L; 18]) -> LaneResults<L> {
         let mu = -(w_leg.dot(s1) * w_leg.dot(s2) * qi * inv_c) - k * dw_perp.dot(t);
         let dw_leg = u.scale_add(mu, dw_perp);
 
-        // Newton-Euler of cylinder and rod (see dynamics::ups); the rod's
+        // Newton-Euler of cylinder and rod (cylinder at `A + c u`, rod at
+        // `B - r u`, one inertia in the leg frame); the rod's
         // centre is at q - rod_com from A_i, so its acceleration is
         // `a_B - rod_com turning`.
         let wl = leg_frame(w_leg, s2, t, u);
@@ -203,10 +273,11 @@ pub fn ups_inverse<L: Lanes>(m: &UpsModel, x: &[L; 18]) -> LaneResults<L> {
         qd[i] = qdi;
         h_actuated[i] = u.dot(rod_force);
         let angular = arm.cross(u);
-        jr_inv[m.slot[i]] = [u.x, u.y, u.z, angular.x, angular.y, angular.z];
+        jr_inv[i] = [u.x, u.y, u.z, angular.x, angular.y, angular.z];
     }
 
-    // Condition number of the scaled J_r^{-1} (angular columns over rho).
+    // Condition number of the scaled J_r^{-1} (angular columns over rho):
+    // its 1-norm here, its inverse's from the factors below.
     let rho = L::splat(m.platform_radius);
     let inv_rho = L::splat(1.0 / m.platform_radius);
     let mut norm = zero;
@@ -217,38 +288,46 @@ pub fn ups_inverse<L: Lanes>(m: &UpsModel, x: &[L; 18]) -> LaneResults<L> {
         }
         norm = max(norm, if k < 3 { column } else { column * inv_rho });
     }
-    let mut jp = [[zero; 6]; 6];
-    let pivot_failed = invert6(&mut jr_inv, &mut jp);
-    let mut norm_inv = zero;
-    for k in 0..6 {
-        let mut column = zero;
-        for (r, row) in jp.iter().enumerate() {
-            column = if r < 3 {
-                column + row[k].abs()
-            } else {
-                row[k].abs().mul_add(rho, column)
-            };
+    let lu = Lu::new(&mut jr_inv);
+    let non_finite = L::not(finite);
+    let limit = L::splat(m.condition_limit);
+    let exact = || {
+        let condition = norm * lu.inverse_norm(rho);
+        let singular = L::or(lu.singular, L::not(condition.le(limit)));
+        (condition, singular)
+    };
+    let (condition, singular_jacobian) = if EXACT {
+        let (condition, singular) = exact();
+        (Some(condition), singular)
+    } else {
+        // The exact figure only where the bound does not clear a lane that
+        // no earlier status has failed (statuses are reported in order).
+        let failed = L::or(
+            L::or(non_finite, out_of_stroke),
+            L::or(singular_ujoint, singular_leg),
+        );
+        let bound = norm * lu.inverse_norm_bound(rho);
+        let cleared = bound.le(L::splat(m.condition_limit * BOUND_MARGIN));
+        let unsure = L::and(L::not(cleared), L::not(failed));
+        if L::bits(unsure) != 0 {
+            (None, exact().1)
+        } else {
+            (None, zero.lt(zero))
         }
-        norm_inv = max(norm_inv, column);
-    }
-    let condition = norm * norm_inv;
-    let singular_jacobian = L::or(
-        pivot_failed,
-        L::not(condition.le(L::splat(m.condition_limit))),
-    );
+    };
 
-    // Eq. (16): Gamma = H^a + J_p^T W, plus friction.
+    // Eq. (16): Gamma = H^a + J_p^T W, plus friction; J_p^T W solves
+    // J_r^{-T} x = W (J_p = (J_r^{-1})^{-1}), x in the legs' (rows') order.
     let wrench = [force.x, force.y, force.z, moment.x, moment.y, moment.z];
+    let projected = lu.solve_transposed(wrench);
     let mut tau = [zero; 6];
     for (i, leg) in m.legs.iter().enumerate() {
-        let mut projected = h_actuated[i];
-        for (k, w_k) in wrench.iter().enumerate() {
-            projected = jp[k][m.slot[i]].mul_add(*w_k, projected);
-        }
         let sign = L::select(qd[i].gt(zero), L::splat(1.0), zero)
             - L::select(qd[i].lt(zero), L::splat(1.0), zero);
-        tau[i] =
-            L::splat(leg.viscous).mul_add(qd[i], L::splat(leg.coulomb).mul_add(sign, projected));
+        tau[i] = L::splat(leg.viscous).mul_add(
+            qd[i],
+            L::splat(leg.coulomb).mul_add(sign, h_actuated[i] + projected[i]),
+        );
     }
 
     LaneResults {
@@ -256,7 +335,7 @@ pub fn ups_inverse<L: Lanes>(m: &UpsModel, x: &[L; 18]) -> LaneResults<L> {
         qd,
         tau,
         condition,
-        non_finite: L::not(finite),
+        non_finite,
         out_of_stroke,
         singular_ujoint,
         singular_leg,

@@ -8,6 +8,7 @@ use std::path::Path;
 
 use crate::dynamics::{RobotDynamics, Workspace};
 use crate::files::{DataFileError, DataFiles, NumericLayout};
+use crate::kernel::Condition;
 use crate::kinematics::RobotGeometry;
 use crate::math::{Real, Vec6, LEGS};
 use crate::model::Robot;
@@ -303,7 +304,7 @@ impl ForceProgram {
                     + Vec6::from(gains.kp).component_mul(&e);
                 let model = self.dynamics.as_ref().ok_or(Status::NonFinite)?;
                 let m = model
-                    .actuator_space(&mut self.workspace, s)
+                    .actuator_space(&mut self.workspace, s, Condition::Omitted)
                     .map_err(|u| u.status)?;
                 Ok((m.inertia * dv + m.bias).into())
             }

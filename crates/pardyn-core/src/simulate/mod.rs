@@ -60,6 +60,7 @@ mod tests {
 use nalgebra::{Quaternion, UnitQuaternion};
 
 use crate::dynamics::{solve_for_acceleration, RobotDynamics, Workspace};
+use crate::kernel::Condition;
 use crate::kinematics::robot_geometry_into;
 use crate::math::{Real, Vec3, Vec6, LEGS};
 use crate::model::Robot;
@@ -297,7 +298,7 @@ impl Plant<'_> {
             .map_err(|s| fail(q, Outcome::Reference(s)))?;
         let model = self
             .dynamics
-            .actuator_space(&mut self.dynamics_workspace, &state)
+            .actuator_space(&mut self.dynamics_workspace, &state, Condition::Omitted)
             .map_err(|u| fail(q, Outcome::Plant(u.status)))?;
         let solved = solve_for_acceleration(&model.inertia, &model.bias, &tau);
         if solved.status != Status::Ok {
