@@ -21,7 +21,7 @@ fn number(json: &str, key: &str) -> f64 {
 }
 
 #[test]
-fn bench_json_has_the_five_figures() {
+fn bench_json_has_every_figure_and_the_leg_kind() {
     let o = pardyn(&[
         "bench",
         "--robot",
@@ -45,10 +45,13 @@ fn bench_json_has_the_five_figures() {
         "scalar_ns_per_sample",
         "batched_ns_per_sample",
         "sweep_ns_per_sample",
+        "payload_variants_ns_per_sample",
     ] {
         let ns = number(json, key);
         assert!(ns.is_finite() && ns > 0.0, "{key} = {ns}");
     }
+    assert_eq!(number(json, "payload_variants"), 100.0);
+    assert!(json.contains("\"leg_kind\": \"ups\""), "{json}");
     assert!(!stderr.contains("warning"), "all states ok: {stderr}");
 }
 

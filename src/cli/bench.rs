@@ -12,7 +12,14 @@
 //!   batched form, `exec::inverse_columns`);
 //! - `sweep`: an envelope-only workspace sweep end to end through
 //!   `pipeline::run_workload` (what `pardyn run` runs), `envelopes.parquet`
-//!   written to a temporary folder that is removed afterwards.
+//!   written to a temporary folder that is removed afterwards;
+//! - `payload variants`: one thread, [`PAYLOAD_VARIANTS`] payloads of one
+//!   shape (the robot's `[payload]`, or a block on the platform) through
+//!   the payload sweep (`exec::payload_sweep`) into their envelopes, per
+//!   sample for all of them.
+//!
+//! The JSON also names the robot's `leg_kind` (`ups`, `rus`, `pus` or
+//! `mixed`), so that runs on robots of each kind can be told apart.
 //!
 //! Robots with RUS or PUS legs have no batched kernel: their `scalar` and
 //! `batched (1 thread)` figures are the reference path's.
@@ -66,6 +73,9 @@ const VELOCITY: [f64; 2] = [0.1, 0.2];
 const ACCELERATION: [f64; 2] = [1.0, 2.0];
 /// Half-width in x and y of the sweep's grid around home (m).
 const SWEEP_HALF_WIDTH: f64 = 0.01;
+
+/// Payload variants of the `payload variants` figure.
+const PAYLOAD_VARIANTS: usize = 100;
 
 /// SplitMix64 (Steele, Lea & Flood 2014): a tiny deterministic generator,
 /// so that the command needs no random-number dependency.
@@ -146,6 +156,59 @@ fn time_kernel_parallel(model: &UpsModel, isa: Isa, columns: &[Vec<f64>; 18]) ->
     let elapsed = start.elapsed();
     std::hint::black_box(sum);
     elapsed
+}
+
+/// One thread: [`PAYLOAD_VARIANTS`] payloads of one shape, 10 kg to
+/// 1000 kg, over every sample through the payload sweep.
+fn time_payload_variants(robot: &Robot, states: StateColumns<'_>) -> Duration {
+    use pardyn::exec::payload_sweep::{PayloadVariants, VariantEnvelopes};
+    use pardyn::math::{Mat3, Vec3};
+    use pardyn::model::RigidBody;
+    let shape = robot.payload.unwrap_or(RigidBody {
+        mass: 1.0,
+        com: Vec3::new(0.0, 0.0, 0.1),
+        inertia: Mat3::identity() * 0.01,
+    });
+    let payloads: Vec<Option<RigidBody>> = (0..PAYLOAD_VARIANTS)
+        .map(|k| {
+            let mass = 10.0 + 990.0 * k as f64 / (PAYLOAD_VARIANTS - 1) as f64;
+            Some(RigidBody {
+                mass,
+                com: shape.com,
+                inertia: shape.inertia * (mass / shape.mass),
+            })
+        })
+        .collect();
+    let variants = PayloadVariants::new(robot, &payloads);
+    let mut ws = Workspace::default();
+    let start = Instant::now();
+    let mut acc = VariantEnvelopes::new(variants.len());
+    for row in 0..states.len() {
+        acc.add(&variants, &mut ws, row as u64, &states.state(row));
+    }
+    let first = acc.envelope(&variants, 0, |_| pardyn::envelope::Place {
+        t: f64::NAN,
+        pose: [0.0; 6],
+    });
+    let elapsed = start.elapsed();
+    std::hint::black_box(first);
+    elapsed
+}
+
+/// The robot's leg kind for the JSON: one name, or `mixed`.
+fn leg_kind(robot: &Robot) -> &'static str {
+    use pardyn::model::LegKind;
+    let name = |k: &LegKind| match k {
+        LegKind::Ups { .. } => "ups",
+        LegKind::Rus { .. } => "rus",
+        LegKind::Pus { .. } => "pus",
+    };
+    let first = name(&robot.legs[0].kind);
+    if robot.legs.iter().all(|l| name(&l.kind) == first) {
+        first
+    } else {
+        "mixed"
+    }
 }
 
 /// One thread, one sample after the other: time and samples not `ok`.
@@ -318,6 +381,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
     };
 
     let (sweep, poses) = time_sweep(&pool, &args.robot, &home, args.samples)?;
+    let variants = time_payload_variants(robot, states);
 
     let figures = [
         ns_per_sample(reference, args.samples),
@@ -325,6 +389,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         ns_per_sample(lanes, args.samples),
         ns_per_sample(batched, args.samples),
         ns_per_sample(sweep, poses),
+        ns_per_sample(variants, args.samples),
     ];
     let isa_name = if model.is_some() {
         isa.name()
@@ -347,8 +412,17 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
             "{{\"samples\": {}, \"threads\": {threads}, \"isa\": \"{isa_name}\", \
              \"reference_ns_per_sample\": {:.3}, \"scalar_ns_per_sample\": {:.3}, \
              \"batched_one_thread_ns_per_sample\": {:.3}, \"batched_ns_per_sample\": {:.3}, \
-             \"sweep_ns_per_sample\": {:.3}, \"flops_per_sample\": {flops}}}",
-            args.samples, figures[0], figures[1], figures[2], figures[3], figures[4]
+             \"sweep_ns_per_sample\": {:.3}, \"flops_per_sample\": {flops}, \
+             \"leg_kind\": \"{}\", \"payload_variants\": {PAYLOAD_VARIANTS}, \
+             \"payload_variants_ns_per_sample\": {:.3}}}",
+            args.samples,
+            figures[0],
+            figures[1],
+            figures[2],
+            figures[3],
+            figures[4],
+            leg_kind(robot),
+            figures[5]
         );
     } else {
         println!(
@@ -363,6 +437,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
             format!("batched   (1 thread, {isa_name})"),
             format!("batched   ({threads_text}, {isa_name})"),
             format!("sweep     ({threads_text}, run_workload, {poses} grid poses)"),
+            format!("payload variants (1 thread, {PAYLOAD_VARIANTS} of one shape, per sample)"),
         ];
         let width = rows.iter().map(String::len).max().unwrap_or(0);
         println!("{:width$}  {:>10}  {:>12}", "", "ns/sample", "samples/s");

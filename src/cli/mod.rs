@@ -85,8 +85,8 @@ enum Command {
     /// files an unsharded run writes, plots, drives and simulations included.
     Merge(merge::MergeArgs),
     /// Throughput in ns per sample: the scalar engine on one thread, the
-    /// batched SIMD kernel on one thread and across threads, and a workspace
-    /// sweep end to end.
+    /// batched SIMD kernel on one thread and across threads, a workspace
+    /// sweep end to end, and 100 payload variants through the payload sweep.
     Bench(bench::BenchArgs),
 }
 
