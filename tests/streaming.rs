@@ -191,3 +191,66 @@ fn an_error_in_a_later_piece_names_its_row_and_leaves_no_output() {
         "{left:?}"
     );
 }
+
+/// `--compression`, `--row-group-rows` and `--columns` shape the file, not
+/// its values: the chosen columns, in the given order, with their units and
+/// the provenance, equal the full output's.
+#[test]
+fn output_options_choose_codec_row_groups_and_columns() {
+    use parquet::basic::Compression;
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    let dir = tmp();
+    let input = dir.path().join("s.parquet");
+    write_parquet(&input, &state_columns(), None);
+    let (full, some) = (dir.path().join("full.parquet"), dir.path().join("some.parquet"));
+    let seed = "workloads/robots/seed.toml";
+    let o = run(&["inverse", "-r", seed, "-s", s(&input), "-o", s(&full), "-q"]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let o = run(&[
+        "inverse",
+        "-r",
+        seed,
+        "-s",
+        s(&input),
+        "-o",
+        s(&some),
+        "-q",
+        "--compression",
+        "snappy",
+        "--row-group-rows",
+        "50000",
+        "--columns",
+        "tau_3,status,id",
+    ]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let (a, b) = (read(&full), read(&some));
+    let names: Vec<String> = b.schema().fields().iter().map(|f| f.name().clone()).collect();
+    assert_eq!(names, ["tau_3", "status", "id"]);
+    for name in &names {
+        assert_eq!(
+            a.column_by_name(name).expect("in the full output").as_ref(),
+            b.column_by_name(name).expect("chosen").as_ref(),
+            "{name}"
+        );
+    }
+    let unit = b.schema().field(0).metadata().get("unit").cloned();
+    assert_eq!(unit.as_deref(), Some("N"));
+    let reader = SerializedFileReader::new(std::fs::File::open(&some).expect("open")).expect("read");
+    let meta = reader.metadata();
+    assert_eq!(meta.num_row_groups(), ROWS.div_ceil(50_000));
+    assert_eq!(meta.row_group(0).num_rows(), 50_000);
+    assert_eq!(meta.row_group(0).column(0).compression(), Compression::SNAPPY);
+    let keys: Vec<&str> = meta
+        .file_metadata()
+        .key_value_metadata()
+        .map(|kv| kv.iter().map(|k| k.key.as_str()).collect())
+        .unwrap_or_default();
+    assert!(keys.contains(&"pardyn.robot_sha256"), "{keys:?}");
+
+    let o = run(&["inverse", "-r", seed, "-s", s(&input), "-o", s(&some), "--columns", "tau_7"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("no column `tau_7`") && stderr(&o).contains("tau_6"));
+    let o = run(&["inverse", "-r", seed, "-s", s(&input), "-o", s(&some), "--compression", "zip"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("snappy"), "{}", stderr(&o));
+}

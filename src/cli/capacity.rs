@@ -14,7 +14,7 @@ use pardyn::math::Real;
 use pardyn::output;
 
 use super::samples::{report, stream_states};
-use super::{load_robot, thread_pool, RunOptions};
+use super::{load_robot, thread_pool, OutputOptions, RunOptions};
 
 /// Arguments of `pardyn capacity`.
 #[derive(clap::Args, Debug)]
@@ -34,6 +34,8 @@ pub struct CapacityArgs {
     out: PathBuf,
     #[command(flatten)]
     run: RunOptions,
+    #[command(flatten)]
+    output: OutputOptions,
 }
 
 /// `pardyn capacity`.
@@ -61,6 +63,7 @@ pub fn run(args: CapacityArgs) -> anyhow::Result<ExitCode> {
         &args.states,
         &args.out,
         &prov,
+        &args.output,
         args.run.quiet,
         |table, progress| {
             let states = StateColumns::new(table.columns.each_ref().map(Vec::as_slice))

@@ -64,6 +64,56 @@ struct RunOptions {
     quiet: bool,
 }
 
+/// How a state-file command writes its table.
+#[derive(clap::Args, Debug)]
+struct OutputOptions {
+    /// Parquet compression: zstd (level 3), zstd:LEVEL (1 to 22), lz4,
+    /// snappy or none (CSV output ignores it).
+    #[arg(long, default_value = "zstd", value_parser = |s: &str| s.parse::<pardyn::io::Codec>())]
+    compression: pardyn::io::Codec,
+    /// Rows per Parquet row group.
+    #[arg(long, default_value_t = 131_072, value_parser = clap::value_parser!(u64).range(1..))]
+    row_group_rows: u64,
+    /// Write only these output columns, in this order (comma separated,
+    /// e.g. `tau_1,tau_2,status`); every row is still computed.
+    #[arg(long, value_delimiter = ',')]
+    columns: Option<Vec<String>>,
+}
+
+impl OutputOptions {
+    fn table_options(&self) -> pardyn::io::TableOptions {
+        pardyn::io::TableOptions {
+            codec: self.compression,
+            row_group_rows: usize::try_from(self.row_group_rows).unwrap_or(usize::MAX),
+        }
+    }
+
+    /// `batch` with the columns of `--columns`, in its order; an unknown
+    /// name is an error listing the columns there are.
+    fn select(
+        &self,
+        batch: arrow::record_batch::RecordBatch,
+    ) -> anyhow::Result<arrow::record_batch::RecordBatch> {
+        let Some(names) = &self.columns else {
+            return Ok(batch);
+        };
+        let schema = batch.schema();
+        let mut indices = Vec::with_capacity(names.len());
+        for name in names {
+            let name = name.trim();
+            let Ok(k) = schema.index_of(name) else {
+                let all: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
+                anyhow::bail!(
+                    "--columns: the output has no column `{name}`; it has {}",
+                    all.join(", ")
+                );
+            };
+            indices.push(k);
+        }
+        Ok(batch.project(&indices)?)
+    }
+}
+
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Validate a robot file and print a summary, with the static actuator

@@ -13,7 +13,9 @@ use pardyn::io::{self, NumericLayout, Provenance};
 use pardyn::output::{self, per_leg};
 use pardyn::state::Status;
 
-use super::{load_robot, progress_bar, thread_pool, RunOptions, EXIT_SOME_SAMPLES_FAILED};
+use super::{
+    load_robot, progress_bar, thread_pool, OutputOptions, RunOptions, EXIT_SOME_SAMPLES_FAILED,
+};
 
 /// Arguments of `pardyn inverse`.
 #[derive(clap::Args, Debug)]
@@ -33,6 +35,8 @@ pub struct InverseArgs {
     out: PathBuf,
     #[command(flatten)]
     run: RunOptions,
+    #[command(flatten)]
+    output: OutputOptions,
 }
 
 /// Arguments of `pardyn direct`.
@@ -57,6 +61,8 @@ pub struct DirectArgs {
     out: PathBuf,
     #[command(flatten)]
     run: RunOptions,
+    #[command(flatten)]
+    output: OutputOptions,
 }
 
 /// Provenance of a sample command.
@@ -107,6 +113,7 @@ pub(crate) fn stream_states(
     states_path: &Path,
     out: &Path,
     provenance: &Provenance,
+    output: &OutputOptions,
     quiet: bool,
     mut compute: impl FnMut(
         &io::StateTable,
@@ -121,9 +128,15 @@ pub(crate) fn stream_states(
         let piece = io::StateTable::from(piece?);
         let (batch, status) = compute(&piece, &|n| bar.inc(n))
             .with_context(|| format!("{}", states_path.display()))?;
+        let batch = output.select(batch)?;
         let writer = match &mut writer {
             Some(w) => w,
-            None => writer.insert(io::TableWriter::create(out, batch.schema(), provenance)?),
+            None => writer.insert(io::TableWriter::create_with(
+                out,
+                batch.schema(),
+                provenance,
+                &output.table_options(),
+            )?),
         };
         writer.write(&batch)?;
         for (c, n) in counts.iter_mut().zip(status_counts(&status)) {
@@ -146,6 +159,7 @@ pub fn inverse(args: InverseArgs) -> anyhow::Result<ExitCode> {
         &args.states,
         &args.out,
         &prov,
+        &args.output,
         args.run.quiet,
         |table, progress| {
             let states = StateColumns::new(table.columns.each_ref().map(Vec::as_slice))

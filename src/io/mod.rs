@@ -23,7 +23,10 @@ pub use states::{
     read_numeric, read_numeric_pieces, read_states, read_states_with, NumericPieces, NumericTable,
     StateTable, PIECE_ROWS, STATE_COLUMNS, STATE_UNITS, TIME_COLUMN, TIME_UNIT,
 };
-pub use writer::{field_with_unit, sha256_hex, write_batch, Provenance, TableWriter, UNIT_KEY};
+pub use writer::{
+    field_with_unit, sha256_hex, write_batch, Codec, Provenance, TableOptions, TableWriter,
+    UNIT_KEY,
+};
 
 use std::path::Path;
 

@@ -115,6 +115,57 @@ enum Sink {
     Parquet(Box<ParquetSink>),
 }
 
+/// A Parquet column chunk's compression.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Codec {
+    /// Zstandard at a level from 1 to 22.
+    Zstd(i32),
+    /// LZ4 without framing (`LZ4_RAW`, what pyarrow and polars write).
+    Lz4,
+    /// Snappy, the default of pyarrow, pandas and DuckDB.
+    Snappy,
+    /// None.
+    None,
+}
+
+impl std::str::FromStr for Codec {
+    type Err = String;
+
+    /// `zstd`, `zstd:LEVEL` (1 to 22), `lz4`, `snappy` or `none`.
+    fn from_str(text: &str) -> Result<Self, String> {
+        let expected = "expected zstd, zstd:LEVEL (1 to 22), lz4, snappy or none";
+        match text.to_ascii_lowercase().as_str() {
+            "zstd" => Ok(Codec::Zstd(ZSTD_LEVEL)),
+            "lz4" => Ok(Codec::Lz4),
+            "snappy" => Ok(Codec::Snappy),
+            "none" | "uncompressed" => Ok(Codec::None),
+            other => match other.strip_prefix("zstd:").map(str::parse::<i32>) {
+                Some(Ok(level)) if (1..=22).contains(&level) => Ok(Codec::Zstd(level)),
+                _ => Err(format!("`{text}`: {expected}")),
+            },
+        }
+    }
+}
+
+/// How a [`TableWriter`] encodes Parquet.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TableOptions {
+    /// Compression of every column chunk.
+    pub codec: Codec,
+    /// Rows per row group (at least 1).
+    pub row_group_rows: usize,
+}
+
+impl Default for TableOptions {
+    /// zstd level 3, row groups of 131,072 rows.
+    fn default() -> Self {
+        Self {
+            codec: Codec::Zstd(ZSTD_LEVEL),
+            row_group_rows: MAX_ROW_GROUP_ROWS,
+        }
+    }
+}
+
 /// Rows handed to the Parquet encoder in runs of this many, counted from
 /// the file's first row: the encoder cuts pages where a run ends, so the
 /// file's bytes depend on its rows alone, not on how the caller batched
@@ -230,6 +281,17 @@ impl TableWriter {
         schema: SchemaRef,
         provenance: &Provenance,
     ) -> Result<Self, IoError> {
+        Self::create_with(path, schema, provenance, &TableOptions::default())
+    }
+
+    /// [`TableWriter::create`] with the Parquet encoding of `options` (CSV
+    /// ignores them).
+    pub fn create_with(
+        path: &Path,
+        schema: SchemaRef,
+        provenance: &Provenance,
+        options: &TableOptions,
+    ) -> Result<Self, IoError> {
         let format = Format::of(path).ok_or_else(|| IoError::UnknownOutputFormat {
             path: path.to_path_buf(),
         })?;
@@ -289,7 +351,14 @@ impl TableWriter {
                 }
             }
             Format::Parquet => {
-                let level = ZstdLevel::try_new(ZSTD_LEVEL).map_err(|e| writer.parquet_error(e))?;
+                let compression = match options.codec {
+                    Codec::Zstd(level) => Compression::ZSTD(
+                        ZstdLevel::try_new(level).map_err(|e| writer.parquet_error(e))?,
+                    ),
+                    Codec::Lz4 => Compression::LZ4_RAW,
+                    Codec::Snappy => Compression::SNAPPY,
+                    Codec::None => Compression::UNCOMPRESSED,
+                };
                 let created_by = match provenance.get(VERSION_KEY) {
                     Some(version) => format!("pardyn {version}"),
                     None => "pardyn".to_string(),
@@ -311,8 +380,8 @@ impl TableWriter {
                     }
                 }
                 let props = builder
-                    .set_compression(Compression::ZSTD(level))
-                    .set_max_row_group_row_count(Some(MAX_ROW_GROUP_ROWS))
+                    .set_compression(compression)
+                    .set_max_row_group_row_count(Some(options.row_group_rows.max(1)))
                     .set_created_by(created_by)
                     .set_key_value_metadata((!key_values.is_empty()).then_some(key_values))
                     .build();
