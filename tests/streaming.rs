@@ -1,8 +1,8 @@
 //! `pardyn inverse` and `pardyn capacity` read their state files piece by
-//! piece (`io::PIECE_ROWS` rows): a file of several pieces, in small row
-//! groups, gives row for row the bits of the same states read whole (from
-//! CSV, one piece), and an error in a later piece names its row in the
-//! file and leaves no output.
+//! piece (`io::PIECE_ROWS` rows): a file of several pieces, Parquet in
+//! small row groups or CSV, gives row for row the bits of the same states
+//! read whole and computed in one go through the library, and an error in a
+//! later piece names its row in the file and leaves no output.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -111,7 +111,9 @@ fn assert_same_results(a: &RecordBatch, b: &RecordBatch, from: &str) {
         ) {
             for r in 0..ROWS {
                 assert_eq!(x.is_null(r), y.is_null(r), "{name} row {r}");
-                assert_eq!(x.value(r).to_bits(), y.value(r).to_bits(), "{name} row {r}");
+                if !x.is_null(r) {
+                    assert_eq!(x.value(r).to_bits(), y.value(r).to_bits(), "{name} row {r}");
+                }
             }
             compared += 1;
         } else {
@@ -119,6 +121,23 @@ fn assert_same_results(a: &RecordBatch, b: &RecordBatch, from: &str) {
         }
     }
     assert!(compared >= 10, "{compared} numeric output columns compared");
+}
+
+/// `command`'s output table for `input` read whole and computed at once.
+fn whole_file(command: &str, robot: &str, input: &Path) -> RecordBatch {
+    use pardyn::exec::StateColumns;
+    let robot = pardyn::Robot::from_file(&crate::support::root().join(robot)).expect("robot");
+    let table = pardyn::io::read_states(input).expect("states");
+    assert_eq!(table.rows, ROWS);
+    let states = StateColumns::new(table.columns.each_ref().map(Vec::as_slice)).expect("columns");
+    if command == "inverse" {
+        let results = pardyn::exec::inverse_columns(&robot, states, 1024, &|_| {});
+        pardyn::output::inverse_table(&robot, &table.passthrough, &results).expect("table")
+    } else {
+        let model = pardyn::dynamics::CapacityModel::new(&robot);
+        let samples = pardyn::exec::capacity::capacity_of_states(&model, states, 1024, &|_| {});
+        pardyn::output::capacity_table(&table.passthrough, &samples).expect("table")
+    }
 }
 
 #[test]
@@ -143,8 +162,10 @@ fn pieces_give_the_bits_of_the_whole_file() {
             assert!(matches!(o.status.code(), Some(0 | 3)), "{}", stderr(&o));
             out
         });
+        let whole = whole_file(command, robot, &parquet);
         let (a, b) = (read(&outs[0]), read(&outs[1]));
-        assert_same_results(&a, &b, command);
+        assert_same_results(&whole, &a, command);
+        assert_same_results(&whole, &b, command);
         let ids = a
             .column_by_name("id")
             .and_then(|c| c.as_any().downcast_ref::<Int64Array>().cloned())
@@ -202,7 +223,10 @@ fn output_options_choose_codec_row_groups_and_columns() {
     let dir = tmp();
     let input = dir.path().join("s.parquet");
     write_parquet(&input, &state_columns(), None);
-    let (full, some) = (dir.path().join("full.parquet"), dir.path().join("some.parquet"));
+    let (full, some) = (
+        dir.path().join("full.parquet"),
+        dir.path().join("some.parquet"),
+    );
     let seed = "workloads/robots/seed.toml";
     let o = run(&["inverse", "-r", seed, "-s", s(&input), "-o", s(&full), "-q"]);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
@@ -224,7 +248,12 @@ fn output_options_choose_codec_row_groups_and_columns() {
     ]);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     let (a, b) = (read(&full), read(&some));
-    let names: Vec<String> = b.schema().fields().iter().map(|f| f.name().clone()).collect();
+    let names: Vec<String> = b
+        .schema()
+        .fields()
+        .iter()
+        .map(|f| f.name().clone())
+        .collect();
     assert_eq!(names, ["tau_3", "status", "id"]);
     for name in &names {
         assert_eq!(
@@ -235,11 +264,15 @@ fn output_options_choose_codec_row_groups_and_columns() {
     }
     let unit = b.schema().field(0).metadata().get("unit").cloned();
     assert_eq!(unit.as_deref(), Some("N"));
-    let reader = SerializedFileReader::new(std::fs::File::open(&some).expect("open")).expect("read");
+    let reader =
+        SerializedFileReader::new(std::fs::File::open(&some).expect("open")).expect("read");
     let meta = reader.metadata();
     assert_eq!(meta.num_row_groups(), ROWS.div_ceil(50_000));
     assert_eq!(meta.row_group(0).num_rows(), 50_000);
-    assert_eq!(meta.row_group(0).column(0).compression(), Compression::SNAPPY);
+    assert_eq!(
+        meta.row_group(0).column(0).compression(),
+        Compression::SNAPPY
+    );
     let keys: Vec<&str> = meta
         .file_metadata()
         .key_value_metadata()
@@ -247,10 +280,30 @@ fn output_options_choose_codec_row_groups_and_columns() {
         .unwrap_or_default();
     assert!(keys.contains(&"pardyn.robot_sha256"), "{keys:?}");
 
-    let o = run(&["inverse", "-r", seed, "-s", s(&input), "-o", s(&some), "--columns", "tau_7"]);
+    let o = run(&[
+        "inverse",
+        "-r",
+        seed,
+        "-s",
+        s(&input),
+        "-o",
+        s(&some),
+        "--columns",
+        "tau_7",
+    ]);
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("no column `tau_7`") && stderr(&o).contains("tau_6"));
-    let o = run(&["inverse", "-r", seed, "-s", s(&input), "-o", s(&some), "--compression", "zip"]);
+    let o = run(&[
+        "inverse",
+        "-r",
+        seed,
+        "-s",
+        s(&input),
+        "-o",
+        s(&some),
+        "--compression",
+        "zip",
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("snappy"), "{}", stderr(&o));
 }

@@ -201,3 +201,18 @@ pub(crate) fn progress_bar(total: u64, quiet: bool) -> ProgressBar {
     bar.set_style(style);
     bar
 }
+
+/// A progress counter for work of unknown size (a CSV state file), hidden
+/// when quiet or when stderr is not a terminal.
+pub(crate) fn progress_spinner(quiet: bool) -> ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
+    let style = ProgressStyle::with_template(
+        "{spinner} [{elapsed_precise}] {human_pos} samples ({per_sec})",
+    )
+    .unwrap_or_else(|_| ProgressStyle::default_spinner());
+    bar.set_style(style);
+    bar
+}

@@ -14,7 +14,8 @@ use pardyn::output::{self, per_leg};
 use pardyn::state::Status;
 
 use super::{
-    load_robot, progress_bar, thread_pool, OutputOptions, RunOptions, EXIT_SOME_SAMPLES_FAILED,
+    load_robot, progress_bar, progress_spinner, thread_pool, OutputOptions, RunOptions,
+    EXIT_SOME_SAMPLES_FAILED,
 };
 
 /// Arguments of `pardyn inverse`.
@@ -121,7 +122,10 @@ pub(crate) fn stream_states(
     ) -> anyhow::Result<(RecordBatch, Vec<Status>)>,
 ) -> anyhow::Result<Vec<u64>> {
     let pieces = io::read_numeric_pieces(states_path, &NumericLayout::states(), io::PIECE_ROWS)?;
-    let bar = progress_bar(pieces.total_rows().unwrap_or(0), quiet);
+    let bar = match pieces.total_rows() {
+        Some(total) => progress_bar(total, quiet),
+        None => progress_spinner(quiet),
+    };
     let mut writer: Option<io::TableWriter> = None;
     let mut counts = vec![0; Status::ALL.len()];
     for piece in pieces {

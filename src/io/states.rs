@@ -341,123 +341,197 @@ enum Sink {
 }
 
 fn read_csv(path: &Path, layout: &NumericLayout) -> Result<NumericTable, IoError> {
-    let file = File::open(path).map_err(io_error(path, "cannot open"))?;
-    let csv_error = |error| IoError::Csv {
-        path: path.to_path_buf(),
-        error,
-    };
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .from_reader(file);
-
-    let mut record = csv::ByteRecord::new();
-    if !reader.read_byte_record(&mut record).map_err(csv_error)? {
-        return Err(IoError::Empty {
+    CsvPieces::open(path, layout)?
+        .next_piece(usize::MAX)?
+        .ok_or_else(|| IoError::Empty {
             path: path.to_path_buf(),
-        });
-    }
-    let header_line = record.position().map_or(1, |p| p.line());
-    let mut names = Vec::with_capacity(record.len());
-    for (i, field) in record.iter().enumerate() {
-        let name = std::str::from_utf8(field).map_err(|_| IoError::HeaderNotUtf8 {
-            path: path.to_path_buf(),
-            index: i + 1,
-            line: header_line,
-        })?;
-        names.push(name.trim().to_string());
-    }
-    let roles = assign_roles(path, &names, layout)?;
-    let ncols = names.len();
-
-    let mut columns: Vec<Vec<f64>> = vec![Vec::new(); layout.names.len()];
-    let mut time: Vec<f64> = Vec::new();
-    let mut sinks: Vec<Sink> = roles
-        .iter()
-        .map(|role| match *role {
-            Role::State(k) => Sink::State(k),
-            Role::Time => Sink::Time,
-            Role::Other => Sink::Text(StringBuilder::new()),
         })
-        .collect();
+}
 
-    let mut row: u64 = 0;
-    while reader.read_byte_record(&mut record).map_err(csv_error)? {
-        row += 1;
-        let line = record.position().map_or(0, |p| p.line());
-        if record.len() != ncols {
-            return Err(IoError::RaggedRow {
+/// An open CSV state file: its header read, its rows read a piece at a
+/// time.
+struct CsvPieces {
+    path: PathBuf,
+    layout: NumericLayout,
+    reader: csv::Reader<File>,
+    record: csv::ByteRecord,
+    names: Vec<String>,
+    roles: Vec<Role>,
+    sinks: Vec<Sink>,
+    /// Data rows read so far.
+    row: u64,
+    yielded: bool,
+    done: bool,
+}
+
+impl CsvPieces {
+    fn open(path: &Path, layout: &NumericLayout) -> Result<Self, IoError> {
+        let file = File::open(path).map_err(io_error(path, "cannot open"))?;
+        let mut reader = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .from_reader(file);
+        let mut record = csv::ByteRecord::new();
+        let csv_error = |error| IoError::Csv {
+            path: path.to_path_buf(),
+            error,
+        };
+        if !reader.read_byte_record(&mut record).map_err(csv_error)? {
+            return Err(IoError::Empty {
                 path: path.to_path_buf(),
-                row,
-                line,
-                fields: record.len(),
-                expected: ncols,
             });
         }
-        for ((cell, sink), name) in record.iter().zip(sinks.iter_mut()).zip(&names) {
-            let target = match sink {
-                Sink::State(k) => &mut columns[*k],
-                Sink::Time => &mut time,
-                Sink::Text(builder) => {
-                    let text = std::str::from_utf8(cell).map_err(|_| IoError::InvalidUtf8 {
-                        path: path.to_path_buf(),
-                        row,
-                        line,
-                        column: name.clone(),
-                    })?;
-                    // Utf8 offsets are i32: refuse, rather than overflow, a huge column.
-                    if builder.values_slice().len() + text.len() > i32::MAX as usize {
-                        return Err(IoError::TooLarge {
-                            path: path.to_path_buf(),
-                            column: name.clone(),
-                        });
-                    }
-                    builder.append_value(text);
-                    continue;
-                }
-            };
-            let value = match parse_number(cell) {
-                Err(empty) if empty.is_empty() && layout.missing_as_nan => Ok(f64::NAN),
-                other => other,
-            }
-            .map_err(|value| IoError::NotANumber {
+        let header_line = record.position().map_or(1, |p| p.line());
+        let mut names = Vec::with_capacity(record.len());
+        for (i, field) in record.iter().enumerate() {
+            let name = std::str::from_utf8(field).map_err(|_| IoError::HeaderNotUtf8 {
                 path: path.to_path_buf(),
-                row,
-                line,
-                column: name.clone(),
-                value,
+                index: i + 1,
+                line: header_line,
             })?;
-            target.push(value);
+            names.push(name.trim().to_string());
         }
+        let roles = assign_roles(path, &names, layout)?;
+        let sinks = roles
+            .iter()
+            .map(|role| match *role {
+                Role::State(k) => Sink::State(k),
+                Role::Time => Sink::Time,
+                Role::Other => Sink::Text(StringBuilder::new()),
+            })
+            .collect();
+        Ok(Self {
+            path: path.to_path_buf(),
+            layout: layout.clone(),
+            reader,
+            record,
+            names,
+            roles,
+            sinks,
+            row: 0,
+            yielded: false,
+            done: false,
+        })
     }
-    let rows = usize::try_from(row).map_err(|_| IoError::Arrow {
-        path: path.to_path_buf(),
-        error: ArrowError::MemoryError("too many rows".to_string()),
-    })?;
 
-    let mut fields = Vec::with_capacity(ncols);
-    let mut arrays: Vec<ArrayRef> = Vec::with_capacity(ncols);
-    for ((sink, name), role) in sinks.iter_mut().zip(&names).zip(&roles) {
-        let array: ArrayRef = match sink {
-            Sink::State(k) => Arc::new(Float64Array::from(columns[*k].clone())),
-            Sink::Time => Arc::new(Float64Array::from(time.clone())),
-            Sink::Text(builder) => Arc::new(builder.finish()),
+    /// The next piece of at most `max_rows` rows; `None` once every row was
+    /// given (the first piece is given even if it has no rows).
+    fn next_piece(&mut self, max_rows: usize) -> Result<Option<NumericTable>, IoError> {
+        if self.done {
+            return Ok(None);
+        }
+        let path = self.path.clone();
+        let csv_error = |error| IoError::Csv {
+            path: path.clone(),
+            error,
         };
-        fields.push(match sink {
-            Sink::Text(_) => Field::new(name.as_str(), DataType::Utf8, false),
-            _ => numeric_field(name, *role, layout),
-        });
-        arrays.push(array);
+        let ncols = self.names.len();
+        let mut columns: Vec<Vec<f64>> = vec![Vec::new(); self.layout.names.len()];
+        let mut time: Vec<f64> = Vec::new();
+        let mut rows = 0;
+        while rows < max_rows {
+            if !self
+                .reader
+                .read_byte_record(&mut self.record)
+                .map_err(csv_error)?
+            {
+                self.done = true;
+                break;
+            }
+            self.row += 1;
+            rows += 1;
+            let (row, record) = (self.row, &self.record);
+            let line = record.position().map_or(0, |p| p.line());
+            if record.len() != ncols {
+                return Err(IoError::RaggedRow {
+                    path: path.clone(),
+                    row,
+                    line,
+                    fields: record.len(),
+                    expected: ncols,
+                });
+            }
+            for ((cell, sink), name) in record.iter().zip(self.sinks.iter_mut()).zip(&self.names) {
+                let target = match sink {
+                    Sink::State(k) => &mut columns[*k],
+                    Sink::Time => &mut time,
+                    Sink::Text(builder) => {
+                        let text = std::str::from_utf8(cell).map_err(|_| IoError::InvalidUtf8 {
+                            path: path.clone(),
+                            row,
+                            line,
+                            column: name.clone(),
+                        })?;
+                        // Utf8 offsets are i32: refuse, rather than overflow, a huge column.
+                        if builder.values_slice().len() + text.len() > i32::MAX as usize {
+                            return Err(IoError::TooLarge {
+                                path: path.clone(),
+                                column: name.clone(),
+                            });
+                        }
+                        builder.append_value(text);
+                        continue;
+                    }
+                };
+                let value = match parse_number(cell) {
+                    Err(empty) if empty.is_empty() && self.layout.missing_as_nan => Ok(f64::NAN),
+                    other => other,
+                }
+                .map_err(|value| IoError::NotANumber {
+                    path: path.clone(),
+                    row,
+                    line,
+                    column: name.clone(),
+                    value,
+                })?;
+                target.push(value);
+            }
+        }
+        if rows == 0 && self.yielded {
+            return Ok(None);
+        }
+        self.yielded = true;
+        self.piece(columns, time, rows).map(Some)
     }
-    let passthrough =
-        RecordBatch::try_new(Arc::new(Schema::new(fields)), arrays).map_err(arrow_error(path))?;
-    let has_time = roles.contains(&Role::Time);
-    Ok(NumericTable {
-        rows,
-        columns,
-        time: has_time.then_some(time),
-        passthrough,
-    })
+
+    /// The rows just read as a table (the text columns' builders emptied).
+    fn piece(
+        &mut self,
+        mut columns: Vec<Vec<f64>>,
+        time: Vec<f64>,
+        rows: usize,
+    ) -> Result<NumericTable, IoError> {
+        let ncols = self.names.len();
+        let mut fields = Vec::with_capacity(ncols);
+        let mut arrays: Vec<ArrayRef> = Vec::with_capacity(ncols);
+        for ((sink, name), role) in self.sinks.iter_mut().zip(&self.names).zip(&self.roles) {
+            let array: ArrayRef = match sink {
+                Sink::State(k) => Arc::new(Float64Array::from(columns[*k].clone())),
+                Sink::Time => Arc::new(Float64Array::from(time.clone())),
+                Sink::Text(builder) => Arc::new(builder.finish()),
+            };
+            fields.push(match sink {
+                Sink::Text(_) => Field::new(name.as_str(), DataType::Utf8, false),
+                _ => numeric_field(name, *role, &self.layout),
+            });
+            arrays.push(array);
+        }
+        let passthrough = RecordBatch::try_new(Arc::new(Schema::new(fields)), arrays)
+            .map_err(arrow_error(&self.path))?;
+        // Optional columns the file lacks are zeros.
+        for column in &mut columns {
+            if column.len() != rows {
+                *column = vec![0.0; rows];
+            }
+        }
+        let has_time = self.roles.contains(&Role::Time);
+        Ok(NumericTable {
+            rows,
+            columns,
+            time: has_time.then_some(time),
+            passthrough,
+        })
+    }
 }
 
 /// Whether a Parquet/Arrow column type is accepted for a state column or `t`.
@@ -650,14 +724,14 @@ pub const PIECE_ROWS: usize = 65_536;
 /// command's memory is bounded by a piece whatever the file's size.
 /// Parquet files give record batches of at most the piece size, a folder's
 /// parts one after another (every part's columns checked against the
-/// first's); a CSV file is read whole, as one piece. Every source gives at
-/// least one piece (an empty one for zero rows), so that its columns are
+/// first's), CSV files the piece size of rows at a time. Every source gives
+/// at least one piece (an empty one for zero rows), so that its columns are
 /// known.
 pub struct NumericPieces {
     layout: NumericLayout,
     rows: usize,
     total: Option<u64>,
-    whole: Option<Result<NumericTable, IoError>>,
+    csv: Option<CsvPieces>,
     parts: std::vec::IntoIter<PathBuf>,
     current: Option<ParquetPieces>,
     /// The first piece's columns, and the part it came from.
@@ -686,7 +760,7 @@ pub fn read_numeric_pieces(
         layout: layout.clone(),
         rows: rows.max(1),
         total: None,
-        whole: None,
+        csv: None,
         parts: Vec::new().into_iter(),
         current: None,
         first: None,
@@ -704,9 +778,7 @@ pub fn read_numeric_pieces(
         match Format::of(path) {
             Some(Format::Parquet) => vec![path.to_path_buf()],
             Some(Format::Csv) => {
-                let table = read_csv(path, layout)?;
-                pieces.total = Some(table.rows as u64);
-                pieces.whole = Some(Ok(table));
+                pieces.csv = Some(CsvPieces::open(path, layout)?);
                 return Ok(pieces);
             }
             None => {
@@ -746,7 +818,8 @@ fn parquet_rows(path: &Path) -> Result<u64, IoError> {
 }
 
 impl NumericPieces {
-    /// The number of rows of the whole source.
+    /// The number of rows of the whole source, where its footers tell
+    /// (Parquet; not CSV).
     pub fn total_rows(&self) -> Option<u64> {
         self.total
     }
@@ -827,8 +900,12 @@ impl Iterator for NumericPieces {
     type Item = Result<NumericTable, IoError>;
 
     fn next(&mut self) -> Option<Self::Item> {
-        if let Some(whole) = self.whole.take() {
-            return Some(whole);
+        if let Some(csv) = &mut self.csv {
+            let piece = csv.next_piece(self.rows).transpose();
+            if matches!(piece, Some(Err(_)) | None) {
+                self.csv = None;
+            }
+            return piece;
         }
         loop {
             if let Some(piece) = self.next_of_part() {
