@@ -307,3 +307,102 @@ fn output_options_choose_codec_row_groups_and_columns() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("snappy"), "{}", stderr(&o));
 }
+
+/// `pardyn direct` reads its two row-aligned files in step, whatever
+/// pieces each comes in: the efforts of `pardyn inverse` (Parquet, small
+/// row groups) give back the states' accelerations beside the states as
+/// CSV; a shorter effort file is an error naming both and leaves no output.
+#[test]
+fn direct_reads_states_and_efforts_in_step() {
+    let dir = tmp();
+    let columns = state_columns();
+    let (parquet, csv) = (dir.path().join("s.parquet"), dir.path().join("s.csv"));
+    write_parquet(&parquet, &columns, None);
+    write_csv(&csv, &columns);
+    let seed = "workloads/robots/seed.toml";
+    let efforts = dir.path().join("tau.parquet");
+    let o = run(&[
+        "inverse",
+        "-r",
+        seed,
+        "-s",
+        s(&parquet),
+        "-o",
+        s(&efforts),
+        "-q",
+        "--row-group-rows",
+        "7000",
+        "--columns",
+        "tau_1,tau_2,tau_3,tau_4,tau_5,tau_6",
+    ]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let out = dir.path().join("direct.parquet");
+    let o = run(&[
+        "direct",
+        "-r",
+        seed,
+        "-s",
+        s(&csv),
+        "-t",
+        s(&efforts),
+        "-o",
+        s(&out),
+        "-q",
+    ]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let b = read(&out);
+    assert_eq!(b.num_rows(), ROWS);
+    let status = b.column_by_name("status").expect("status");
+    let status = status
+        .as_any()
+        .downcast_ref::<arrow::array::StringArray>()
+        .expect("text");
+    let mut checked = 0;
+    for (k, name) in ["ax", "ay", "az", "dwx", "dwy", "dwz"].iter().enumerate() {
+        let a = b.column_by_name(name).expect("acceleration");
+        let a = a.as_any().downcast_ref::<Float64Array>().expect("f64");
+        for (r, expected) in columns[12 + k].iter().enumerate() {
+            let expected = *expected;
+            if status.value(r) == "ok" {
+                assert!(
+                    (a.value(r) - expected).abs() <= 1e-9 * (1.0 + expected.abs()),
+                    "{name} row {r}"
+                );
+                checked += 1;
+            } else {
+                assert!(a.is_null(r));
+            }
+        }
+    }
+    assert!(checked > 6 * ROWS * 9 / 10, "{checked}");
+
+    let short = dir.path().join("short.csv");
+    let text = std::fs::read_to_string(&csv).expect("csv");
+    let keep: String = text
+        .lines()
+        .take(PIECE_ROWS + 11)
+        .map(|l| format!("{l}\n"))
+        .collect();
+    std::fs::write(&short, keep).expect("write");
+    std::fs::remove_file(&out).expect("remove");
+    let o = run(&[
+        "direct",
+        "-r",
+        seed,
+        "-s",
+        s(&short),
+        "-t",
+        s(&efforts),
+        "-o",
+        s(&out),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let message = stderr(&o);
+    assert!(
+        message.contains("short.csv")
+            && message.contains("tau.parquet")
+            && message.contains(&format!("{} rows", PIECE_ROWS + 10)),
+        "{message}"
+    );
+    assert!(!out.exists());
+}

@@ -181,7 +181,6 @@ pub fn inverse(args: InverseArgs) -> anyhow::Result<ExitCode> {
 /// `pardyn direct`.
 pub fn direct(args: DirectArgs) -> anyhow::Result<ExitCode> {
     let loaded = load_robot(&args.robot)?;
-    let table = io::read_states_with(&args.states, &NumericLayout::motion_states())?;
     let names = per_leg("tau");
     let names: Vec<&str> = names.iter().map(String::as_str).collect();
     let units: Vec<&str> = loaded
@@ -190,41 +189,56 @@ pub fn direct(args: DirectArgs) -> anyhow::Result<ExitCode> {
         .iter()
         .map(|l| l.kind.actuator().effort_unit())
         .collect();
-    let efforts = io::read_numeric(
-        &args.tau,
-        &NumericLayout::new(&names, &units, names.len(), "an effort file").missing_as_nan(),
+    let effort_layout =
+        NumericLayout::new(&names, &units, names.len(), "an effort file").missing_as_nan();
+    let pieces = io::read_aligned_pieces(
+        (&args.states, &NumericLayout::motion_states()),
+        (&args.tau, &effort_layout),
+        io::PIECE_ROWS,
     )?;
-    if efforts.rows != table.rows {
-        anyhow::bail!(
-            "{} has {} rows but {} has {}: the effort file must be row-aligned with the states",
-            args.tau.display(),
-            efforts.rows,
-            args.states.display(),
-            table.rows
-        );
-    }
-    let states = StateColumns::new(table.columns.each_ref().map(Vec::as_slice))
-        .context("state columns of unequal length")?;
-    let tau: [&[f64]; 6] = std::array::from_fn(|i| efforts.columns[i].as_slice());
     let pool = thread_pool(args.run.threads)?;
-    let bar = progress_bar(states.len() as u64, args.run.quiet);
-    let results = pool.install(|| {
-        exec::direct_columns(&loaded.robot, states, tau, args.run.chunk as usize, &|n| {
-            bar.inc(n)
-        })
-    });
-    bar.finish_and_clear();
-    let batch = output::direct_table(&table.passthrough, &results)
-        .with_context(|| format!("{}", args.states.display()))?;
     let prov = provenance(
         &loaded,
         "direct",
         &[("states_file", &args.states), ("tau_file", &args.tau)],
     );
-    io::write_batch(&args.out, &batch, &prov)?;
-    Ok(report(
-        &args.out,
-        &status_counts(&results.status),
-        args.run.quiet,
-    ))
+    let bar = match pieces.total_rows() {
+        Some(total) => progress_bar(total, args.run.quiet),
+        None => progress_spinner(args.run.quiet),
+    };
+    let mut writer: Option<io::TableWriter> = None;
+    let mut counts = vec![0; Status::ALL.len()];
+    for piece in pieces {
+        let (table, efforts) = piece?;
+        let table = io::StateTable::from(table);
+        let states = StateColumns::new(table.columns.each_ref().map(Vec::as_slice))
+            .context("state columns of unequal length")?;
+        let tau: [&[f64]; 6] = std::array::from_fn(|i| efforts.columns[i].as_slice());
+        let results = pool.install(|| {
+            exec::direct_columns(&loaded.robot, states, tau, args.run.chunk as usize, &|n| {
+                bar.inc(n)
+            })
+        });
+        let batch = output::direct_table(&table.passthrough, &results)
+            .with_context(|| format!("{}", args.states.display()))?;
+        let batch = args.output.select(batch)?;
+        let writer = match &mut writer {
+            Some(w) => w,
+            None => writer.insert(io::TableWriter::create_with(
+                &args.out,
+                batch.schema(),
+                &prov,
+                &args.output.table_options(),
+            )?),
+        };
+        writer.write(&batch)?;
+        for (c, n) in counts.iter_mut().zip(status_counts(&results.status)) {
+            *c += n;
+        }
+    }
+    bar.finish_and_clear();
+    if let Some(writer) = writer {
+        writer.finish()?;
+    }
+    Ok(report(&args.out, &counts, args.run.quiet))
 }

@@ -233,6 +233,22 @@ pub enum IoError {
         error: csv::Error,
     },
 
+    /// Two files that must be row-aligned (states and efforts) of different
+    /// lengths.
+    #[error(
+        "{}: it ends after {rows} rows but {} has more: the two files must be row-aligned",
+        path.display(),
+        other.display()
+    )]
+    RowMismatch {
+        /// The shorter file.
+        path: PathBuf,
+        /// Its rows.
+        rows: u64,
+        /// The longer file.
+        other: PathBuf,
+    },
+
     /// A folder given as a dataset that cannot be read as one table.
     #[error("{}: {detail}", path.display())]
     Dataset {

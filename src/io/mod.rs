@@ -20,8 +20,9 @@ mod writer;
 pub use error::IoError;
 pub use pardyn_core::files::NumericLayout;
 pub use states::{
-    read_numeric, read_numeric_pieces, read_states, read_states_with, NumericPieces, NumericTable,
-    StateTable, PIECE_ROWS, STATE_COLUMNS, STATE_UNITS, TIME_COLUMN, TIME_UNIT,
+    read_aligned_pieces, read_numeric, read_numeric_pieces, read_states, read_states_with,
+    AlignedPieces, NumericPieces, NumericTable, StateTable, PIECE_ROWS, STATE_COLUMNS, STATE_UNITS,
+    TIME_COLUMN, TIME_UNIT,
 };
 pub use writer::{
     field_with_unit, sha256_hex, write_batch, Codec, Provenance, TableOptions, TableWriter,

@@ -45,6 +45,127 @@ pub struct NumericTable {
     pub passthrough: RecordBatch,
 }
 
+impl NumericTable {
+    /// Takes the first `n` rows (all, if there are fewer) out of `self`.
+    pub fn split_to(&mut self, n: usize) -> NumericTable {
+        let n = n.min(self.rows);
+        let rest = self.rows - n;
+        let head = NumericTable {
+            rows: n,
+            columns: self
+                .columns
+                .iter_mut()
+                .map(|c| {
+                    let tail = c.split_off(n.min(c.len()));
+                    std::mem::replace(c, tail)
+                })
+                .collect(),
+            time: self.time.as_mut().map(|t| {
+                let tail = t.split_off(n.min(t.len()));
+                std::mem::replace(t, tail)
+            }),
+            passthrough: self.passthrough.slice(0, n),
+        };
+        self.passthrough = self.passthrough.slice(n, rest);
+        self.rows = rest;
+        head
+    }
+}
+
+/// Two sources read in step ([`read_aligned_pieces`]): each item is a
+/// piece of each with the same rows, whatever pieces the two files come
+/// in. A source with fewer rows than the other is an error once it ends.
+pub struct AlignedPieces {
+    sources: [NumericPieces; 2],
+    paths: [PathBuf; 2],
+    held: [Option<NumericTable>; 2],
+    rows: [u64; 2],
+    started: bool,
+}
+
+/// `first` and `second` (by the rules of [`read_numeric`], with their own
+/// layouts) read in step, pieces of at most `rows` rows.
+pub fn read_aligned_pieces(
+    first: (&Path, &NumericLayout),
+    second: (&Path, &NumericLayout),
+    rows: usize,
+) -> Result<AlignedPieces, IoError> {
+    Ok(AlignedPieces {
+        sources: [
+            read_numeric_pieces(first.0, first.1, rows)?,
+            read_numeric_pieces(second.0, second.1, rows)?,
+        ],
+        paths: [first.0.to_path_buf(), second.0.to_path_buf()],
+        held: [None, None],
+        rows: [0, 0],
+        started: false,
+    })
+}
+
+impl AlignedPieces {
+    /// The first source's row count, where its footers tell.
+    pub fn total_rows(&self) -> Option<u64> {
+        self.sources[0].total_rows()
+    }
+
+    /// A piece of source `k` with rows left, or `None` once it has none.
+    fn fill(&mut self, k: usize) -> Result<bool, IoError> {
+        while self.held[k].as_ref().is_none_or(|t| t.rows == 0) {
+            match self.sources[k].next() {
+                Some(piece) => {
+                    let piece = piece?;
+                    // Keep an empty first piece: it carries the columns.
+                    let keep_empty = !self.started && self.held[k].is_none();
+                    self.held[k] = Some(piece);
+                    if keep_empty && self.held[k].as_ref().is_some_and(|t| t.rows == 0) {
+                        return Ok(true);
+                    }
+                }
+                None => return Ok(false),
+            }
+        }
+        Ok(true)
+    }
+}
+
+impl Iterator for AlignedPieces {
+    type Item = Result<(NumericTable, NumericTable), IoError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        let step = (|| {
+            let more = [self.fill(0)?, self.fill(1)?];
+            let left =
+                |k: usize, held: &[Option<NumericTable>; 2]| held[k].as_ref().map_or(0, |t| t.rows);
+            match more {
+                [false, false] => return Ok(None),
+                [true, true] => {}
+                _ => {
+                    let (short, long) = if more[0] { (1, 0) } else { (0, 1) };
+                    return Err(IoError::RowMismatch {
+                        path: self.paths[short].clone(),
+                        rows: self.rows[short],
+                        other: self.paths[long].clone(),
+                    });
+                }
+            }
+            let n = left(0, &self.held).min(left(1, &self.held));
+            if n == 0 && self.started {
+                return Ok(None);
+            }
+            self.started = true;
+            let pieces = [0, 1].map(|k| {
+                self.rows[k] += n as u64;
+                self.held[k].as_mut().map(|t| t.split_to(n))
+            });
+            match pieces {
+                [Some(a), Some(b)] => Ok(Some((a, b))),
+                _ => Ok(None),
+            }
+        })();
+        step.transpose()
+    }
+}
+
 /// Reads a CSV or Parquet file with the numeric columns of `layout`, by the
 /// same rules as [`read_states`].
 pub fn read_numeric(path: &Path, layout: &NumericLayout) -> Result<NumericTable, IoError> {
