@@ -183,34 +183,107 @@ fn pieces_give_the_bits_of_the_whole_file() {
 #[test]
 fn an_error_in_a_later_piece_names_its_row_and_leaves_no_output() {
     let dir = tmp();
-    let input = dir.path().join("s.parquet");
-    let row = PIECE_ROWS + 777;
-    write_parquet(&input, &state_columns(), Some(row));
+    let csv = dir.path().join("s.csv");
+    write_csv(&csv, &state_columns());
+    // A cell that is not a number, in the third piece (line 0 is the header).
+    let bad_row = 2 * PIECE_ROWS + 5;
+    let text = std::fs::read_to_string(&csv).expect("csv");
+    let text: String = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| match i == bad_row {
+            true => format!("oops{}\n", &l[l.find(',').expect("cells")..]),
+            false => format!("{l}\n"),
+        })
+        .collect();
+    std::fs::write(&csv, text).expect("write");
     let out = dir.path().join("out.parquet");
-    let o = run(&[
-        "inverse",
-        "-r",
-        "workloads/robots/seed.toml",
-        "-s",
-        s(&input),
-        "-o",
-        s(&out),
-    ]);
+    let seed = "workloads/robots/seed.toml";
+    let o = run(&["inverse", "-r", seed, "-s", s(&csv), "-o", s(&out)]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let message = stderr(&o);
     assert!(
-        message.contains(&format!("row {}", row + 1)) && message.contains("pitch"),
+        message.contains(&format!("row {bad_row}")) && message.contains("oops"),
         "{message}"
     );
     let left: Vec<_> = std::fs::read_dir(dir.path())
         .expect("list")
         .map(|e| e.expect("entry").file_name())
         .collect();
-    assert_eq!(
-        left,
-        vec![std::ffi::OsString::from("s.parquet")],
-        "{left:?}"
-    );
+    assert_eq!(left, vec![std::ffi::OsString::from("s.csv")], "{left:?}");
+}
+
+/// A null in a state column (Parquet) or an empty cell (CSV) gives that row
+/// the status `missing_input` and null efforts; every other row is computed
+/// as if the row were not there, the summary counts it, the exit code is 3.
+#[test]
+fn missing_values_are_per_row() {
+    let dir = tmp();
+    let columns = state_columns();
+    let row = PIECE_ROWS + 777;
+    let parquet = dir.path().join("s.parquet");
+    write_parquet(&parquet, &columns, Some(row));
+    let csv = dir.path().join("s.csv");
+    write_csv(&csv, &columns);
+    let text = std::fs::read_to_string(&csv).expect("csv");
+    // Empty the `pitch` cell (column 4) of data row `row + 1` (0-based `row`).
+    let text: String = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| match i == row + 1 {
+            true => {
+                let mut cells: Vec<&str> = l.split(',').collect();
+                cells[4] = "";
+                format!("{}\n", cells.join(","))
+            }
+            false => format!("{l}\n"),
+        })
+        .collect();
+    std::fs::write(&csv, text).expect("write");
+    let seed = "workloads/robots/seed.toml";
+    let intact = dir.path().join("intact.parquet");
+    write_parquet(&intact, &columns, None);
+    let reference = whole_file("inverse", seed, &intact);
+    let text_of = |b: &RecordBatch| {
+        let c = b.column_by_name("status").expect("status");
+        c.as_any()
+            .downcast_ref::<arrow::array::StringArray>()
+            .expect("text")
+            .clone()
+    };
+    let expected_status = text_of(&reference);
+    for input in [&parquet, &csv] {
+        let out = input.with_extension("out.parquet");
+        let o = run(&["inverse", "-r", seed, "-s", s(input), "-o", s(&out)]);
+        assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+        assert!(stderr(&o).contains("  1 missing_input"), "{}", stderr(&o));
+        let b = read(&out);
+        let status = text_of(&b);
+        for r in 0..ROWS {
+            let want = if r == row {
+                "missing_input"
+            } else {
+                expected_status.value(r)
+            };
+            assert_eq!(status.value(r), want, "row {r} of {}", input.display());
+        }
+        for i in 1..=6 {
+            let name = format!("tau_{i}");
+            let (x, y) = (
+                reference.column_by_name(&name).expect("tau"),
+                b.column_by_name(&name).expect("tau"),
+            );
+            let x = x.as_any().downcast_ref::<Float64Array>().expect("f64");
+            let y = y.as_any().downcast_ref::<Float64Array>().expect("f64");
+            assert!(y.is_null(row), "{name}: null where the input is missing");
+            for r in (0..ROWS).filter(|&r| r != row) {
+                assert_eq!(x.is_null(r), y.is_null(r), "{name} row {r}");
+                if !x.is_null(r) {
+                    assert_eq!(x.value(r).to_bits(), y.value(r).to_bits(), "{name} row {r}");
+                }
+            }
+        }
+    }
 }
 
 /// `--compression`, `--row-group-rows` and `--columns` shape the file, not

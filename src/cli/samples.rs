@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 
 use arrow::record_batch::RecordBatch;
-use pardyn::exec::{self, status_counts, StateColumns};
+use pardyn::exec::{self, StateColumns};
 
 use pardyn::io::{self, NumericLayout, Provenance};
 use pardyn::output::{self, per_leg};
@@ -27,7 +27,8 @@ pub struct InverseArgs {
     /// State file (.csv or .parquet, any Parquet codec; or a folder of Parquet
     /// part files, read in natural order) with columns x y z roll pitch yaw
     /// vx vy vz wx wy wz ax ay az dwx dwy dwz (any order; other columns are
-    /// copied).
+    /// copied; a row with an empty cell or a null there gets the status
+    /// missing_input). Read in pieces: memory stays bounded.
     #[arg(long, short)]
     states: PathBuf,
     /// Output file (.csv or .parquet): the input's columns, then q_i, qd_i,
@@ -80,9 +81,16 @@ fn provenance(loaded: &super::LoadedRobot, command: &str, inputs: &[(&str, &Path
     p
 }
 
-/// Prints what became of the samples (`counts` per status, in
-/// `Status::ALL` order); the exit code says whether all were computed.
-pub(crate) fn report(out: &Path, counts: &[u64], quiet: bool) -> ExitCode {
+/// What became of a command's rows: per status in `Status::ALL` order,
+/// then the rows with a missing input value (`missing_input`).
+pub(crate) type RowCounts = Vec<u64>;
+
+/// The label of [`RowCounts`]' last entry.
+const MISSING_INPUT: &str = "missing_input";
+
+/// Prints what became of the rows; the exit code says whether all were
+/// computed.
+pub(crate) fn report(out: &Path, counts: &RowCounts, quiet: bool) -> ExitCode {
     let rows: u64 = counts.iter().sum();
     let failed = rows - counts[Status::Ok as usize];
     if !quiet {
@@ -92,7 +100,11 @@ pub(crate) fn report(out: &Path, counts: &[u64], quiet: bool) -> ExitCode {
             out.display(),
             counts[Status::Ok as usize]
         );
-        for (s, n) in Status::ALL.iter().zip(counts).skip(1) {
+        let names = Status::ALL
+            .iter()
+            .map(|s| s.as_str())
+            .chain([MISSING_INPUT]);
+        for (s, n) in names.zip(counts).skip(1) {
             if *n > 0 {
                 eprintln!("  {n} {s}");
             }
@@ -109,7 +121,7 @@ pub(crate) fn report(out: &Path, counts: &[u64], quiet: bool) -> ExitCode {
 /// ([`io::PIECE_ROWS`] rows) into `out`: memory is bounded by a piece
 /// whatever the file's size, rows stay in input order, and nothing is under
 /// `out` until every piece is written. `compute` turns a piece into its
-/// output batch and statuses. Returns the number of rows per status.
+/// output batch and statuses. Returns what became of the rows.
 pub(crate) fn stream_states(
     states_path: &Path,
     out: &Path,
@@ -120,18 +132,20 @@ pub(crate) fn stream_states(
         &io::StateTable,
         exec::Progress<'_>,
     ) -> anyhow::Result<(RecordBatch, Vec<Status>)>,
-) -> anyhow::Result<Vec<u64>> {
-    let pieces = io::read_numeric_pieces(states_path, &NumericLayout::states(), io::PIECE_ROWS)?;
+) -> anyhow::Result<RowCounts> {
+    let layout = NumericLayout::states().missing_as_nan();
+    let pieces = io::read_numeric_pieces(states_path, &layout, io::PIECE_ROWS)?;
     let bar = match pieces.total_rows() {
         Some(total) => progress_bar(total, quiet),
         None => progress_spinner(quiet),
     };
     let mut writer: Option<io::TableWriter> = None;
-    let mut counts = vec![0; Status::ALL.len()];
+    let mut counts = vec![0; Status::ALL.len() + 1];
     for piece in pieces {
         let piece = io::StateTable::from(piece?);
         let (batch, status) = compute(&piece, &|n| bar.inc(n))
             .with_context(|| format!("{}", states_path.display()))?;
+        let batch = mark_missing(batch, &piece.missing, &status, &mut counts)?;
         let batch = output.select(batch)?;
         let writer = match &mut writer {
             Some(w) => w,
@@ -143,15 +157,52 @@ pub(crate) fn stream_states(
             )?),
         };
         writer.write(&batch)?;
-        for (c, n) in counts.iter_mut().zip(status_counts(&status)) {
-            *c += n;
-        }
     }
     bar.finish_and_clear();
     if let Some(writer) = writer {
         writer.finish()?;
     }
     Ok(counts)
+}
+
+/// Counts the rows of `status` into `counts`, and gives the rows of
+/// `missing` (an empty cell or a null in a state column: the engine,
+/// given NaN there, computed nothing) the status `missing_input` in the
+/// batch's `status` column and in the counts.
+fn mark_missing(
+    batch: RecordBatch,
+    missing: &[bool],
+    status: &[Status],
+    counts: &mut RowCounts,
+) -> anyhow::Result<RecordBatch> {
+    let is_missing = |r: usize| missing.get(r).copied().unwrap_or(false);
+    for (r, s) in status.iter().enumerate() {
+        let k = if is_missing(r) {
+            Status::ALL.len()
+        } else {
+            *s as usize
+        };
+        counts[k] += 1;
+    }
+    if !missing.contains(&true) {
+        return Ok(batch);
+    }
+    let schema = batch.schema();
+    let k = schema.index_of("status")?;
+    let names: arrow::array::StringArray = status
+        .iter()
+        .enumerate()
+        .map(|(r, s)| {
+            Some(if is_missing(r) {
+                MISSING_INPUT
+            } else {
+                s.as_str()
+            })
+        })
+        .collect();
+    let mut columns = batch.columns().to_vec();
+    columns[k] = std::sync::Arc::new(names);
+    Ok(RecordBatch::try_new(schema, columns)?)
 }
 
 /// `pardyn inverse`.
@@ -192,7 +243,10 @@ pub fn direct(args: DirectArgs) -> anyhow::Result<ExitCode> {
     let effort_layout =
         NumericLayout::new(&names, &units, names.len(), "an effort file").missing_as_nan();
     let pieces = io::read_aligned_pieces(
-        (&args.states, &NumericLayout::motion_states()),
+        (
+            &args.states,
+            &NumericLayout::motion_states().missing_as_nan(),
+        ),
         (&args.tau, &effort_layout),
         io::PIECE_ROWS,
     )?;
@@ -207,7 +261,7 @@ pub fn direct(args: DirectArgs) -> anyhow::Result<ExitCode> {
         None => progress_spinner(args.run.quiet),
     };
     let mut writer: Option<io::TableWriter> = None;
-    let mut counts = vec![0; Status::ALL.len()];
+    let mut counts = vec![0; Status::ALL.len() + 1];
     for piece in pieces {
         let (table, efforts) = piece?;
         let table = io::StateTable::from(table);
@@ -221,6 +275,7 @@ pub fn direct(args: DirectArgs) -> anyhow::Result<ExitCode> {
         });
         let batch = output::direct_table(&table.passthrough, &results)
             .with_context(|| format!("{}", args.states.display()))?;
+        let batch = mark_missing(batch, &table.missing, &results.status, &mut counts)?;
         let batch = args.output.select(batch)?;
         let writer = match &mut writer {
             Some(w) => w,
@@ -232,9 +287,6 @@ pub fn direct(args: DirectArgs) -> anyhow::Result<ExitCode> {
             )?),
         };
         writer.write(&batch)?;
-        for (c, n) in counts.iter_mut().zip(status_counts(&results.status)) {
-            *c += n;
-        }
     }
     bar.finish_and_clear();
     if let Some(writer) = writer {

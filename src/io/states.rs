@@ -43,9 +43,18 @@ pub struct NumericTable {
     pub time: Option<Vec<f64>>,
     /// Every input column as Arrow arrays, in file order (see [`StateTable`]).
     pub passthrough: RecordBatch,
+    /// Rows with an empty cell or a null in one of the layout's required
+    /// columns (read as NaN where the layout allows it, see
+    /// [`NumericLayout::missing_as_nan`]); empty if there are none.
+    pub missing: Vec<bool>,
 }
 
 impl NumericTable {
+    /// True if row `row` has a missing value in one of the layout's columns.
+    pub fn is_missing(&self, row: usize) -> bool {
+        self.missing.get(row).copied().unwrap_or(false)
+    }
+
     /// Takes the first `n` rows (all, if there are fewer) out of `self`.
     pub fn split_to(&mut self, n: usize) -> NumericTable {
         let n = n.min(self.rows);
@@ -65,6 +74,10 @@ impl NumericTable {
                 std::mem::replace(t, tail)
             }),
             passthrough: self.passthrough.slice(0, n),
+            missing: {
+                let tail = self.missing.split_off(n.min(self.missing.len()));
+                std::mem::replace(&mut self.missing, tail)
+            },
         };
         self.passthrough = self.passthrough.slice(n, rest);
         self.rows = rest;
@@ -212,6 +225,12 @@ fn read_dataset(dir: &Path, layout: &NumericLayout) -> Result<NumericTable, IoEr
                 ),
             });
         }
+        if !(whole.missing.is_empty() && table.missing.is_empty()) {
+            let mut more = table.missing;
+            more.resize(table.rows, false);
+            whole.missing.resize(whole.rows, false);
+            whole.missing.extend(more);
+        }
         whole.rows += table.rows;
         for (c, more) in whole.columns.iter_mut().zip(table.columns) {
             c.extend(more);
@@ -303,6 +322,8 @@ pub struct StateTable {
     /// metadata key [`UNIT_KEY`] (unless a Parquet field already has one);
     /// schema-level metadata of the input is not carried.
     pub passthrough: RecordBatch,
+    /// Rows with a missing state value (see [`NumericTable::missing`]).
+    pub missing: Vec<bool>,
 }
 
 impl StateTable {
@@ -347,6 +368,7 @@ impl From<NumericTable> for StateTable {
             columns: std::array::from_fn(|_| columns.next().unwrap_or_default()),
             time: table.time,
             passthrough: table.passthrough,
+            missing: table.missing,
         }
     }
 }
@@ -549,6 +571,7 @@ impl CsvPieces {
         let ncols = self.names.len();
         let mut columns: Vec<Vec<f64>> = vec![Vec::new(); self.layout.names.len()];
         let mut time: Vec<f64> = Vec::new();
+        let mut missing: Vec<bool> = Vec::new();
         let mut rows = 0;
         while rows < max_rows {
             if !self
@@ -595,7 +618,13 @@ impl CsvPieces {
                     }
                 };
                 let value = match parse_number(cell) {
-                    Err(empty) if empty.is_empty() && self.layout.missing_as_nan => Ok(f64::NAN),
+                    Err(empty) if empty.is_empty() && self.layout.missing_as_nan => {
+                        if matches!(sink, Sink::State(k) if *k < self.layout.required) {
+                            missing.resize(rows, false);
+                            missing[rows - 1] = true;
+                        }
+                        Ok(f64::NAN)
+                    }
                     other => other,
                 }
                 .map_err(|value| IoError::NotANumber {
@@ -612,7 +641,10 @@ impl CsvPieces {
             return Ok(None);
         }
         self.yielded = true;
-        self.piece(columns, time, rows).map(Some)
+        if !missing.is_empty() {
+            missing.resize(rows, false);
+        }
+        self.piece(columns, time, rows, missing).map(Some)
     }
 
     /// The rows just read as a table (the text columns' builders emptied).
@@ -621,6 +653,7 @@ impl CsvPieces {
         mut columns: Vec<Vec<f64>>,
         time: Vec<f64>,
         rows: usize,
+        missing: Vec<bool>,
     ) -> Result<NumericTable, IoError> {
         let ncols = self.names.len();
         let mut fields = Vec::with_capacity(ncols);
@@ -651,6 +684,7 @@ impl CsvPieces {
             columns,
             time: has_time.then_some(time),
             passthrough,
+            missing,
         })
     }
 }
@@ -798,10 +832,17 @@ fn parquet_piece(
 ) -> Result<NumericTable, IoError> {
     let mut columns: Vec<Vec<f64>> = vec![Vec::new(); layout.names.len()];
     let mut time = None;
+    let mut missing: Vec<bool> = Vec::new();
     let mut fields = Vec::with_capacity(schema.fields().len());
     for ((field, role), array) in schema.fields().iter().zip(roles).zip(batch.columns()) {
         let unit = match *role {
             Role::State(k) => {
+                if layout.missing_as_nan && k < layout.required && array.null_count() > 0 {
+                    missing.resize(array.len(), false);
+                    for (r, m) in missing.iter_mut().enumerate() {
+                        *m |= array.is_null(r);
+                    }
+                }
                 columns[k] = to_f64(path, field.name(), array, layout.missing_as_nan, first_row)?;
                 Some(layout.units[k].as_str())
             }
@@ -834,6 +875,7 @@ fn parquet_piece(
         columns,
         time,
         passthrough,
+        missing,
     })
 }
 
