@@ -5,12 +5,13 @@ use std::path::{Path, PathBuf};
 
 use arrow::array::{Array, Float64Array, StringArray, UInt32Array};
 use arrow::record_batch::RecordBatch;
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
 use pardyn::exec::RunOptions;
 use pardyn::pipeline::run_workload;
 use pardyn::workload::Workload;
 use pardyn::{inverse_dynamics, State, Status};
+
+use crate::support::read_parquet;
 
 fn workload(name: &str) -> Workload {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -35,16 +36,6 @@ fn run(w: &Workload, dir: &Path, threads: usize, chunk: usize) -> Vec<PathBuf> {
     pool.install(|| run_workload(w, &options, &|_| {}))
         .expect("run")
         .files
-}
-
-fn read(path: &Path) -> RecordBatch {
-    let file = std::fs::File::open(path).expect("open");
-    let reader = ParquetRecordBatchReaderBuilder::try_new(file)
-        .expect("parquet")
-        .build()
-        .expect("reader");
-    let batches: Vec<RecordBatch> = reader.map(|b| b.expect("batch")).collect();
-    arrow::compute::concat_batches(&batches[0].schema(), &batches).expect("concat")
 }
 
 fn f64s<'a>(b: &'a RecordBatch, name: &str) -> &'a Float64Array {
@@ -134,7 +125,7 @@ fn trajectory_samples_equal_inverse_dynamics_of_their_states() {
     let w = workload("seed-paper.toml");
     let dir = tempfile::tempdir().expect("tempdir");
     run(&w, dir.path(), 2, 64);
-    let b = read(&dir.path().join("samples.parquet"));
+    let b = read_parquet(&dir.path().join("samples.parquet"));
     let case = b
         .column_by_name("case_id")
         .and_then(|c| c.as_any().downcast_ref::<UInt32Array>())
@@ -167,8 +158,8 @@ fn envelopes_follow_from_the_samples() {
     let w = workload("seed-paper.toml");
     let dir = tempfile::tempdir().expect("tempdir");
     run(&w, dir.path(), 2, 50);
-    let s = read(&dir.path().join("samples.parquet"));
-    let e = read(&dir.path().join("envelopes.parquet"));
+    let s = read_parquet(&dir.path().join("samples.parquet"));
+    let e = read_parquet(&dir.path().join("envelopes.parquet"));
     let case = s
         .column_by_name("case_id")
         .and_then(|c| c.as_any().downcast_ref::<UInt32Array>())
@@ -222,7 +213,7 @@ fn regression_pin_the_paper_static_case_gives_six_times_1_65_n() {
     let w = workload("seed-paper.toml");
     let dir = tempfile::tempdir().expect("tempdir");
     run(&w, dir.path(), 1, 4096);
-    let e = read(&dir.path().join("envelopes.parquet"));
+    let e = read_parquet(&dir.path().join("envelopes.parquet"));
     let source = e
         .column_by_name("source")
         .and_then(|c| c.as_any().downcast_ref::<StringArray>())
@@ -274,7 +265,7 @@ fn each_sweep_load_takes_the_batched_kernel_unless_it_is_a_worst_case() {
         .find(|c| load(c) == Some("static"))
         .expect("a static load")
         .id;
-    let b = read(&dir.path().join("samples.parquet"));
+    let b = read_parquet(&dir.path().join("samples.parquet"));
     let case = b
         .column_by_name("case_id")
         .and_then(|c| c.as_any().downcast_ref::<UInt32Array>())

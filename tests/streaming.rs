@@ -11,11 +11,10 @@ use arrow::array::{Array, ArrayRef, Float64Array, Int64Array};
 use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
 use pardyn::io::{PIECE_ROWS, STATE_COLUMNS};
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::arrow::ArrowWriter;
 use parquet::file::properties::WriterProperties;
 
-use crate::support::{run, s, stderr, tmp};
+use crate::support::{read_parquet, run, s, stderr, tmp};
 
 /// Rows: two whole pieces and part of a third.
 const ROWS: usize = 2 * PIECE_ROWS + 4321;
@@ -78,16 +77,6 @@ fn write_csv(path: &Path, columns: &[Vec<f64>]) {
         text.push_str(&format!("{r}\n"));
     }
     std::fs::write(path, text).expect("write csv");
-}
-
-fn read(path: &Path) -> RecordBatch {
-    let file = std::fs::File::open(path).expect("open output");
-    let reader = ParquetRecordBatchReaderBuilder::try_new(file)
-        .expect("parquet")
-        .build()
-        .expect("reader");
-    let batches: Vec<RecordBatch> = reader.map(|b| b.expect("batch")).collect();
-    arrow::compute::concat_batches(&batches[0].schema(), &batches).expect("concat")
 }
 
 /// Every Float64 output column, compared bit for bit (nulls included).
@@ -163,7 +152,7 @@ fn pieces_give_the_bits_of_the_whole_file() {
             out
         });
         let whole = whole_file(command, robot, &parquet);
-        let (a, b) = (read(&outs[0]), read(&outs[1]));
+        let (a, b) = (read_parquet(&outs[0]), read_parquet(&outs[1]));
         assert_same_results(&whole, &a, command);
         assert_same_results(&whole, &b, command);
         let ids = a
@@ -257,7 +246,7 @@ fn missing_values_are_per_row() {
         let o = run(&["inverse", "-r", seed, "-s", s(input), "-o", s(&out)]);
         assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
         assert!(stderr(&o).contains("  1 missing_input"), "{}", stderr(&o));
-        let b = read(&out);
+        let b = read_parquet(&out);
         let status = text_of(&b);
         for r in 0..ROWS {
             let want = if r == row {
@@ -320,7 +309,7 @@ fn output_options_choose_codec_row_groups_and_columns() {
         "tau_3,status,id",
     ]);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
-    let (a, b) = (read(&full), read(&some));
+    let (a, b) = (read_parquet(&full), read_parquet(&some));
     let names: Vec<String> = b
         .schema()
         .fields()
@@ -423,7 +412,7 @@ fn direct_reads_states_and_efforts_in_step() {
         "-q",
     ]);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
-    let b = read(&out);
+    let b = read_parquet(&out);
     assert_eq!(b.num_rows(), ROWS);
     let status = b.column_by_name("status").expect("status");
     let status = status

@@ -4,11 +4,8 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::Context;
-
 use pardyn::dynamics::capacity::CapacityModel;
 use pardyn::exec::capacity::capacity_of_states;
-use pardyn::exec::StateColumns;
 use pardyn::io::Provenance;
 use pardyn::math::Real;
 use pardyn::output;
@@ -65,9 +62,7 @@ pub fn run(args: CapacityArgs) -> anyhow::Result<ExitCode> {
         &prov,
         &args.output,
         args.run.quiet,
-        |table, progress| {
-            let states = StateColumns::new(table.columns.each_ref().map(Vec::as_slice))
-                .context("state columns of unequal length")?;
+        |table, states, progress| {
             let samples = pool
                 .install(|| capacity_of_states(&model, states, args.run.chunk as usize, progress));
             for s in &samples {

@@ -130,6 +130,7 @@ pub(crate) fn stream_states(
     quiet: bool,
     mut compute: impl FnMut(
         &io::StateTable,
+        StateColumns<'_>,
         exec::Progress<'_>,
     ) -> anyhow::Result<(RecordBatch, Vec<Status>)>,
 ) -> anyhow::Result<RowCounts> {
@@ -143,7 +144,9 @@ pub(crate) fn stream_states(
     let mut counts = vec![0; Status::ALL.len() + 1];
     for piece in pieces {
         let piece = io::StateTable::from(piece?);
-        let (batch, status) = compute(&piece, &|n| bar.inc(n))
+        let states = StateColumns::new(piece.columns.each_ref().map(Vec::as_slice))
+            .context("state columns of unequal length")?;
+        let (batch, status) = compute(&piece, states, &|n| bar.inc(n))
             .with_context(|| format!("{}", states_path.display()))?;
         let batch = mark_missing(batch, &piece.missing, &status, &mut counts)?;
         let batch = output.select(batch)?;
@@ -216,9 +219,7 @@ pub fn inverse(args: InverseArgs) -> anyhow::Result<ExitCode> {
         &prov,
         &args.output,
         args.run.quiet,
-        |table, progress| {
-            let states = StateColumns::new(table.columns.each_ref().map(Vec::as_slice))
-                .context("state columns of unequal length")?;
+        |table, states, progress| {
             let results = pool.install(|| {
                 exec::inverse_columns(&loaded.robot, states, args.run.chunk as usize, progress)
             });
