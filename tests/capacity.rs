@@ -3,7 +3,7 @@
 //! directions for the worst-direction capacity, and the limiting actuator
 //! exactly at its limit at the reported capacity.
 
-use crate::support::root;
+use crate::support::{read_parquet, root};
 use std::path::Path;
 
 use pardyn::dynamics::capacity::{BallCapacity, Capacity, CapacityModel};
@@ -265,16 +265,6 @@ fn infeasible_unbounded_and_no_payload_have_no_value() {
     // A pose out of reach is a status, not a number.
     let far = State::at_rest(Vec3::new(0.0, 0.0, 3.0), Vec3::zeros());
     assert_eq!(bare.evaluate(&mut ws, &far).status, Status::OutOfStroke);
-}
-
-fn read_parquet(path: &Path) -> arrow::record_batch::RecordBatch {
-    let file = std::fs::File::open(path).expect("open");
-    let reader = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file)
-        .expect("parquet")
-        .build()
-        .expect("reader");
-    let batches: Vec<_> = reader.map(|b| b.expect("batch")).collect();
-    arrow::compute::concat_batches(&batches[0].schema(), &batches).expect("concat")
 }
 
 fn column<'a, T: 'static>(b: &'a arrow::record_batch::RecordBatch, name: &str) -> &'a T {
