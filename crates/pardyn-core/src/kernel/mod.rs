@@ -28,10 +28,14 @@ struct UpsLeg {
     stroke: [Real; 2],
     viscous: Real,
     coulomb: Real,
-    cylinder_mass: Real,
-    cylinder_com: Real,
+    /// `m_c c` and `m_c c^2`: the cylinder's first and second moments of
+    /// mass about `A_i` (its centre at `c` from `A_i`).
+    cylinder_first: Real,
+    cylinder_second: Real,
     rod_mass: Real,
+    /// `r`, the rod's centre back from `B_i`, and `m_r r`.
     rod_com: Real,
+    rod_first: Real,
     /// Cylinder plus rod about their centres, leg frame, row-major.
     inertia: [Real; 9],
     inertia_diagonal: bool,
@@ -111,10 +115,11 @@ impl UpsModel {
                 stroke,
                 viscous: leg.viscous,
                 coulomb: leg.coulomb,
-                cylinder_mass: cylinder.mass,
-                cylinder_com: cylinder.com,
+                cylinder_first: cylinder.mass * cylinder.com,
+                cylinder_second: cylinder.mass * cylinder.com * cylinder.com,
                 rod_mass: rod.mass,
                 rod_com: rod.com,
+                rod_first: rod.mass * rod.com,
                 inertia: array9(&(cylinder.inertia + rod.inertia)),
                 inertia_diagonal: vec3::is_diagonal(&array9(&(cylinder.inertia + rod.inertia))),
             });

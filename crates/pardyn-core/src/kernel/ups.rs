@@ -28,6 +28,11 @@
 //!   times the bodies' forces, `sigma` the rotational terms in the leg
 //!   frame `[s2, -t, u]`): `h0 = s1 . M = n (X . s2 + sigma_y) +
 //!   (s1.u) sigma_z`, `h1 = s2 . M = X . t + sigma_x`.
+//! - Between `v_B` and `f`, a leg's dynamics are in its frame: `v_B`,
+//!   `a_B - g` and `g` are projected on `(t, s2, u)` once, where
+//!   `u = (0, 0, 1)` makes every product with `u` a swap of components,
+//!   and `w x u`, `w`, `dw` and `X` have closed forms of a few terms
+//!   (see the loop).
 
 use super::lu::{max, Lu};
 use super::vec3::{inertia_mul, Rot, V3};
@@ -134,12 +139,6 @@ fn rotation<L: Lanes>(roll: L, pitch: L, yaw: L) -> Rot<L> {
     }
 }
 
-/// A base-frame vector in the leg frame `[s2, -t, u]`.
-#[inline(always)]
-fn leg_frame<L: Lanes>(x: V3<L>, s2: V3<L>, t: V3<L>, u: V3<L>) -> V3<L> {
-    V3::new(x.dot(s2), -x.dot(t), x.dot(u))
-}
-
 /// Below this fraction of the condition limit, the upper bound of
 /// `Lu::inverse_norm_bound` clears a lane without the exact figure. The
 /// bound holds for the computed factors, whose product differs from
@@ -164,7 +163,6 @@ pub fn ups_inverse<L: Lanes, const EXACT: bool>(m: &UpsModel, x: &[L; 18]) -> La
     let dw = V3::new(x[15], x[16], x[17]);
     let r = rotation(x[3], x[4], x[5]);
     let gravity = V3::splat(&m.gravity);
-    let minus_gravity = V3::splat(&m.gravity.map(|g| -g));
 
     let mut q = [zero; 6];
     let mut qd = [zero; 6];
@@ -219,51 +217,61 @@ pub fn ups_inverse<L: Lanes, const EXACT: bool>(m: &UpsModel, x: &[L; 18]) -> La
             cn,
             s1_l,
         } = *g;
-        let s1 = V3::splat(&leg.s1);
         let t = s2.cross(u);
         let s1_u = s1_l * inv_q;
         let n = cn * inv_q;
         let k = s1_l * inv_c;
+        // From here on in the leg frame `(t, s2, u)`: a base vector's
+        // components along its axes, and every product with `u` a swap.
+        let in_leg = |x: V3<L>| V3::new(x.dot(t), x.dot(s2), x.dot(u));
 
-        // Velocities (eq. 14): v_B = v + w x R b_i, then the leg's own.
+        // Velocities (eq. 14): v_B = v + w x R b_i; `qd` is its `u` part
+        // and `w x u = (v_B - qd u) / q = (a, b, 0)`, `(a, b)` = `(wu_t,
+        // wu_s)`.
         let w_arm = w.cross(arm);
-        let v_b = v.add(w_arm);
-        let qdi = u.dot(v_b);
-        let w_x_u = u.scale_add(-qdi, v_b).scale(inv_q);
-        let w_perp = u.cross(w_x_u);
-        let w_leg = u.scale_add(-(k * w_perp.dot(t)), w_perp);
-        // Accelerations; `turning = dw x u + w x (w x u)` is what a point
-        // of the leg at distance d from A_i gains beyond its sliding:
-        // `a_B = q turning + qdd u + 2 qd (w x u)`.
-        let a_b = a.add(dw.cross(arm)).add(w.cross(w_arm));
-        let qdd = qi.mul_add(w_x_u.dot(w_x_u), u.dot(a_b));
+        let v_b = in_leg(v.add(w_arm));
+        let qdi = v_b.z;
+        let (wu_t, wu_s) = (v_b.x * inv_q, v_b.y * inv_q);
+        // |w x u|^2, and `u x (w x u) = (-b, a, 0)`, whose part along `t`
+        // gives `lambda = k b`: `w = (-b, a, k b)`.
+        let ww = wu_t.mul_add(wu_t, wu_s * wu_s);
+        let kb = k * wu_s;
+        // Accelerations, `a_bg` less gravity: `a_B - g = a - g + dw x R b_i +
+        // w x (w x R b_i)`. `turning = dw x u + w x (w x u)` is what a point
+        // of the leg at distance d from A_i gains beyond its sliding,
+        // `a_B = q turning + qdd u + 2 qd (w x u)`: across `u` that is
+        // `(a_B - 2 qd (w x u)) / q`, along `u` it is `-|w x u|^2`.
+        let a_bg = in_leg(a_g.add(dw.cross(arm)).add(w.cross(w_arm)));
+        let (g_t, g_s) = (gravity.dot(t), gravity.dot(s2));
         let two_qd = qdi + qdi;
-        let turning = u
-            .scale_add(-qdd, w_x_u.scale_add(-two_qd, a_b))
-            .scale(inv_q);
-        let centripetal = w_leg.cross(w_x_u);
-        let dw_x_u = turning.sub(centripetal);
-        let dw_perp = u.cross(dw_x_u);
-        let mu = -(w_leg.dot(s1) * w_leg.dot(s2) * qi * inv_c) - k * dw_perp.dot(t);
-        let dw_leg = u.scale_add(mu, dw_perp);
+        let turning_t = (-two_qd).mul_add(wu_t, a_bg.x + g_t) * inv_q;
+        let turning_s = (-two_qd).mul_add(wu_s, a_bg.y + g_s) * inv_q;
+        // dw x u = turning - w x (w x u), with `w x (w x u) = (-k b^2,
+        // k a b, -|w x u|^2)`: no part along `u`.
+        let dwu_t = kb.mul_add(wu_s, turning_t);
+        let dwu_s = (-kb).mul_add(wu_t, turning_s);
+        // dw = u x (dw x u) + mu u = (-dwu_s, dwu_t, mu), `mu` from the
+        // derivative of the constraint: `-(w . s1)(w . s2) q / |c| - k (u x
+        // (dw x u)) . t`, with `w . s1 = b (n + k s1.u)` (`s1 = -n t +
+        // (s1.u) u`) and `w . s2 = a`.
+        let mu = k.mul_add(dwu_s, -(k.mul_add(s1_u, n) * (qi * inv_c) * wu_t * wu_s));
 
-        // Newton-Euler of cylinder and rod (cylinder at `A + c u`, rod at
-        // `B - r u`, one inertia in the leg frame); the rod's
-        // centre is at q - rod_com from A_i, so its acceleration is
-        // `a_B - rod_com turning`.
-        let wl = leg_frame(w_leg, s2, t, u);
+        // Newton-Euler of cylinder and rod, one inertia in the frame
+        // `[s2, -t, u]`, where `w = (a, b, k b)` and `dw = (dwu_t, dwu_s,
+        // mu)`.
         let inertia = |v| inertia_mul(&leg.inertia, leg.inertia_diagonal, v);
-        let sigma = inertia(leg_frame(dw_leg, s2, t, u)).add(wl.cross(inertia(wl)));
-        let cylinder_force = turning
-            .scale_add(L::splat(leg.cylinder_com), minus_gravity)
-            .scale(L::splat(leg.cylinder_mass));
-        let d_rod = qi - L::splat(leg.rod_com);
-        let rod_force = turning
-            .scale_add(L::splat(-leg.rod_com), a_b.sub(gravity))
-            .scale(L::splat(leg.rod_mass));
-        let arms = cylinder_force.scale_add(L::splat(leg.cylinder_com), rod_force.scale(d_rod));
-        let h0 = n.mul_add(arms.dot(s2) + sigma.y, s1_u * sigma.z);
-        let h1 = arms.dot(t) + sigma.x;
+        let wl = V3::new(wu_t, wu_s, kb);
+        let sigma = inertia(V3::new(dwu_t, dwu_s, mu)).add(wl.cross(inertia(wl)));
+        // `X` about A_i: cylinder at `c` (acceleration `c turning`), rod at
+        // `d = q - r` (acceleration `a_B - r turning`): `X = (m_c c^2 - m_r r
+        // d) turning + m_r d (a_B - g) - m_c c g`.
+        let rod_d = L::splat(leg.rod_mass).mul_add(qi, L::splat(-leg.rod_first));
+        let turning_arm = L::splat(-leg.rod_com).mul_add(rod_d, L::splat(leg.cylinder_second));
+        let cylinder_first = L::splat(leg.cylinder_first);
+        let x_t = turning_arm.mul_add(turning_t, rod_d.mul_add(a_bg.x, -(cylinder_first * g_t)));
+        let x_s = turning_arm.mul_add(turning_s, rod_d.mul_add(a_bg.y, -(cylinder_first * g_s)));
+        let h0 = n.mul_add(x_s + sigma.y, s1_u * sigma.z);
+        let h1 = x_t + sigma.x;
         // The passive efforts through J_i^{-T} onto B_i, then the platform.
         let f = s2.scale_add(h0 * inv_c, t.scale(h1 * inv_q));
         force = force.add(f);
@@ -271,7 +279,8 @@ pub fn ups_inverse<L: Lanes, const EXACT: bool>(m: &UpsModel, x: &[L; 18]) -> La
 
         q[i] = qi;
         qd[i] = qdi;
-        h_actuated[i] = u.dot(rod_force);
+        // The rod's force along `u`: `m_r ((a_B - g) . u + r |w x u|^2)`.
+        h_actuated[i] = L::splat(leg.rod_mass).mul_add(a_bg.z, L::splat(leg.rod_first) * ww);
         let angular = arm.cross(u);
         jr_inv[i] = [u.x, u.y, u.z, angular.x, angular.y, angular.z];
     }
