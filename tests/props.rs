@@ -259,10 +259,19 @@ proptest! {
                 // Both kernels compute the same samples. (Which reason they
                 // give for one they cannot compute may differ at absurd
                 // poses: at x = 1e300 the scalar kernel says
-                // singular_ujoint and the batched one singular_jacobian.)
+                // singular_ujoint and the batched one singular_jacobian.
+                // And within a few orders of the largest float, where
+                // one's efforts are about 1e308, the other's intermediates
+                // may overflow first: the two orders of operations differ.)
                 let scalar = pardyn::inverse_dynamics(&robot, &State::from_array(s));
-                prop_assert_eq!(scalar.status == Status::Ok, o.status[row] == Status::Ok,
-                    "{}: {:?} and {:?} at {:?}", robot.name, scalar.status, o.status[row], s);
+                let huge = |tau: [f64; 6]| tau.iter().any(|t| t.abs() > 1e300);
+                let batched: [f64; 6] = std::array::from_fn(|i| o.tau[i][row]);
+                let near_overflow = (scalar.status == Status::Ok && huge(scalar.tau))
+                    || (o.status[row] == Status::Ok && huge(batched));
+                if !near_overflow {
+                    prop_assert_eq!(scalar.status == Status::Ok, o.status[row] == Status::Ok,
+                        "{}: {:?} and {:?} at {:?}", robot.name, scalar.status, o.status[row], s);
+                }
             }
         }
     }
