@@ -117,38 +117,36 @@ pub(crate) fn report(out: &Path, counts: &RowCounts, quiet: bool) -> ExitCode {
     }
 }
 
-/// Streams a state file through `compute` piece by piece
-/// ([`io::PIECE_ROWS`] rows) into `out`: memory is bounded by a piece
-/// whatever the file's size, rows stay in input order, and nothing is under
-/// `out` until every piece is written. `compute` turns a piece into its
-/// output batch and statuses. Returns what became of the rows.
-pub(crate) fn stream_states(
-    states_path: &Path,
+/// What a piece of input became: its output batch, the statuses of its
+/// rows, and which rows had a missing state value.
+type Computed = (RecordBatch, Vec<Status>, Vec<bool>);
+
+/// Writes `pieces` of input (`total` rows, where known) through `compute`
+/// into `out`, piece by piece: memory is bounded by a piece whatever the
+/// input's size, rows stay in input order, and nothing is under `out` until
+/// every piece is written. Errors of `compute` name `input`. Returns what
+/// became of the rows.
+#[allow(clippy::too_many_arguments)]
+fn stream<P>(
+    pieces: impl Iterator<Item = Result<P, io::IoError>>,
+    total: Option<u64>,
+    input: &Path,
     out: &Path,
     provenance: &Provenance,
     output: &OutputOptions,
     quiet: bool,
-    mut compute: impl FnMut(
-        &io::StateTable,
-        StateColumns<'_>,
-        exec::Progress<'_>,
-    ) -> anyhow::Result<(RecordBatch, Vec<Status>)>,
+    mut compute: impl FnMut(P, exec::Progress<'_>) -> anyhow::Result<Computed>,
 ) -> anyhow::Result<RowCounts> {
-    let layout = NumericLayout::states().missing_as_nan();
-    let pieces = io::read_numeric_pieces(states_path, &layout, io::PIECE_ROWS)?;
-    let bar = match pieces.total_rows() {
+    let bar = match total {
         Some(total) => progress_bar(total, quiet),
         None => progress_spinner(quiet),
     };
     let mut writer: Option<io::TableWriter> = None;
     let mut counts = vec![0; Status::ALL.len() + 1];
     for piece in pieces {
-        let piece = io::StateTable::from(piece?);
-        let states = StateColumns::new(piece.columns.each_ref().map(Vec::as_slice))
-            .context("state columns of unequal length")?;
-        let (batch, status) = compute(&piece, states, &|n| bar.inc(n))
-            .with_context(|| format!("{}", states_path.display()))?;
-        let batch = mark_missing(batch, &piece.missing, &status, &mut counts)?;
+        let (batch, status, missing) =
+            compute(piece?, &|n| bar.inc(n)).with_context(|| format!("{}", input.display()))?;
+        let batch = mark_missing(batch, &missing, &status, &mut counts)?;
         let batch = output.select(batch)?;
         let writer = match &mut writer {
             Some(w) => w,
@@ -166,6 +164,42 @@ pub(crate) fn stream_states(
         writer.finish()?;
     }
     Ok(counts)
+}
+
+/// [`stream`] for a state file ([`io::PIECE_ROWS`] rows a piece):
+/// `compute` turns a piece and its state columns into its output batch and
+/// statuses.
+pub(crate) fn stream_states(
+    states_path: &Path,
+    out: &Path,
+    provenance: &Provenance,
+    output: &OutputOptions,
+    quiet: bool,
+    mut compute: impl FnMut(
+        &io::StateTable,
+        StateColumns<'_>,
+        exec::Progress<'_>,
+    ) -> anyhow::Result<(RecordBatch, Vec<Status>)>,
+) -> anyhow::Result<RowCounts> {
+    let layout = NumericLayout::states().missing_as_nan();
+    let pieces = io::read_numeric_pieces(states_path, &layout, io::PIECE_ROWS)?;
+    let total = pieces.total_rows();
+    stream(
+        pieces,
+        total,
+        states_path,
+        out,
+        provenance,
+        output,
+        quiet,
+        |piece, progress| {
+            let piece = io::StateTable::from(piece);
+            let states = StateColumns::new(piece.columns.each_ref().map(Vec::as_slice))
+                .context("state columns of unequal length")?;
+            let (batch, status) = compute(&piece, states, progress)?;
+            Ok((batch, status, piece.missing))
+        },
+    )
 }
 
 /// Counts the rows of `status` into `counts`, and gives the rows of
@@ -257,41 +291,32 @@ pub fn direct(args: DirectArgs) -> anyhow::Result<ExitCode> {
         "direct",
         &[("states_file", &args.states), ("tau_file", &args.tau)],
     );
-    let bar = match pieces.total_rows() {
-        Some(total) => progress_bar(total, args.run.quiet),
-        None => progress_spinner(args.run.quiet),
-    };
-    let mut writer: Option<io::TableWriter> = None;
-    let mut counts = vec![0; Status::ALL.len() + 1];
-    for piece in pieces {
-        let (table, efforts) = piece?;
-        let table = io::StateTable::from(table);
-        let states = StateColumns::new(table.columns.each_ref().map(Vec::as_slice))
-            .context("state columns of unequal length")?;
-        let tau: [&[f64]; 6] = std::array::from_fn(|i| efforts.columns[i].as_slice());
-        let results = pool.install(|| {
-            exec::direct_columns(&loaded.robot, states, tau, args.run.chunk as usize, &|n| {
-                bar.inc(n)
-            })
-        });
-        let batch = output::direct_table(&table.passthrough, &results)
-            .with_context(|| format!("{}", args.states.display()))?;
-        let batch = mark_missing(batch, &table.missing, &results.status, &mut counts)?;
-        let batch = args.output.select(batch)?;
-        let writer = match &mut writer {
-            Some(w) => w,
-            None => writer.insert(io::TableWriter::create_with(
-                &args.out,
-                batch.schema(),
-                &prov,
-                &args.output.table_options(),
-            )?),
-        };
-        writer.write(&batch)?;
-    }
-    bar.finish_and_clear();
-    if let Some(writer) = writer {
-        writer.finish()?;
-    }
+    let total = pieces.total_rows();
+    let counts = stream(
+        pieces,
+        total,
+        &args.states,
+        &args.out,
+        &prov,
+        &args.output,
+        args.run.quiet,
+        |(table, efforts), progress| {
+            let table = io::StateTable::from(table);
+            let states = StateColumns::new(table.columns.each_ref().map(Vec::as_slice))
+                .context("state columns of unequal length")?;
+            let tau: [&[f64]; 6] = std::array::from_fn(|i| efforts.columns[i].as_slice());
+            let results = pool.install(|| {
+                exec::direct_columns(
+                    &loaded.robot,
+                    states,
+                    tau,
+                    args.run.chunk as usize,
+                    progress,
+                )
+            });
+            let batch = output::direct_table(&table.passthrough, &results)?;
+            Ok((batch, results.status, table.missing))
+        },
+    )?;
     Ok(report(&args.out, &counts, args.run.quiet))
 }

@@ -185,19 +185,13 @@ pub fn read_numeric(path: &Path, layout: &NumericLayout) -> Result<NumericTable,
     if path.is_dir() {
         return read_dataset(path, layout);
     }
-    let mut table = match Format::of(path) {
+    match Format::of(path) {
         Some(Format::Csv) => read_csv(path, layout),
         Some(Format::Parquet) => read_parquet(path, layout),
         None => Err(IoError::UnknownStateFormat {
             path: path.to_path_buf(),
         }),
-    }?;
-    for column in &mut table.columns {
-        if column.len() != table.rows {
-            *column = vec![0.0; table.rows];
-        }
     }
-    Ok(table)
 }
 
 /// A folder of Parquet part files (flat, or Hive-partitioned as `--shard`
@@ -206,42 +200,30 @@ pub fn read_numeric(path: &Path, layout: &NumericLayout) -> Result<NumericTable,
 /// order (runs of digits compared as numbers, so `shard=2` comes before
 /// `shard=10`). Every part must have the same columns.
 fn read_dataset(dir: &Path, layout: &NumericLayout) -> Result<NumericTable, IoError> {
-    let parts = dataset_parts(dir)?;
-    let mut tables = parts.iter().map(|p| read_numeric(p, layout));
-    let mut whole = tables.next().ok_or_else(|| IoError::Dataset {
+    // The pieces check every part's columns against the first's.
+    let mut pieces = read_numeric_pieces(dir, layout, PIECE_ROWS)?;
+    let mut whole = pieces.next().ok_or_else(|| IoError::Dataset {
         path: dir.to_path_buf(),
         detail: "no .parquet file in this folder or below it".into(),
     })??;
     let schema = whole.passthrough.schema();
     let mut batches = vec![whole.passthrough.clone()];
-    for (path, table) in parts.iter().skip(1).zip(tables) {
-        let table = table?;
-        if !same_columns(&schema, &table.passthrough.schema()) {
-            return Err(IoError::Dataset {
-                path: path.clone(),
-                detail: format!(
-                    "its columns differ from those of {}, the dataset's first part",
-                    parts[0].display()
-                ),
-            });
-        }
-        if !(whole.missing.is_empty() && table.missing.is_empty()) {
-            let mut more = table.missing;
-            more.resize(table.rows, false);
+    for piece in pieces {
+        let piece = piece?;
+        if !(whole.missing.is_empty() && piece.missing.is_empty()) {
+            let mut more = piece.missing;
+            more.resize(piece.rows, false);
             whole.missing.resize(whole.rows, false);
             whole.missing.extend(more);
         }
-        whole.rows += table.rows;
-        for (c, more) in whole.columns.iter_mut().zip(table.columns) {
+        whole.rows += piece.rows;
+        for (c, more) in whole.columns.iter_mut().zip(piece.columns) {
             c.extend(more);
         }
-        if let (Some(t), Some(more)) = (whole.time.as_mut(), table.time) {
+        if let (Some(t), Some(more)) = (whole.time.as_mut(), piece.time) {
             t.extend(more);
         }
-        batches.push(
-            RecordBatch::try_new(Arc::clone(&schema), table.passthrough.columns().to_vec())
-                .map_err(arrow_error(path))?,
-        );
+        batches.push(piece.passthrough);
     }
     whole.passthrough = concat_batches(&schema, &batches).map_err(arrow_error(dir))?;
     Ok(whole)
