@@ -22,8 +22,8 @@
 //! `ARCHITECTURE.md` at the repository's root maps the whole.
 
 pub use pardyn_core::{
-    drives, dynamics, envelope, files, kernel, kinematics, lanes, math, model, plan, simulate,
-    sizing, state, trajectory, workload,
+    design, drives, dynamics, envelope, files, kernel, kinematics, lanes, math, model, plan,
+    simulate, sizing, state, trajectory, workload,
 };
 
 pub mod exec;

@@ -5,6 +5,7 @@
 mod bench;
 mod capacity;
 mod check;
+mod design;
 mod drives;
 mod finish;
 mod merge;
@@ -131,6 +132,11 @@ enum Command {
     /// Integrate the direct model under the force programs of a workload's
     /// `[[simulations]]`: simulation.parquet and plots.
     Simulate(simulate::SimulateArgs),
+    /// A design study: a robot family's variants, each on the workload's
+    /// duty, ranked by the drives they need (designs.parquet, Pareto front).
+    Design(design::DesignArgs),
+    /// Write the robot file of one member of a robot family.
+    Family(design::FamilyArgs),
     /// Combine the shards of a run (`pardyn run --shard K/N`) into the
     /// files an unsharded run writes, plots, drives and simulations included.
     Merge(merge::MergeArgs),
@@ -150,6 +156,8 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Command::Capacity(args) => capacity::run(args),
         Command::Run(args) => run::run(args),
         Command::Simulate(args) => simulate::run(args),
+        Command::Design(args) => design::run(args),
+        Command::Family(args) => design::family(args),
         Command::Merge(args) => merge::run(args),
         Command::Bench(args) => bench::run(args),
     }

@@ -138,7 +138,7 @@ pub(crate) fn parse_margin(text: &str) -> Result<f64, String> {
 /// A flag that Ctrl-C sets, so that a run stops between windows and
 /// removes its temporary files instead of dying mid-write. A second Ctrl-C
 /// is left to the default handler.
-fn stop_on_ctrl_c() -> Arc<AtomicBool> {
+pub(crate) fn stop_on_ctrl_c() -> Arc<AtomicBool> {
     let stop = Arc::new(AtomicBool::new(false));
     let flag = Arc::clone(&stop);
     // Without a handler (one is already set) Ctrl-C still ends the run;

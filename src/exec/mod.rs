@@ -4,6 +4,7 @@
 //! number of threads or the chunk size.
 
 pub mod capacity;
+pub mod design;
 pub mod payload_sweep;
 mod run;
 pub mod sink;

@@ -1,7 +1,8 @@
 //! Plots next to the outputs, each as PNG and SVG, drawn with plotters:
 //! time series of a simulation (`series`), the envelope bar chart of a
 //! sizing run (`bars`), a heatmap slice of a workspace sweep
-//! (`heatmap`) and slices of its capacity map (`capacity`).
+//! (`heatmap`), slices of its capacity map (`capacity`) and the Pareto
+//! front of a design study (`designs`).
 //!
 //! Text is drawn with the DejaVu Sans font bundled in `assets/fonts/`
 //! (registered with plotters' ab_glyph text renderer), so the figures look
@@ -10,6 +11,7 @@
 
 mod bars;
 mod capacity;
+mod designs;
 mod heatmap;
 mod series;
 
@@ -21,6 +23,7 @@ use plotters::prelude::*;
 
 pub use bars::envelope_plot;
 pub use capacity::{capacity_plots, capacity_slices};
+pub use designs::design_plot;
 pub use heatmap::{workspace_plots, workspace_slices, HeatmapSlice};
 pub use series::{simulation_plots, Chart, Series};
 

@@ -4,10 +4,12 @@
 //! stopped, and the exact merge of shards into the files one unsharded run
 //! writes. The engine ([`crate::exec`]) computes; this module decides which
 //! samples, where their partial results go, and how they are put back
-//! together. The stripes whose envelopes the segments record are the
+//! together; a design study's shards split its variants instead
+//! (`designs`). The stripes whose envelopes the segments record are the
 //! engine's reduction unit ([`crate::exec::stripes`]).
 
 pub mod checkpoint;
+pub mod designs;
 pub mod manifest;
 pub mod merge;
 pub mod shard;

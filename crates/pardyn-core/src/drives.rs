@@ -10,7 +10,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::math::Real;
+use crate::math::{Real, LEGS};
 
 /// Why a catalogue cannot be used.
 #[derive(Debug, thiserror::Error)]
@@ -287,6 +287,50 @@ pub fn select(catalogue: &Catalogue, need: Option<&Requirement>, margin: Real) -
         };
     }
     Choice::NoFit(why_nothing_fits(catalogue, need, factor))
+}
+
+/// One drive for every actuator (one part number, as hexapods are built):
+/// the lightest that covers the largest of their requirements, criterion
+/// by criterion, with `margin`. Each actuator's choice names that drive
+/// with its own binding criterion and utilisation; an actuator no sample
+/// was computed for does not take part and gets a `NoFit`.
+pub fn select_common(
+    catalogue: &Catalogue,
+    needs: &[Option<Requirement>; LEGS],
+    margin: Real,
+) -> [Choice; LEGS] {
+    let largest = needs.iter().flatten().copied().reduce(|a, b| Requirement {
+        peak: a.peak.max(b.peak),
+        rms: match (a.rms, b.rms) {
+            (Some(x), Some(y)) => Some(x.max(y)),
+            (x, y) => x.or(y),
+        },
+        speed: a.speed.max(b.speed),
+        stroke: a.stroke.max(b.stroke),
+    });
+    let common = select(catalogue, largest.as_ref(), margin);
+    std::array::from_fn(|i| match (&common, &needs[i]) {
+        (Choice::Fits { drive, .. }, Some(need)) => {
+            let d = &catalogue.drives[*drive];
+            let (binding, utilisation) = Criterion::ALL
+                .iter()
+                .filter_map(|c| c.need(need).map(|x| (*c, x * (1.0 + margin) / c.rating(d))))
+                .fold((Criterion::Peak, Real::NEG_INFINITY), |m, x| {
+                    if x.1 > m.1 {
+                        x
+                    } else {
+                        m
+                    }
+                });
+            Choice::Fits {
+                drive: *drive,
+                binding,
+                utilisation,
+            }
+        }
+        (_, None) => select(catalogue, None, margin),
+        (no_fit, Some(_)) => no_fit.clone(),
+    })
 }
 
 /// The criteria that no drive meets, or (if each is met by some drive)

@@ -23,10 +23,13 @@
 //!   caller gives), expanded into cases and chunks.
 //! - [`envelope`], [`sizing`]: per-actuator envelopes reduced in sample
 //!   order, and what they ask of a drive.
+//! - [`design`]: robot families, the variants a design study draws from
+//!   them, their figures and Pareto front.
 //!
 //! The core reads the text files it parses (robot, workload, drive
 //! catalogue) and nothing else; it writes nothing.
 
+pub mod design;
 pub mod drives;
 pub mod dynamics;
 pub mod envelope;

@@ -136,6 +136,19 @@ impl Workload {
         files: &dyn DataFiles,
     ) -> Result<Self, WorkloadError> {
         let table = crate::model::reader::parse_toml(text, path)?;
+        Self::from_table(&table, text, path, files, None)
+    }
+
+    /// Validates a parsed workload (`text` is kept for provenance). With
+    /// `given`, the robot is that one and the table must not name a
+    /// `robot` file: a design study hands each of its variants in this way.
+    pub fn from_table(
+        table: &toml::Table,
+        text: &str,
+        path: &Path,
+        files: &dyn DataFiles,
+        given: Option<GivenRobot>,
+    ) -> Result<Self, WorkloadError> {
         let base_dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
         let dir = DataDir {
             base: &base_dir,
@@ -157,22 +170,24 @@ impl Workload {
                 .into());
         }
         root.optional_string("description")?;
-        let robot_field = root.string("robot")?;
-        let robot_path = base_dir.join(robot_field);
-        let robot_text =
-            std::fs::read_to_string(&robot_path).map_err(|e| WorkloadError::Robot {
-                workload: path.to_path_buf(),
-                error: ModelError::Read {
-                    path: robot_path.clone(),
-                    error: e,
-                },
-            })?;
-        let robot = Robot::from_toml_str(&robot_text, &robot_path).map_err(|error| {
-            WorkloadError::Robot {
-                workload: path.to_path_buf(),
-                error,
+        let GivenRobot {
+            path: robot_path,
+            text: robot_text,
+            robot,
+        } = match given {
+            Some(given) => {
+                if root.optional_string("robot")?.is_some() {
+                    return Err(root
+                        .error(
+                            "robot",
+                            "a design study takes its robots from `design.family`: remove `robot`",
+                        )
+                        .into());
+                }
+                given
             }
-        })?;
+            None => robot_file(&mut root, &base_dir, path)?,
+        };
         let payloads = payloads(&mut root, &robot)?;
         let start = robot.home;
         let mut steps_left = crate::trajectory::MAX_INTEGRATION_STEPS;
@@ -259,6 +274,42 @@ impl Workload {
             drives,
         })
     }
+}
+
+/// A robot given to [`Workload::from_table`] instead of a file to read.
+#[derive(Clone, Debug)]
+pub struct GivenRobot {
+    /// Names it in provenance (a family member: the family file).
+    pub path: PathBuf,
+    /// Its robot-file text.
+    pub text: String,
+    /// The robot that text describes.
+    pub robot: Robot,
+}
+
+/// The robot file the workload's `robot` field names, read and validated.
+fn robot_file(
+    root: &mut TableReader<'_>,
+    base_dir: &Path,
+    workload: &Path,
+) -> Result<GivenRobot, WorkloadError> {
+    let robot_path = base_dir.join(root.string("robot")?);
+    let text = std::fs::read_to_string(&robot_path).map_err(|e| WorkloadError::Robot {
+        workload: workload.to_path_buf(),
+        error: ModelError::Read {
+            path: robot_path.clone(),
+            error: e,
+        },
+    })?;
+    let robot = Robot::from_toml_str(&text, &robot_path).map_err(|error| WorkloadError::Robot {
+        workload: workload.to_path_buf(),
+        error,
+    })?;
+    Ok(GivenRobot {
+        path: robot_path,
+        text,
+        robot,
+    })
 }
 
 fn unique_names<'a>(
