@@ -6,6 +6,7 @@ mod capacity;
 mod chains;
 mod cli;
 mod codecs;
+mod design;
 mod drives;
 mod every_output;
 mod examples;

@@ -65,7 +65,7 @@ impl Figure for Front {
         .label("Pareto-optimal (force, stroke, coverage, condition)")
         .legend(move |(x, y)| Circle::new((x + 7, y), 5, optimal.filled()));
         c.configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
+            .position(SeriesLabelPosition::LowerRight)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK.mix(0.4))
             .label_font(text(13))

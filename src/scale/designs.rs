@@ -23,7 +23,7 @@ use crate::output::{design_provenance, designs_batch, designs_schema, OutputErro
 use crate::scale::shard::Shard;
 
 /// Variants per segment file.
-pub const SEGMENT_VARIANTS: usize = 64;
+pub const SEGMENT_VARIANTS: usize = 16;
 
 /// Why a study's shard or merge failed.
 #[derive(Debug, thiserror::Error)]

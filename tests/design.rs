@@ -1,0 +1,354 @@
+//! Design studies end to end: a variant's row is a plain run of its robot
+//! file, shards merge to the unsharded file byte for byte (after a kill
+//! too), infeasible variants say why, and bad input names the field.
+
+use std::path::Path;
+
+use arrow::array::{Array, BooleanArray, Float64Array, StringArray, UInt32Array, UInt64Array};
+use arrow::record_batch::RecordBatch;
+
+use crate::support::{ok, pardyn, read_parquet, root, run, s, spawn_quiet, stderr, tmp};
+
+const STUDY: &str = "workloads/design-seed.toml";
+
+fn f64s(b: &RecordBatch, name: &str) -> Vec<Option<f64>> {
+    let a = b
+        .column_by_name(name)
+        .unwrap_or_else(|| panic!("no column {name}"))
+        .as_any()
+        .downcast_ref::<Float64Array>()
+        .expect("f64");
+    (0..a.len())
+        .map(|r| a.is_valid(r).then(|| a.value(r)))
+        .collect()
+}
+
+fn column<'a, T: 'static>(b: &'a RecordBatch, name: &str) -> &'a T {
+    b.column_by_name(name)
+        .unwrap_or_else(|| panic!("no column {name}"))
+        .as_any()
+        .downcast_ref::<T>()
+        .expect("type")
+}
+
+/// The design workload's duty as a plain workload on `robot`.
+fn plain_workload(robot: &Path) -> String {
+    let text = std::fs::read_to_string(root().join(STUDY)).expect("study");
+    let mut table: toml::Table = text.parse().expect("toml");
+    table.remove("design");
+    table.insert("robot".into(), toml::Value::String(s(robot).to_string()));
+    toml::to_string(&table).expect("toml")
+}
+
+#[test]
+fn a_variants_row_is_a_plain_run_of_the_robot_file_it_writes() {
+    let dir = tmp();
+    let out = dir.path().join("study");
+    ok(run(&[
+        "design",
+        STUDY,
+        "--out",
+        s(&out),
+        "--write-robots",
+        "best:2",
+        "--no-plots",
+        "-q",
+    ]));
+    let designs = read_parquet(&out.join("designs.parquet"));
+    let rank = column::<UInt32Array>(&designs, "rank");
+    let best = (0..designs.num_rows())
+        .find(|&r| rank.is_valid(r) && rank.value(r) == 1)
+        .expect("a best variant");
+    let variant = column::<UInt32Array>(&designs, "variant").value(best);
+    let robot = out.join(format!("robots/seed-family-{variant:06}.toml"));
+    assert!(robot.exists(), "{} written", robot.display());
+
+    // `pardyn family --set` with the row's parameters writes the same robot.
+    let set: Vec<String> = pardyn::design::PARAMETERS
+        .iter()
+        .map(|p| format!("{p}={:?}", f64s(&designs, p)[best].expect("parameter")))
+        .collect();
+    let again = dir.path().join("again.toml");
+    ok(run(&[
+        "family",
+        "workloads/families/seed.toml",
+        "--set",
+        &set.join(","),
+        "--name",
+        &format!("seed-family-{variant:06}"),
+        "--out",
+        s(&again),
+    ]));
+    assert_eq!(
+        std::fs::read_to_string(&again).expect("family robot"),
+        std::fs::read_to_string(&robot).expect("written robot")
+    );
+
+    let workload = dir.path().join("plain.toml");
+    std::fs::write(&workload, plain_workload(&robot)).expect("write");
+    let plain = dir.path().join("plain");
+    ok(run(&[
+        "run",
+        s(&workload),
+        "--out",
+        s(&plain),
+        "--no-plots",
+        "-q",
+    ]));
+    let env = read_parquet(&plain.join("envelopes.parquet"));
+    let max = |name: &str| {
+        f64s(&env, name)
+            .into_iter()
+            .flatten()
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let row = |name: &str| f64s(&designs, name)[best].expect(name);
+    assert_eq!(row("peak_force"), max("peak_abs_tau"));
+    assert_eq!(row("peak_speed"), max("peak_abs_qd"));
+    assert_eq!(row("peak_power"), max("peak_power"));
+    // Stroke used: per actuator over every case, then the largest.
+    let actuator = column::<arrow::array::UInt8Array>(&env, "actuator");
+    let (q_min, q_max) = (f64s(&env, "q_min"), f64s(&env, "q_max"));
+    let stroke = (1..=6u8)
+        .map(|a| {
+            let rows = (0..env.num_rows()).filter(|&r| actuator.value(r) == a);
+            let lo = rows
+                .clone()
+                .filter_map(|r| q_min[r])
+                .fold(f64::INFINITY, f64::min);
+            let hi = rows
+                .filter_map(|r| q_max[r])
+                .fold(f64::NEG_INFINITY, f64::max);
+            hi - lo
+        })
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert_eq!(row("stroke_used"), stroke);
+    // Coverage: the feasible best variant computed every sample.
+    let samples = column::<UInt64Array>(&env, "samples");
+    let n_ok = column::<UInt64Array>(&env, "n_ok");
+    let per_actuator_1 = (0..env.num_rows()).filter(|&r| actuator.value(r) == 1);
+    let (total, good): (u64, u64) = per_actuator_1
+        .map(|r| (samples.value(r), n_ok.value(r)))
+        .fold((0, 0), |(a, b), (x, y)| (a + x, b + y));
+    assert_eq!(total, good);
+    assert_eq!(row("coverage"), 1.0);
+}
+
+#[test]
+fn sharded_and_killed_studies_merge_to_the_unsharded_file() {
+    let dir = tmp();
+    let whole = dir.path().join("whole");
+    ok(run(&[
+        "design",
+        STUDY,
+        "--out",
+        s(&whole),
+        "--no-plots",
+        "-q",
+    ]));
+    let expected = std::fs::read(whole.join("designs.parquet")).expect("designs");
+    for n in [1u64, 3, 7] {
+        let out = dir.path().join(format!("n{n}"));
+        for k in 0..n {
+            ok(run(&[
+                "design",
+                STUDY,
+                "--out",
+                s(&out),
+                "--shard",
+                &format!("{k}/{n}"),
+                "-q",
+            ]));
+        }
+        ok(run(&[
+            "design",
+            STUDY,
+            "--out",
+            s(&out),
+            "--merge",
+            "--no-plots",
+            "-q",
+        ]));
+        assert!(
+            std::fs::read(out.join("designs.parquet")).expect("merged") == expected,
+            "{n} shards merge to the unsharded designs.parquet"
+        );
+    }
+    // A shard killed at some point, then rerun: the segments it completed
+    // are kept, the rest computed, and the merge is the same file.
+    let out = dir.path().join("killed");
+    let mut child = spawn_quiet(&["design", STUDY, "--out", s(&out), "--shard", "0/1"]);
+    std::thread::sleep(std::time::Duration::from_millis(60));
+    let _ = child.kill();
+    let _ = child.wait();
+    ok(run(&[
+        "design",
+        STUDY,
+        "--out",
+        s(&out),
+        "--shard",
+        "0/1",
+        "-q",
+    ]));
+    ok(run(&[
+        "design",
+        STUDY,
+        "--out",
+        s(&out),
+        "--merge",
+        "--no-plots",
+        "-q",
+    ]));
+    assert!(std::fs::read(out.join("designs.parquet")).expect("merged") == expected);
+    // Losing a segment: the merge names the missing variants.
+    let segments = out.join("designs/shard=0");
+    let lost = segments.join("variants-0000016-0000032.parquet");
+    std::fs::remove_file(&lost).expect("remove a segment");
+    let o = run(&["design", STUDY, "--out", s(&out), "--merge", "-q"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("variants 16..32 are missing"),
+        "{}",
+        stderr(&o)
+    );
+    // The rerun computes only that segment.
+    let o = ok(pardyn()
+        .args(["design", STUDY, "--out", s(&out), "--shard", "0/1"])
+        .output()
+        .expect("run"));
+    assert!(
+        stderr(&o).contains("16 computed now, 48 kept"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn infeasible_variants_carry_their_reason() {
+    let dir = tmp();
+    let family = root().join("workloads/families/seed.toml");
+    // Stroke 0.45 m: the legs are about 0.60 m long at home. Stroke 0.7 m:
+    // home is reached but not z = 0.75 m (legs about 0.80 m). 1.1 m: all.
+    let study = format!(
+        r#"name = "reasons"
+[design]
+family = "{}"
+sampling = "grid"
+[design.parameters]
+stroke_max = [0.45, 1.1, 3]
+
+[[workspaces]]
+name = "column"
+z = [0.50, 0.75, 6]
+[[workspaces.loads]]
+name = "static"
+kind = "static"
+"#,
+        s(&family)
+    );
+    let path = dir.path().join("reasons.toml");
+    std::fs::write(&path, study).expect("write");
+    let out = dir.path().join("out");
+    ok(run(&["design", s(&path), "--out", s(&out), "-q"]));
+    let d = read_parquet(&out.join("designs.parquet"));
+    let reason = column::<StringArray>(&d, "reason");
+    let feasible = column::<BooleanArray>(&d, "feasible");
+    assert_eq!(
+        f64s(&d, "stroke_max"),
+        // Grid steps are `min + (max - min) * k / (steps - 1)`.
+        vec![Some(0.45), Some(0.45 + (1.1 - 0.45) * 0.5), Some(1.1)]
+    );
+    assert!(
+        reason
+            .value(0)
+            .starts_with("home_unreachable: out_of_stroke"),
+        "{}",
+        reason.value(0)
+    );
+    assert!(f64s(&d, "peak_force")[0].is_none());
+    assert!(
+        reason.value(1).starts_with("workspace_not_covered"),
+        "{}",
+        reason.value(1)
+    );
+    assert!(f64s(&d, "coverage")[1].expect("coverage") < 1.0);
+    assert!(feasible.value(2) && reason.is_null(2));
+    let pareto = column::<BooleanArray>(&d, "pareto");
+    assert_eq!(
+        (pareto.value(0), pareto.value(1), pareto.value(2)),
+        (false, false, true)
+    );
+}
+
+#[test]
+fn bad_studies_and_settings_name_the_field() {
+    let o = run(&[
+        "family",
+        "workloads/families/seed.toml",
+        "--set",
+        "base_radius=-1",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("--set: `base_radius`: must be positive, found -1"),
+        "{}",
+        stderr(&o)
+    );
+    let o = run(&[
+        "family",
+        "workloads/families/seed.toml",
+        "--set",
+        "radius=1",
+    ]);
+    assert!(
+        stderr(&o).contains("`radius` is not a family parameter"),
+        "{}",
+        stderr(&o)
+    );
+
+    let dir = tmp();
+    let text = std::fs::read_to_string(root().join(STUDY))
+        .expect("study")
+        .replace(
+            "family = \"families/seed.toml\"",
+            &format!(
+                "family = \"{}\"",
+                s(&root().join("workloads/families/seed.toml"))
+            ),
+        );
+    let cases = [
+        (
+            "sampling = \"sobol\"",
+            "sampling = \"random\"",
+            "`design.sampling`: `random`",
+        ),
+        (
+            "base_radius = [0.40, 0.60]",
+            "base_radius = [0.60, 0.40]",
+            "`design.parameters.base_radius`: expected [min, max]",
+        ),
+        (
+            "base_radius = [0.40, 0.60]",
+            "base_radius = [-0.1, 0.60]",
+            "`design.parameters.base_radius`: must be positive",
+        ),
+        (
+            "variants = 64",
+            "variants = 64\nsamples = 3",
+            "`design.samples`",
+        ),
+        (
+            "[design]",
+            "robot = \"robots/seed.toml\"\n[design]",
+            "`robot`: a design study takes its robots",
+        ),
+    ];
+    for (from, to, message) in cases {
+        let path = dir.path().join("bad.toml");
+        std::fs::write(&path, text.replace(from, to)).expect("write");
+        let o = run(&["design", s(&path), "--out", s(&dir.path().join("o")), "-q"]);
+        assert_eq!(o.status.code(), Some(1), "{to}");
+        assert!(stderr(&o).contains(message), "{to}: {}", stderr(&o));
+        assert!(!dir.path().join("o/designs.parquet").exists());
+    }
+}
