@@ -169,11 +169,59 @@ impl Family {
         PARAMETERS.iter().position(|p| *p == name)
     }
 
-    /// The robot file of the member with `values`, named `name`. Numbers
-    /// are written in the shortest form that reads back to the same
-    /// `f64`, so the file describes exactly the robot a study evaluates.
-    pub fn robot_toml(&self, values: &Parameters, name: &str) -> String {
+    /// The robot-file table of the member with `values`, named `name`.
+    pub fn robot_table(&self, values: &Parameters, name: &str) -> toml::Table {
         let [rb, rp, sb, sp, height, lo, hi] = *values;
+        let mut root = toml::Table::new();
+        root.insert("name".into(), name.into());
+        root.insert("gravity".into(), vector(&self.gravity));
+        root.insert("home".into(), numbers(&[0.0, 0.0, height, 0.0, 0.0, 0.0]));
+        let (mass, com, inertia) = &self.platform;
+        let mut platform = toml::Table::new();
+        platform.insert("mass".into(), (*mass).into());
+        platform.insert("com".into(), vector(com));
+        platform.insert("inertia".into(), matrix(inertia));
+        root.insert("platform".into(), platform.into());
+        let (cylinder, rod) = self.leg_bodies(lo, hi);
+        let legs: Vec<toml::Value> = (0..LEGS)
+            .map(|i| {
+                let (base, platform) = joint_angles(i, sb, sp);
+                let mut leg = toml::Table::new();
+                leg.insert("kind".into(), "UPS".into());
+                leg.insert(
+                    "base".into(),
+                    vector(&Vec3::new(rb * base.cos(), rb * base.sin(), 0.0)),
+                );
+                leg.insert(
+                    "platform".into(),
+                    vector(&Vec3::new(rp * platform.cos(), rp * platform.sin(), 0.0)),
+                );
+                leg.insert(
+                    "u_axis".into(),
+                    vector(&Vec3::new(-base.sin(), base.cos(), 0.0)),
+                );
+                leg.insert("stroke".into(), numbers(&[lo, hi]));
+                if let Some(f) = self.force_limit {
+                    leg.insert("force_limit".into(), f.into());
+                }
+                for (key, body) in [("cylinder", &cylinder), ("rod", &rod)] {
+                    let mut t = toml::Table::new();
+                    t.insert("mass".into(), body.mass.into());
+                    t.insert("com".into(), body.com.into());
+                    t.insert("inertia".into(), matrix(&body.inertia));
+                    leg.insert(key.into(), t.into());
+                }
+                leg.into()
+            })
+            .collect();
+        root.insert("legs".into(), legs.into());
+        root
+    }
+
+    /// The robot file of the member with `values`, named `name`: the
+    /// member's table, so it reads back to exactly the robot a study
+    /// evaluates, under a comment giving the family and the parameters.
+    pub fn robot_toml(&self, values: &Parameters, name: &str) -> String {
         let mut s = String::with_capacity(4096);
         let _ = writeln!(
             s,
@@ -184,56 +232,19 @@ impl Family {
         for (k, key) in PARAMETERS.iter().enumerate() {
             let _ = writeln!(s, "#   {key} = {:?} {}", values[k], PARAMETER_UNITS[k]);
         }
-        let _ = writeln!(s, "name = {}", quoted(name));
-        let _ = writeln!(s, "gravity = {}", vector(&self.gravity));
-        let _ = writeln!(s, "home = [0.0, 0.0, {height:?}, 0.0, 0.0, 0.0]\n");
-        let (mass, com, inertia) = &self.platform;
-        let _ = writeln!(
-            s,
-            "[platform]\nmass = {mass:?}\ncom = {}\ninertia = {}",
-            vector(com),
-            matrix(inertia)
-        );
-        let (cylinder, rod) = self.leg_bodies(lo, hi);
-        for i in 0..LEGS {
-            let (base, platform) = joint_angles(i, sb, sp);
-            let a = Vec3::new(rb * base.cos(), rb * base.sin(), 0.0);
-            let b = Vec3::new(rp * platform.cos(), rp * platform.sin(), 0.0);
-            let u = Vec3::new(-base.sin(), base.cos(), 0.0);
-            let _ = writeln!(
-                s,
-                "\n[[legs]]\nkind = \"UPS\"\nbase = {}\nplatform = {}\nu_axis = {}\nstroke = [{lo:?}, {hi:?}]",
-                vector(&a),
-                vector(&b),
-                vector(&u)
-            );
-            if let Some(f) = self.force_limit {
-                let _ = writeln!(s, "force_limit = {f:?}");
-            }
-            for (table, body) in [("cylinder", &cylinder), ("rod", &rod)] {
-                let _ = writeln!(
-                    s,
-                    "\n[legs.{table}]\nmass = {:?}\ncom = {:?}\ninertia = {}",
-                    body.mass,
-                    body.com,
-                    matrix(&body.inertia)
-                );
-            }
-        }
+        s.push_str(&toml::to_string(&self.robot_table(values, name)).unwrap_or_default());
         s
     }
 
-    /// The member with `values` as a validated robot, with its file text.
-    /// `path` names it in messages and provenance.
+    /// The member with `values` as a validated robot; `path` names it in
+    /// messages and provenance.
     pub fn member(
         &self,
         values: &Parameters,
         name: &str,
         path: &Path,
-    ) -> Result<(String, Robot), ModelError> {
-        let text = self.robot_toml(values, name);
-        let robot = Robot::from_toml_str(&text, path)?;
-        Ok((text, robot))
+    ) -> Result<Robot, ModelError> {
+        Robot::from_table(&self.robot_table(values, name), path)
     }
 
     fn leg_bodies(&self, lo: Real, hi: Real) -> (Body, Body) {
@@ -318,17 +329,19 @@ fn leg_body(mut t: TableReader<'_>) -> Result<Body, ModelError> {
     Ok(body)
 }
 
-fn quoted(text: &str) -> String {
-    toml::Value::String(text.to_string()).to_string()
+fn numbers(x: &[Real]) -> toml::Value {
+    x.iter().map(|&v| toml::Value::Float(v)).collect::<Vec<_>>().into()
 }
 
-fn vector(v: &Vec3) -> String {
-    format!("[{:?}, {:?}, {:?}]", v.x, v.y, v.z)
+fn vector(v: &Vec3) -> toml::Value {
+    numbers(v.as_slice())
 }
 
-fn matrix(m: &Mat3) -> String {
-    let row = |r: usize| format!("[{:?}, {:?}, {:?}]", m[(r, 0)], m[(r, 1)], m[(r, 2)]);
-    format!("[{}, {}, {}]", row(0), row(1), row(2))
+fn matrix(m: &Mat3) -> toml::Value {
+    (0..3)
+        .map(|r| numbers(&[m[(r, 0)], m[(r, 1)], m[(r, 2)]]))
+        .collect::<Vec<_>>()
+        .into()
 }
 
 #[cfg(test)]
@@ -377,7 +390,7 @@ inertia = [[5.0e-5, 0.0, 0.0], [0.0, 5.0e-5, 0.0], [0.0, 0.0, 1.0e-6]]
     #[test]
     fn the_nominal_seed_family_member_is_the_seed_robot() {
         let f = family(SEED_FAMILY);
-        let (_, robot) = f
+        let robot = f
             .member(&f.nominal, "m", Path::new("m.toml"))
             .expect("member");
         let base = [
@@ -416,6 +429,21 @@ inertia = [[5.0e-5, 0.0, 0.0], [0.0, 5.0e-5, 0.0], [0.0, 0.0, 1.0e-6]]
         assert_eq!(robot.home, Some([0.0, 0.0, 0.533, 0.0, 0.0, 0.0]));
     }
 
+    /// The written file is what a study evaluates: read back, it is the
+    /// same robot to the last bit.
+    #[test]
+    fn a_members_robot_file_reads_back_to_the_member() {
+        let f = family(SEED_FAMILY);
+        let mut values = f.nominal;
+        values[0] = 0.1 + 0.2 + 0.3;
+        values[3] = 1.0 / 3.0;
+        let member = f.member(&values, "m", Path::new("m.toml")).expect("member");
+        let text = f.robot_toml(&values, "m");
+        let read = Robot::from_toml_str(&text, Path::new("m.toml")).expect("robot file");
+        assert_eq!(format!("{read:?}"), format!("{member:?}"));
+        assert!(text.starts_with("# Member of the robot family `seed-family`"));
+    }
+
     #[test]
     fn per_length_legs_are_solid_cylinders_of_the_stroke() {
         let text = SEED_FAMILY.replace(
@@ -424,7 +452,7 @@ inertia = [[5.0e-5, 0.0, 0.0], [0.0, 5.0e-5, 0.0], [0.0, 0.0, 1.0e-6]]
         );
         let cut = text.find("\n[legs.cylinder]").expect("cylinder table");
         let f = family(&text[..cut]);
-        let (_, robot) = f
+        let robot = f
             .member(&f.nominal, "m", Path::new("m.toml"))
             .expect("member");
         // Cylinder 0.5 kg/m x 0.40 m, rod 0.25 kg/m x 0.70 m.

@@ -240,15 +240,18 @@ impl Study {
         name: &str,
         files: &dyn DataFiles,
     ) -> Result<Workload, WorkloadError> {
-        let (text, robot) = self.family.member(values, name, &self.family.path)?;
+        // A member has no robot file: it is named `FAMILY#member` and its
+        // provenance is the family file (`robot_toml` writes it out).
+        let path = PathBuf::from(format!("{}#{name}", self.family.path.display()));
+        let robot = self.family.member(values, name, &path)?;
         Workload::from_table(
             &self.duty,
             &self.text,
             &self.path,
             files,
             Some(GivenRobot {
-                path: self.family.path.clone(),
-                text,
+                path,
+                text: self.family.text.clone(),
                 robot,
             }),
         )

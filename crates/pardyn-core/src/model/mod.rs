@@ -115,8 +115,12 @@ impl Robot {
 
     /// Validates robot-file text; `path` names the file in messages.
     pub fn from_toml_str(text: &str, path: &Path) -> Result<Self, ModelError> {
-        let table = reader::parse_toml(text, path)?;
-        let mut root = TableReader::new(path, String::new(), &table);
+        Self::from_table(&reader::parse_toml(text, path)?, path)
+    }
+
+    /// Validates a robot file's parsed table; `path` names it in messages.
+    pub fn from_table(table: &toml::Table, path: &Path) -> Result<Self, ModelError> {
+        let mut root = TableReader::new(path, String::new(), table);
         let name = root.optional_string("name")?.unwrap_or("robot").to_string();
         let home = root.optional_numbers::<6>("home")?;
         let gravity = root

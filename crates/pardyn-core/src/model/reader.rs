@@ -18,6 +18,25 @@ pub(crate) fn parse_toml(text: &str, path: &Path) -> Result<Table, ModelError> {
         })
 }
 
+/// `N` finite numbers (integers accepted), or `None`.
+fn finite_numbers<const N: usize>(value: &Value) -> Option<[f64; N]> {
+    let Value::Array(items) = value else {
+        return None;
+    };
+    if items.len() != N {
+        return None;
+    }
+    let mut out = [0.0; N];
+    for (slot, item) in out.iter_mut().zip(items) {
+        *slot = match item {
+            Value::Float(x) if x.is_finite() => *x,
+            Value::Integer(i) => *i as f64,
+            _ => return None,
+        };
+    }
+    Some(out)
+}
+
 /// One TOML table being read, with its dotted path in the file.
 pub(crate) struct TableReader<'a> {
     file: &'a Path,
@@ -248,6 +267,11 @@ impl<'a> TableReader<'a> {
     }
 
     fn numbers<const N: usize>(&self, key: &str, value: &Value) -> Result<[f64; N], ModelError> {
+        // The common case without building a field name per element; the
+        // path below says what is wrong otherwise.
+        if let Some(x) = finite_numbers::<N>(value) {
+            return Ok(x);
+        }
         let items = match value {
             Value::Array(items) if items.len() == N => items,
             Value::Array(items) => {
@@ -322,7 +346,10 @@ impl<'a> TableReader<'a> {
         };
         let mut m = Mat3::zeros();
         for (r, row) in rows.iter().enumerate() {
-            let row = self.numbers::<3>(&format!("{key}[{r}]"), row)?;
+            let row = match finite_numbers::<3>(row) {
+                Some(x) => x,
+                None => self.numbers::<3>(&format!("{key}[{r}]"), row)?,
+            };
             for (c, x) in row.into_iter().enumerate() {
                 m[(r, c)] = x;
             }

@@ -279,9 +279,11 @@ impl Workload {
 /// A robot given to [`Workload::from_table`] instead of a file to read.
 #[derive(Clone, Debug)]
 pub struct GivenRobot {
-    /// Names it in provenance (a family member: the family file).
+    /// Names it in messages and provenance (a family member:
+    /// `FAMILY#member`).
     pub path: PathBuf,
-    /// Its robot-file text.
+    /// Its robot-file text, for provenance (a family member: the family
+    /// file's text, its parameters being the study's).
     pub text: String,
     /// The robot that text describes.
     pub robot: Robot,
