@@ -75,11 +75,52 @@ fn the_chosen_drive_is_the_lightest_that_covers_the_envelopes_with_the_margin() 
     let dir = tempfile::tempdir().expect("tempdir");
     let w = small_workload(dir.path());
     let out = dir.path().join("out");
-    let o = pardyn(&["run", &w, "--out", out.to_str().expect("utf8")]);
+    let o = pardyn(&[
+        "run",
+        &w,
+        "--out",
+        out.to_str().expect("utf8"),
+        "--drive-choice",
+        "per-actuator",
+    ]);
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let drives = read(&out.join("drives.parquet"));
     let need = needs(&read(&out.join("envelopes.parquet")));
+    check_lightest(&drives, &stdout, &need, |i| need[i]);
+}
+
+/// The common choice (the default): every actuator gets the lightest drive
+/// covering the largest need of any actuator, criterion by criterion; each
+/// actuator's binding criterion and utilisation are its own.
+#[test]
+fn one_part_number_covers_every_actuator_by_default() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let w = small_workload(dir.path());
+    let out = dir.path().join("out");
+    let o = pardyn(&["run", &w, "--out", out.to_str().expect("utf8")]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        stdout.contains("one part number for every actuator"),
+        "{stdout}"
+    );
+    let drives = read(&out.join("drives.parquet"));
+    let need = needs(&read(&out.join("envelopes.parquet")));
+    let largest: [f64; 4] = std::array::from_fn(|k| need.iter().map(|n| n[k]).fold(0.0, f64::max));
+    check_lightest(&drives, &stdout, &need, |_| largest);
+    let chosen = col::<StringArray>(&drives, "drive");
+    assert!((1..6).all(|i| chosen.value(i) == chosen.value(0)));
+}
+
+/// Per actuator: the drive is the lightest covering `covered(i)` with the
+/// example's 20 % margin; binding and utilisation follow from `need[i]`.
+fn check_lightest(
+    drives: &RecordBatch,
+    stdout: &str,
+    need: &[[f64; 4]; 6],
+    covered: impl Fn(usize) -> [f64; 4],
+) {
     // The catalogue as a table of numbers: peak, continuous, speed, stroke, mass.
     let text = std::fs::read_to_string(root().join("workloads/drives/example-catalogue.csv"))
         .expect("catalogue");
@@ -95,9 +136,10 @@ fn the_chosen_drive_is_the_lightest_that_covers_the_envelopes_with_the_margin() 
     let margin = 1.2;
     let criteria = ["peak_force", "continuous_force", "max_speed", "stroke"];
     for (i, need) in need.iter().enumerate() {
+        let cover = covered(i);
         let fits: Vec<&(String, [f64; 5])> = catalogue
             .iter()
-            .filter(|(_, d)| (0..4).all(|k| need[k] * margin <= d[k]))
+            .filter(|(_, d)| (0..4).all(|k| cover[k] * margin <= d[k]))
             .collect();
         let lightest = fits
             .iter()
@@ -106,12 +148,12 @@ fn the_chosen_drive_is_the_lightest_that_covers_the_envelopes_with_the_margin() 
                 _ => Some(d),
             })
             .expect("the example catalogue fits the example robot");
-        assert_eq!(col::<StringArray>(&drives, "drive").value(i), lightest.0);
+        assert_eq!(col::<StringArray>(drives, "drive").value(i), lightest.0);
         let (k, u) = (0..4)
             .map(|k| (k, need[k] * margin / lightest.1[k]))
             .fold((0, 0.0), |m, x| if x.1 > m.1 { x } else { m });
-        assert_eq!(col::<StringArray>(&drives, "binding").value(i), criteria[k]);
-        let got = col::<Float64Array>(&drives, "utilisation").value(i);
+        assert_eq!(col::<StringArray>(drives, "binding").value(i), criteria[k]);
+        let got = col::<Float64Array>(drives, "utilisation").value(i);
         assert!(
             (got - u).abs() <= 1e-14 * u,
             "actuator {}: {got} vs {u}",
@@ -122,10 +164,10 @@ fn the_chosen_drive_is_the_lightest_that_covers_the_envelopes_with_the_margin() 
             .find(|l| l.starts_with(&format!("{:<4} {}", i + 1, lightest.0)))
             .unwrap_or_else(|| panic!("no table line for actuator {}: {stdout}", i + 1));
         assert!(line.contains(criteria[k]), "{line}");
-        assert_eq!(col::<StringArray>(&drives, "status").value(i), "ok");
-        assert!(col::<StringArray>(&drives, "reason").is_null(i));
+        assert_eq!(col::<StringArray>(drives, "status").value(i), "ok");
+        assert!(col::<StringArray>(drives, "reason").is_null(i));
         assert_eq!(
-            col::<Float64Array>(&drives, "need_peak_abs_tau").value(i),
+            col::<Float64Array>(drives, "need_peak_abs_tau").value(i),
             need[0]
         );
     }
@@ -244,7 +286,7 @@ fn a_margin_without_a_catalogue_is_an_error() {
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{stderr}");
     assert!(
-        stderr.contains("--drive-margin needs a catalogue"),
+        stderr.contains("--drive-margin and --drive-choice need a catalogue"),
         "{stderr}"
     );
     assert!(!out.exists());

@@ -1,11 +1,12 @@
-//! Drive selection after `pardyn run`: the choice per actuator on the
-//! terminal and in `drives.parquet`.
+//! Drive selection after `pardyn run`: one part number for every
+//! actuator (the default) or one each, on the terminal and in
+//! `drives.parquet`.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
-use pardyn::drives::{select, Catalogue, Choice};
+use pardyn::drives::{select_all, Catalogue, Choice, DriveChoice};
 use pardyn::exec::RunSummary;
 use pardyn::io;
 use pardyn::output;
@@ -13,26 +14,73 @@ use pardyn::sizing::requirements;
 use pardyn::workload::{DriveSelection, Workload};
 
 /// The catalogue and margin to use: the command line's over the workload's.
-pub fn selection(
-    workload: &Workload,
-    catalogue: Option<&Path>,
-    margin: Option<f64>,
-) -> anyhow::Result<Option<DriveSelection>> {
+pub fn selection(workload: &Workload, args: &DriveArgs) -> anyhow::Result<Option<DriveSelection>> {
     let from_workload = workload.drives.clone();
-    let catalogue = match catalogue {
+    let catalogue = match &args.drives {
         Some(path) => Some(Catalogue::from_file(path)?),
         None => from_workload.as_ref().map(|d| d.catalogue.clone()),
     };
     let Some(catalogue) = catalogue else {
-        if margin.is_some() {
+        if args.drive_margin.is_some() || args.drive_choice.is_some() {
             anyhow::bail!(
-                "--drive-margin needs a catalogue: --drives FILE.csv or [drives] in the workload"
+                "--drive-margin and --drive-choice need a catalogue: --drives FILE.csv or \
+                 [drives] in the workload"
             );
         }
         return Ok(None);
     };
-    let margin = margin.or(from_workload.map(|d| d.margin)).unwrap_or(0.0);
-    Ok(Some(DriveSelection { catalogue, margin }))
+    let margin = args
+        .drive_margin
+        .or(from_workload.as_ref().map(|d| d.margin))
+        .unwrap_or(0.0);
+    let choice = args
+        .drive_choice
+        .map(DriveChoice::from)
+        .or(from_workload.map(|d| d.choice))
+        .unwrap_or_default();
+    Ok(Some(DriveSelection {
+        catalogue,
+        margin,
+        choice,
+    }))
+}
+
+/// Drive selection on the command line (`pardyn run`, `pardyn merge`).
+#[derive(clap::Args, Debug)]
+pub struct DriveArgs {
+    /// Drive catalogue (CSV, see docs/workload-format.md): choose the
+    /// lightest drive that covers the envelopes, into drives.parquet
+    /// (overrides the workload's [drives] catalogue; give `pardyn merge`
+    /// the one the shards were run with).
+    #[arg(long, value_name = "CATALOGUE.csv")]
+    pub drives: Option<PathBuf>,
+    /// Margin above every requirement for drive selection, as a fraction
+    /// (0.2: 20 %) [default: the workload's, else 0].
+    #[arg(long, value_name = "FRACTION", value_parser = super::run::parse_margin)]
+    pub drive_margin: Option<f64>,
+    /// `common`: one part number for every actuator (of a drive kind), the
+    /// lightest covering them all; `per-actuator`: each its own lightest
+    /// [default: the workload's [drives] choice, else common].
+    #[arg(long, value_enum)]
+    pub drive_choice: Option<ChoiceArg>,
+}
+
+/// `--drive-choice`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum ChoiceArg {
+    /// One part number for all.
+    Common,
+    /// Each actuator its own.
+    PerActuator,
+}
+
+impl From<ChoiceArg> for DriveChoice {
+    fn from(c: ChoiceArg) -> Self {
+        match c {
+            ChoiceArg::Common => DriveChoice::Common,
+            ChoiceArg::PerActuator => DriveChoice::PerActuator,
+        }
+    }
 }
 
 /// Chooses the drives, prints them (unless `quiet`) and writes
@@ -45,13 +93,24 @@ pub fn choose(
     quiet: bool,
 ) -> anyhow::Result<PathBuf> {
     let needs = requirements(&summary.plan, &summary.envelopes);
-    let choices: [Choice; 6] =
-        std::array::from_fn(|i| select(&drives.catalogue, needs[i].as_ref(), drives.margin));
+    let robot = &workload.robot;
+    let groups = std::array::from_fn(|i| robot.legs[i].kind.actuator() as usize);
+    let choices = select_all(
+        &drives.catalogue,
+        &needs,
+        drives.margin,
+        drives.choice,
+        &groups,
+    );
     if !quiet {
         println!(
-            "drives from {} (margin {} %):",
+            "drives from {} (margin {} %, {}):",
             drives.catalogue.path.display(),
-            drives.margin * 100.0
+            drives.margin * 100.0,
+            match drives.choice {
+                DriveChoice::Common => "one part number for every actuator",
+                DriveChoice::PerActuator => "each actuator its own",
+            }
         );
         println!(
             "{:<4} {:<24} {:<17} {:>6}",
@@ -85,6 +144,7 @@ pub fn choose(
         output::run_provenance(workload),
         &drives.catalogue,
         drives.margin,
+        drives.choice,
     );
     let path = out_dir.join("drives.parquet");
     io::write_batch(&path, &table, &provenance)

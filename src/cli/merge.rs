@@ -23,13 +23,8 @@ pub struct MergeArgs {
     /// The workload file, if not where the shards found it (it must be the same text).
     #[arg(long)]
     workload: Option<PathBuf>,
-    /// Drive catalogue (CSV): as `pardyn run --drives`; give the one the
-    /// shards were run with [default: the workload's [drives]].
-    #[arg(long, value_name = "CATALOGUE.csv")]
-    drives: Option<PathBuf>,
-    /// Margin for drive selection, as `pardyn run --drive-margin`.
-    #[arg(long, value_name = "FRACTION", value_parser = super::run::parse_margin)]
-    drive_margin: Option<f64>,
+    #[command(flatten)]
+    drives: super::drives::DriveArgs,
     /// Write no plots (as `pardyn run --no-plots`).
     #[arg(long)]
     no_plots: bool,
@@ -51,7 +46,7 @@ pub fn run(args: MergeArgs) -> anyhow::Result<ExitCode> {
     let merged = merge(&args.dir, &out, args.workload.as_deref())
         .with_context(|| format!("merging the shards in {}", args.dir.display()))?;
     let workload = merged.workload;
-    let drives = super::drives::selection(&workload, args.drives.as_deref(), args.drive_margin)?;
+    let drives = super::drives::selection(&workload, &args.drives)?;
     let summary = RunSummary {
         plan: merged.plan,
         envelopes: merged.envelopes,

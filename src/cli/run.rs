@@ -33,15 +33,8 @@ pub struct RunArgs {
     /// Write no plots (PNG and SVG next to the Parquet files).
     #[arg(long)]
     no_plots: bool,
-    /// Drive catalogue (CSV, see docs/workload-format.md): choose per
-    /// actuator the smallest drive that covers the envelopes, into
-    /// drives.parquet (overrides the workload's [drives] catalogue).
-    #[arg(long, value_name = "CATALOGUE.csv")]
-    drives: Option<PathBuf>,
-    /// Margin above every requirement for drive selection, as a fraction
-    /// (0.2: 20 %) [default: the workload's, else 0].
-    #[arg(long, value_name = "FRACTION", value_parser = parse_margin)]
-    drive_margin: Option<f64>,
+    #[command(flatten)]
+    drives: super::drives::DriveArgs,
     #[command(flatten)]
     shard: ShardArgs,
     #[command(flatten)]
@@ -59,7 +52,8 @@ into results/<name>/ (or --out):
   capacity.parquet   per grid pose and `capacity` load: payload, acceleration-scale
                      and worst-direction capacity with the limiting actuators
   samples.parquet    per sample (with --samples or [output] samples = true)
-  drives.parquet     per actuator, the smallest catalogue drive (with --drives
+  drives.parquet     per actuator, the lightest catalogue drive (one part number
+                     for all, or --drive-choice per-actuator; with --drives
                      CATALOGUE.csv or [drives] in the workload)
   envelopes.png/svg, workspace-<sweep>-<load>.png/svg,
   capacity-<sweep>-<load>-payload/-linear.png/svg      plots (unless --no-plots)
@@ -74,7 +68,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     };
     let workload = Workload::from_file(&path, &pardyn::io::TableFiles)?;
-    let drives = super::drives::selection(&workload, args.drives.as_deref(), args.drive_margin)?;
+    let drives = super::drives::selection(&workload, &args.drives)?;
     let shard = args.shard.resolve()?;
     let out_dir = args.out.unwrap_or_else(|| default_out_dir(&workload));
     let options = ExecOptions {

@@ -8,13 +8,18 @@ use arrow::datatypes::{DataType, Schema};
 use arrow::record_batch::RecordBatch;
 
 use super::tables::{nullable_column, OutputError};
-use crate::drives::{Catalogue, Choice, Criterion, Drive, Requirement};
+use crate::drives::{Catalogue, Choice, Criterion, Drive, DriveChoice, Requirement};
 use crate::io::{field_with_unit, sha256_hex, Provenance};
 use crate::math::{Real, LEGS};
 use crate::model::{Actuator, Robot};
 
 /// Adds the catalogue and the margin to a run's provenance.
-pub fn drives_provenance(mut p: Provenance, catalogue: &Catalogue, margin: Real) -> Provenance {
+pub fn drives_provenance(
+    mut p: Provenance,
+    catalogue: &Catalogue,
+    margin: Real,
+    choice: DriveChoice,
+) -> Provenance {
     p.push(
         "pardyn.drive_catalogue",
         catalogue.path.display().to_string(),
@@ -24,6 +29,7 @@ pub fn drives_provenance(mut p: Provenance, catalogue: &Catalogue, margin: Real)
         sha256_hex(catalogue.text.as_bytes()),
     );
     p.push("pardyn.drive_margin", margin.to_string());
+    p.push("pardyn.drive_choice", choice.as_str());
     p
 }
 

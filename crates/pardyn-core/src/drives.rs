@@ -289,6 +289,57 @@ pub fn select(catalogue: &Catalogue, need: Option<&Requirement>, margin: Real) -
     Choice::NoFit(why_nothing_fits(catalogue, need, factor))
 }
 
+/// How drives are chosen for a robot's actuators.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum DriveChoice {
+    /// One part number for every actuator of a kind (linear or rotary), as
+    /// hexapod builders buy them: [`select_common`] per kind.
+    #[default]
+    Common,
+    /// Each actuator its own lightest drive ([`select`]).
+    PerActuator,
+}
+
+impl DriveChoice {
+    /// The name written in workloads and provenance.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            DriveChoice::Common => "common",
+            DriveChoice::PerActuator => "per_actuator",
+        }
+    }
+}
+
+/// Each actuator's drive as `choice` asks; `groups[i]` says which
+/// actuators may share a part number (those of one drive kind).
+pub fn select_all(
+    catalogue: &Catalogue,
+    needs: &[Option<Requirement>; LEGS],
+    margin: Real,
+    choice: DriveChoice,
+    groups: &[usize; LEGS],
+) -> [Choice; LEGS] {
+    match choice {
+        DriveChoice::PerActuator => {
+            std::array::from_fn(|i| select(catalogue, needs[i].as_ref(), margin))
+        }
+        DriveChoice::Common => {
+            let mut out: [Choice; LEGS] = std::array::from_fn(|_| Choice::NoFit(String::new()));
+            for &g in groups {
+                let mine: [Option<Requirement>; LEGS] =
+                    std::array::from_fn(|i| needs[i].filter(|_| groups[i] == g));
+                let chosen = select_common(catalogue, &mine, margin);
+                for (i, c) in chosen.into_iter().enumerate() {
+                    if groups[i] == g {
+                        out[i] = c;
+                    }
+                }
+            }
+            out
+        }
+    }
+}
+
 /// One drive for every actuator (one part number, as hexapods are built):
 /// the lightest that covers the largest of their requirements, criterion
 /// by criterion, with `margin`. Each actuator's choice names that drive

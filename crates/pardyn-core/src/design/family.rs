@@ -330,7 +330,10 @@ fn leg_body(mut t: TableReader<'_>) -> Result<Body, ModelError> {
 }
 
 fn numbers(x: &[Real]) -> toml::Value {
-    x.iter().map(|&v| toml::Value::Float(v)).collect::<Vec<_>>().into()
+    x.iter()
+        .map(|&v| toml::Value::Float(v))
+        .collect::<Vec<_>>()
+        .into()
 }
 
 fn vector(v: &Vec3) -> toml::Value {

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 pub use sweep::{Axis, LoadCase, LoadKind, WorkspaceSweep};
 
-use crate::drives::{Catalogue, DriveError};
+use crate::drives::{Catalogue, DriveChoice, DriveError};
 use crate::files::{DataDir, DataFiles};
 use crate::math::{Mat3, Real};
 use crate::model::reader::TableReader;
@@ -86,6 +86,8 @@ pub struct DriveSelection {
     pub catalogue: Catalogue,
     /// Fraction above every requirement (0.2: 20 %).
     pub margin: Real,
+    /// One part number for all actuators (the default) or one each.
+    pub choice: DriveChoice,
 }
 
 /// A validated workload.
@@ -248,13 +250,29 @@ impl Workload {
             Some(mut t) => {
                 let file = base_dir.join(t.string("catalogue")?);
                 let margin = t.non_negative_or_zero("margin")?;
+                let choice = match t.optional_string("choice")? {
+                    None | Some("common") => DriveChoice::Common,
+                    Some("per_actuator") => DriveChoice::PerActuator,
+                    Some(other) => {
+                        return Err(t
+                            .error(
+                                "choice",
+                                format!("`{other}`: expected \"common\" or \"per_actuator\""),
+                            )
+                            .into())
+                    }
+                };
                 t.finish()?;
                 let catalogue =
                     Catalogue::from_file(&file).map_err(|error| WorkloadError::Drives {
                         workload: path.to_path_buf(),
                         error,
                     })?;
-                Some(DriveSelection { catalogue, margin })
+                Some(DriveSelection {
+                    catalogue,
+                    margin,
+                    choice,
+                })
             }
             None => None,
         };
