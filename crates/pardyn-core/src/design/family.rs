@@ -86,6 +86,7 @@ pub struct Family {
     platform: (Real, Vec3, Mat3),
     legs: LegBodies,
     force_limit: Option<Real>,
+    friction: (Real, Real),
 }
 
 impl Family {
@@ -132,6 +133,10 @@ impl Family {
             Some(x) => return Err(l.error("force_limit", format!("must be positive, found {x}"))),
             None => None,
         };
+        let friction = (
+            l.non_negative_or_zero("viscous")?,
+            l.non_negative_or_zero("coulomb")?,
+        );
         let rule = l.string("mass_rule")?;
         let legs = match rule {
             "fixed" => LegBodies::Fixed {
@@ -161,6 +166,7 @@ impl Family {
             platform,
             legs,
             force_limit,
+            friction,
         })
     }
 
@@ -203,6 +209,13 @@ impl Family {
                 leg.insert("stroke".into(), numbers(&[lo, hi]));
                 if let Some(f) = self.force_limit {
                     leg.insert("force_limit".into(), f.into());
+                }
+                let (viscous, coulomb) = self.friction;
+                if viscous > 0.0 {
+                    leg.insert("viscous".into(), viscous.into());
+                }
+                if coulomb > 0.0 {
+                    leg.insert("coulomb".into(), coulomb.into());
                 }
                 for (key, body) in [("cylinder", &cylinder), ("rod", &rod)] {
                     let mut t = toml::Table::new();
