@@ -352,3 +352,62 @@ fn bad_studies_and_settings_name_the_field() {
         assert!(!dir.path().join("o/designs.parquet").exists());
     }
 }
+
+/// The shipped families' nominal members are the shipped robots: joints
+/// to 1e-14 m, static forces at home to 1e-12 relative.
+#[test]
+fn the_shipped_families_reproduce_the_shipped_robots() {
+    use pardyn::design::Family;
+    use pardyn::model::LegKind;
+    for (family, robot) in [("seed", "seed"), ("industrial", "industrial")] {
+        let f = Family::from_file(&root().join(format!("workloads/families/{family}.toml")))
+            .expect("family");
+        let member = f
+            .member(&f.nominal, "nominal", Path::new("nominal"))
+            .expect("member");
+        let shipped =
+            pardyn::Robot::from_file(&root().join(format!("workloads/robots/{robot}.toml")))
+                .expect("robot");
+        for (a, b) in member.legs.iter().zip(&shipped.legs) {
+            let (
+                LegKind::Ups {
+                    base: pa,
+                    u_axis: ua,
+                    ..
+                },
+                LegKind::Ups {
+                    base: pb,
+                    u_axis: ub,
+                    ..
+                },
+            ) = (a.kind, b.kind)
+            else {
+                panic!("UPS legs");
+            };
+            assert!((pa - pb).amax() < 1e-14, "{family}: base {pa:?} vs {pb:?}");
+            assert!((ua - ub).amax() < 1e-14, "{family}: u_axis");
+            assert!(
+                (a.platform_point - b.platform_point).amax() < 1e-14,
+                "{family}: platform"
+            );
+            assert_eq!(
+                (a.stroke, a.force_limit, a.viscous, a.coulomb),
+                (b.stroke, b.force_limit, b.viscous, b.coulomb)
+            );
+        }
+        let home = shipped.home.expect("home");
+        let state =
+            pardyn::State::from_array(&std::array::from_fn(|k| if k < 6 { home[k] } else { 0.0 }));
+        let (x, y) = (
+            pardyn::inverse_dynamics(&member, &state),
+            pardyn::inverse_dynamics(&shipped, &state),
+        );
+        for i in 0..6 {
+            assert!(
+                (x.tau[i] - y.tau[i]).abs() <= 1e-12 * y.tau[i].abs(),
+                "{family}: tau_{}",
+                i + 1
+            );
+        }
+    }
+}
