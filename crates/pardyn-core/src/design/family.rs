@@ -304,7 +304,7 @@ pub fn check_parameters(values: &Parameters) -> Result<(), (usize, String)> {
 /// Base and platform joint angles of leg `i` (rad).
 fn joint_angles(i: usize, base_spacing: Real, platform_spacing: Real) -> (Real, Real) {
     let centre = 120.0 * (i / 2) as Real;
-    let (base, platform) = if i % 2 == 0 {
+    let (base, platform) = if i.is_multiple_of(2) {
         (
             centre - base_spacing / 2.0,
             centre - 60.0 + platform_spacing / 2.0,

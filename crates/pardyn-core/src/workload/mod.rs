@@ -156,7 +156,7 @@ impl Workload {
             base: &base_dir,
             files,
         };
-        let mut root = TableReader::new(path, String::new(), &table);
+        let mut root = TableReader::new(path, String::new(), table);
         let name = root.string("name")?.to_string();
         if name.is_empty()
             || !name
