@@ -6,12 +6,14 @@ Run the two shipped workloads first, then this script:
     cargo build --release
     ./target/release/pardyn run workloads/workspace-map.toml --out results/workspace-map
     ./target/release/pardyn run workloads/seed-paper.toml    --out results/seed-paper
+    ./target/release/pardyn design workloads/design-seed.toml --out results/design-seed  # optional, cell (d)
     python3 examples/notebook.py [RESULTS_ROOT]      # RESULTS_ROOT defaults to results
 
 It needs pyarrow, polars, duckdb and matplotlib
 (`pip install pyarrow polars duckdb matplotlib`). The cells (`# %%`) open as
 notebook cells in VS Code, Spyder or Jupytext; as a script it runs top to
-bottom, prints three tables and writes RESULTS_ROOT/seed-paper/worst-actuator.png.
+bottom, prints three tables (four with the design study) and writes
+RESULTS_ROOT/seed-paper/worst-actuator.png.
 """
 
 # %% Setup: the results folder, the files we need, the libraries
@@ -212,3 +214,44 @@ for path in (MAP_WORKSPACE, SEED_ENVELOPES, SEED_SAMPLES):
         by_unit.setdefault(unit or "-", []).append(column)
     for unit, columns in by_unit.items():
         print(f"    {unit:>8}: {', '.join(columns)}")
+
+
+# %% (d) A design study: which layout needs the smallest forces?
+#
+# `pardyn design workloads/design-seed.toml` writes one row per variant of
+# the seed family: its parameters, figures, `feasible`/`reason`, `pareto`
+# and `rank`. Optional here: skipped (with the command to run) if absent.
+DESIGNS = ROOT / "design-seed" / "designs.parquet"
+if not DESIGNS.is_file():
+    print(
+        f"\n(d) no {DESIGNS}; make it with:\n"
+        f"    ./target/release/pardyn design workloads/design-seed.toml --out {DESIGNS.parent}"
+    )
+else:
+    design_units = units(DESIGNS)
+    design_prov = provenance(DESIGNS)
+    designs = pl.read_parquet(DESIGNS)
+    feasible = designs.filter(pl.col("feasible"))
+    print(
+        f"\n(d) design study {design_prov.get('pardyn.workload', '?')!r} of family "
+        f"{design_prov.get('pardyn.family', '?')!r}: {designs.height} variants, "
+        f"{feasible.height} feasible, {feasible.filter(pl.col('pareto')).height} Pareto-optimal"
+    )
+    shown = ["rank", "variant", "base_radius", "platform_radius", "home_height",
+             "peak_force", "stroke_used", "worst_condition"]
+    print(
+        feasible.sort("rank")
+        .head(5)
+        .select(shown)
+        .rename({c: label(c, design_units.get(c, "")) for c in shown})
+    )
+    # Why the others are infeasible, counted by reason, in SQL.
+    reasons = duckdb.sql(
+        """
+        SELECT split_part(reason, ':', 1) AS reason, count(*) AS variants
+        FROM read_parquet(?) WHERE NOT feasible GROUP BY 1 ORDER BY 2 DESC
+        """,
+        params=[str(DESIGNS)],
+    ).pl()
+    if reasons.height:
+        print(reasons)
