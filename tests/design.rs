@@ -64,7 +64,8 @@ fn a_variants_row_is_a_plain_run_of_the_robot_file_it_writes() {
     assert!(robot.exists(), "{} written", robot.display());
 
     // `pardyn family --set` with the row's parameters writes the same robot.
-    let set: Vec<String> = pardyn::design::PARAMETERS
+    let set: Vec<String> = pardyn::design::FamilyKind::Ups
+        .parameters()
         .iter()
         .map(|p| format!("{p}={:?}", f64s(&designs, p)[best].expect("parameter")))
         .collect();
@@ -301,7 +302,7 @@ fn bad_studies_and_settings_name_the_field() {
         "radius=1",
     ]);
     assert!(
-        stderr(&o).contains("`radius` is not a family parameter"),
+        stderr(&o).contains("`radius` is not a parameter of this family"),
         "{}",
         stderr(&o)
     );
@@ -353,61 +354,157 @@ fn bad_studies_and_settings_name_the_field() {
     }
 }
 
-/// The shipped families' nominal members are the shipped robots: joints
-/// to 1e-14 m, static forces at home to 1e-12 relative.
+/// The shipped families' nominal members are the shipped robots: legs to
+/// 1e-14 m, efforts at rest at home to 1e-12 relative.
 #[test]
 fn the_shipped_families_reproduce_the_shipped_robots() {
     use pardyn::design::Family;
     use pardyn::model::LegKind;
-    for (family, robot) in [("seed", "seed"), ("industrial", "industrial")] {
-        let f = Family::from_file(&root().join(format!("workloads/families/{family}.toml")))
+    for name in ["seed", "industrial", "rus", "pus"] {
+        let f = Family::from_file(&root().join(format!("workloads/families/{name}.toml")))
             .expect("family");
         let member = f
             .member(&f.nominal, "nominal", Path::new("nominal"))
             .expect("member");
         let shipped =
-            pardyn::Robot::from_file(&root().join(format!("workloads/robots/{robot}.toml")))
+            pardyn::Robot::from_file(&root().join(format!("workloads/robots/{name}.toml")))
                 .expect("robot");
+        let close = |a: &nalgebra::Vector3<f64>, b: &nalgebra::Vector3<f64>, what: &str| {
+            assert!((a - b).amax() < 1e-14, "{name}: {what} {a:?} vs {b:?}");
+        };
         for (a, b) in member.legs.iter().zip(&shipped.legs) {
-            let (
-                LegKind::Ups {
-                    base: pa,
-                    u_axis: ua,
-                    ..
-                },
-                LegKind::Ups {
-                    base: pb,
-                    u_axis: ub,
-                    ..
-                },
-            ) = (a.kind, b.kind)
-            else {
-                panic!("UPS legs");
-            };
-            assert!((pa - pb).amax() < 1e-14, "{family}: base {pa:?} vs {pb:?}");
-            assert!((ua - ub).amax() < 1e-14, "{family}: u_axis");
-            assert!(
-                (a.platform_point - b.platform_point).amax() < 1e-14,
-                "{family}: platform"
-            );
+            match (a.kind, b.kind) {
+                (
+                    LegKind::Ups {
+                        base: pa,
+                        u_axis: ua,
+                        ..
+                    },
+                    LegKind::Ups {
+                        base: pb,
+                        u_axis: ub,
+                        ..
+                    },
+                ) => {
+                    close(&pa, &pb, "base");
+                    close(&ua, &ub, "u_axis");
+                }
+                (
+                    LegKind::Rus {
+                        base: pa,
+                        axis: xa,
+                        crank_zero: za,
+                        crank_length: ra,
+                        rod_length: la,
+                        branch: ba,
+                    },
+                    LegKind::Rus {
+                        base: pb,
+                        axis: xb,
+                        crank_zero: zb,
+                        crank_length: rb,
+                        rod_length: lb,
+                        branch: bb,
+                    },
+                ) => {
+                    close(&pa, &pb, "base");
+                    close(&xa, &xb, "axis");
+                    close(&za, &zb, "crank_zero");
+                    assert_eq!((ra, la, ba), (rb, lb, bb), "{name}");
+                }
+                (
+                    LegKind::Pus {
+                        base: pa,
+                        rail: ea,
+                        u_axis: ua,
+                        rod_length: la,
+                        branch: ba,
+                    },
+                    LegKind::Pus {
+                        base: pb,
+                        rail: eb,
+                        u_axis: ub,
+                        rod_length: lb,
+                        branch: bb,
+                    },
+                ) => {
+                    close(&pa, &pb, "base");
+                    close(&ea, &eb, "rail");
+                    close(&ua, &ub, "u_axis");
+                    assert_eq!((la, ba), (lb, bb), "{name}");
+                }
+                _ => panic!("{name}: leg kinds differ"),
+            }
+            close(&a.platform_point, &b.platform_point, "platform");
             assert_eq!(
-                (a.stroke, a.force_limit, a.viscous, a.coulomb),
-                (b.stroke, b.force_limit, b.viscous, b.coulomb)
+                (a.stroke, a.force_limit, a.viscous, a.coulomb, a.mass),
+                (b.stroke, b.force_limit, b.viscous, b.coulomb, b.mass),
+                "{name}"
             );
         }
         let home = shipped.home.expect("home");
+        assert_eq!(member.home, Some(home));
         let state =
             pardyn::State::from_array(&std::array::from_fn(|k| if k < 6 { home[k] } else { 0.0 }));
         let (x, y) = (
             pardyn::inverse_dynamics(&member, &state),
             pardyn::inverse_dynamics(&shipped, &state),
         );
+        assert_eq!(y.status, pardyn::Status::Ok);
         for i in 0..6 {
             assert!(
                 (x.tau[i] - y.tau[i]).abs() <= 1e-12 * y.tau[i].abs(),
-                "{family}: tau_{}",
-                i + 1
+                "{name}: tau_{}: {} vs {}",
+                i + 1,
+                x.tau[i],
+                y.tau[i]
             );
         }
     }
+}
+
+/// A 6-RUS study: rotary units, the kind's own parameters, a best variant.
+#[test]
+fn a_rus_family_study_ranks_its_variants_in_its_own_units() {
+    let dir = tmp();
+    let study = format!(
+        r#"name = "rus-study"
+[design]
+family = "{}"
+sampling = "halton"
+variants = 12
+[design.parameters]
+crank_length = [0.12, 0.18]
+rod_length = [0.36, 0.44]
+
+[[workspaces]]
+name = "box"
+x = [-0.03, 0.03, 5]
+y = [-0.03, 0.03, 5]
+z = 0.34
+[[workspaces.loads]]
+name = "static"
+kind = "static"
+"#,
+        s(&root().join("workloads/families/rus.toml"))
+    );
+    let path = dir.path().join("rus-study.toml");
+    std::fs::write(&path, study).expect("write");
+    let out = dir.path().join("out");
+    ok(run(&["design", s(&path), "--out", s(&out), "-q"]));
+    let d = read_parquet(&out.join("designs.parquet"));
+    let unit = |n: &str| {
+        d.schema()
+            .field_with_name(n)
+            .expect("field")
+            .metadata()
+            .get("unit")
+            .cloned()
+    };
+    assert_eq!(unit("peak_force").as_deref(), Some("N m"));
+    assert_eq!(unit("stroke_used").as_deref(), Some("rad"));
+    assert_eq!(unit("crank_length").as_deref(), Some("m"));
+    assert!(d.column_by_name("stroke_min").is_none());
+    let rank = column::<UInt32Array>(&d, "rank");
+    assert!((0..d.num_rows()).any(|r| rank.is_valid(r) && rank.value(r) == 1));
 }

@@ -13,7 +13,7 @@ use arrow::record_batch::RecordBatch;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use pardyn::design::study::parameters_with;
-use pardyn::design::{Family, Study, PARAMETERS};
+use pardyn::design::{Family, Study};
 use pardyn::exec::RunOptions as ExecOptions;
 use pardyn::io::{write_batch, TableFiles};
 use pardyn::math::Real;
@@ -166,9 +166,9 @@ pub fn run(args: DesignArgs) -> anyhow::Result<ExitCode> {
             })
             .with_context(|| format!("running {}", args.study.display()))?;
         bar.finish_and_clear();
-        vec![designs_batch(&results)?]
+        vec![designs_batch(study.family.kind, &results)?]
     };
-    let ranked = rank_designs(&batches)?;
+    let ranked = rank_designs(study.family.kind, &batches)?;
     let path = out.join("designs.parquet");
     write_batch(&path, &ranked, &design_provenance(&study))
         .with_context(|| format!("writing {}", path.display()))?;
@@ -289,14 +289,15 @@ fn print_best(study: &Study, ranked: &RecordBatch) {
         }
         return;
     }
-    let varied: Vec<&str> = study.varied.iter().map(|&k| PARAMETERS[k]).collect();
+    let names = study.family.kind.parameters();
+    let varied: Vec<&str> = study.varied.iter().map(|&k| names[k]).collect();
     let mut header = format!("{:>4} {:>7}", "rank", "variant");
     for name in &varied {
         header.push_str(&format!(" {name:>16}"));
     }
     header.push_str(&format!(
-        " {:>11} {:>10} {:>9} {:>7} {:<12}",
-        "peak_force", "stroke", "condition", "pareto", "drive"
+        " {:>13} {:>12} {:>9} {:>7} {:<12}",
+        "peak_force", "stroke_used", "condition", "pareto", "drive"
     ));
     println!("{header}");
     let variant = ranked
@@ -312,6 +313,8 @@ fn print_best(study: &Study, ranked: &RecordBatch) {
             .filter(|a| a.is_valid(r))
             .map_or(Real::NAN, |a| a.value(r))
     };
+    let actuator = study.family.kind.actuator();
+    let (effort, position) = (actuator.effort_unit(), actuator.position_unit());
     let (peak, stroke, condition, drive) = (
         f64s("peak_force"),
         f64s("stroke_used"),
@@ -328,9 +331,9 @@ fn print_best(study: &Study, ranked: &RecordBatch) {
             line.push_str(&format!(" {:>16.6}", value(&f64s(name), r)));
         }
         line.push_str(&format!(
-            " {:>9.4} N {:>8.4} m {:>9.3} {:>7} {:<12}",
-            value(&peak, r),
-            value(&stroke, r),
+            " {:>13} {:>12} {:>9.3} {:>7} {:<12}",
+            format!("{:.4} {effort}", value(&peak, r)),
+            format!("{:.4} {position}", value(&stroke, r)),
             value(&condition, r),
             if pareto.as_ref().is_some_and(|a| a.value(r)) {
                 "yes"

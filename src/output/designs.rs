@@ -16,36 +16,39 @@ use arrow::record_batch::RecordBatch;
 
 use super::tables::{nullable_column, OutputError};
 use crate::design::{
-    pareto_optimal, DriveFit, Figures, Study, Verdict, PARAMETERS, PARAMETER_UNITS,
+    pareto_optimal, DriveFit, FamilyKind, Figures, Study, Verdict, PARAMETER_COUNT,
 };
 use crate::exec::design::VariantResult;
 use crate::io::{field_with_unit, sha256_hex, Provenance};
 use crate::math::Real;
 use crate::model::Actuator;
 
-/// The figure columns after the parameters and the verdict: name, unit.
-const FIGURES: [(&str, &str); 13] = [
-    ("coverage", "1"),
-    ("peak_force", "N"),
-    ("rms_force", "N"),
-    ("peak_speed", "m/s"),
-    ("peak_power", "W"),
-    ("stroke_used", "m"),
-    ("stroke_margin", "m"),
-    ("force_margin", "N"),
-    ("worst_condition", "1"),
-    ("min_payload_capacity", "kg"),
-    ("min_linear_accel_capacity", "m/s^2"),
-    ("drive_mass", "kg"),
-    ("drive_utilisation", "1"),
-];
+/// The figure columns after the parameters and the verdict, with their
+/// units for drives of kind `a`.
+fn figures(a: Actuator) -> [(&'static str, &'static str); 13] {
+    let (effort, speed, position) = (a.effort_unit(), a.speed_unit(), a.position_unit());
+    [
+        ("coverage", "1"),
+        ("peak_force", effort),
+        ("rms_force", effort),
+        ("peak_speed", speed),
+        ("peak_power", "W"),
+        ("stroke_used", position),
+        ("stroke_margin", position),
+        ("force_margin", effort),
+        ("worst_condition", "1"),
+        ("min_payload_capacity", "kg"),
+        ("min_linear_accel_capacity", "m/s^2"),
+        ("drive_mass", "kg"),
+        ("drive_utilisation", "1"),
+    ]
+}
 
-/// The schema of a shard's rows (no `pareto`, no `rank`).
-pub fn designs_schema() -> SchemaRef {
-    // Families are 6-UPS: linear drives.
-    debug_assert_eq!(Actuator::Linear.effort_unit(), FIGURES[1].1);
+/// The schema of a shard's rows for a family of `kind` (no `pareto`, no
+/// `rank`).
+pub fn designs_schema(kind: FamilyKind) -> SchemaRef {
     let mut fields = vec![field_with_unit("variant", DataType::UInt32, false, "")];
-    for (name, unit) in PARAMETERS.iter().zip(PARAMETER_UNITS) {
+    for (name, unit) in kind.parameters().iter().zip(kind.units()) {
         fields.push(field_with_unit(name, DataType::Float64, false, unit));
     }
     fields.push(field_with_unit("feasible", DataType::Boolean, false, ""));
@@ -57,7 +60,7 @@ pub fn designs_schema() -> SchemaRef {
         true,
         "",
     ));
-    for (name, unit) in FIGURES {
+    for (name, unit) in figures(kind.actuator()) {
         fields.push(field_with_unit(name, DataType::Float64, true, unit));
     }
     fields.push(field_with_unit("drive", DataType::Utf8, true, ""));
@@ -65,11 +68,14 @@ pub fn designs_schema() -> SchemaRef {
 }
 
 /// The rows of `results`, in their order.
-pub fn designs_batch(results: &[VariantResult]) -> Result<RecordBatch, OutputError> {
+pub fn designs_batch(
+    kind: FamilyKind,
+    results: &[VariantResult],
+) -> Result<RecordBatch, OutputError> {
     let mut columns: Vec<ArrayRef> = vec![Arc::new(UInt32Array::from_iter_values(
         results.iter().map(|r| r.variant as u32),
     ))];
-    for k in 0..PARAMETERS.len() {
+    for k in 0..PARAMETER_COUNT {
         columns.push(Arc::new(Float64Array::from_iter_values(
             results.iter().map(|r| r.values[k]),
         )));
@@ -125,7 +131,7 @@ pub fn designs_batch(results: &[VariantResult]) -> Result<RecordBatch, OutputErr
             .map(|r| r.figures.as_ref().and_then(drive).map(|d| d.name.as_str()))
             .collect::<StringArray>(),
     ));
-    Ok(RecordBatch::try_new(designs_schema(), columns)?)
+    Ok(RecordBatch::try_new(designs_schema(kind), columns)?)
 }
 
 /// Every variant's rows (in variant order, from one batch or many) with
@@ -134,8 +140,8 @@ pub fn designs_batch(results: &[VariantResult]) -> Result<RecordBatch, OutputErr
 /// lightest common drive where a catalogue is given, then smallest peak
 /// force, then smallest worst condition, then variant number; null for
 /// infeasible variants).
-pub fn rank_designs(batches: &[RecordBatch]) -> Result<RecordBatch, OutputError> {
-    let schema = designs_schema();
+pub fn rank_designs(kind: FamilyKind, batches: &[RecordBatch]) -> Result<RecordBatch, OutputError> {
+    let schema = designs_schema(kind);
     let all = concat_batches(&schema, batches)?;
     let f64s = |name: &str| -> Vec<Real> {
         let a = all

@@ -123,8 +123,9 @@ pub fn run_study_shard(
             continue;
         }
         let results = evaluate_variants(study, segment.clone(), files, options, progress)?;
-        let batch = designs_batch(&results)?;
-        let mut writer = TableWriter::create(&path, designs_schema(), &provenance)?;
+        let kind = study.family.kind;
+        let batch = designs_batch(kind, &results)?;
+        let mut writer = TableWriter::create(&path, designs_schema(kind), &provenance)?;
         writer.write(&batch)?;
         writer.finish()?;
         computed += segment.len();
@@ -238,6 +239,6 @@ fn read_segment(path: &Path, study: &Study) -> Result<RecordBatch, StudyError> {
     let batches = reader
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| segment(format!("cannot read: {e}")))?;
-    arrow::compute::concat_batches(&designs_schema(), &batches)
+    arrow::compute::concat_batches(&designs_schema(study.family.kind), &batches)
         .map_err(|e| segment(format!("not a segment of this version of pardyn: {e}")))
 }

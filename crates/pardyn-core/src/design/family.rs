@@ -1,6 +1,7 @@
-//! A robot family: a 6-UPS hexapod described by a few numbers, from which
-//! each member's robot file is written. The geometry is the usual
-//! "semi-regular" hexapod (the seed robot is one member):
+//! A robot family: a hexapod (6-UPS, 6-RUS or 6-PUS) described by seven
+//! numbers, from which each member's robot is built. The geometry is the
+//! usual "semi-regular" hexapod (the seed, industrial, rus and pus robots
+//! are members):
 //!
 //! - base joints on a circle of radius `base_radius`, in three pairs
 //!   centred at 0, 120 and 240 deg, the two joints of a pair
@@ -11,11 +12,19 @@
 //!   `2k+1` at `120 k - 60 + platform_spacing / 2`, leg `2k+2` at
 //!   `120 k + 60 - platform_spacing / 2`, so each leg crosses to the
 //!   neighbouring pair;
-//! - each U-joint's first axis horizontal and tangent to the base circle;
-//! - home `[0, 0, home_height, 0, 0, 0]`, stroke `[stroke_min, stroke_max]`.
+//! - UPS: each U-joint's first axis horizontal and tangent to the base
+//!   circle; stroke `[stroke_min, stroke_max]`;
+//! - RUS: each motor axis horizontal and tangent to the base circle
+//!   (clockwise), the crank at angle 0 horizontal and radially outwards,
+//!   `crank_length` and `rod_length`;
+//! - PUS: each rail in the vertical plane through the centre and its
+//!   origin, leaning `rail_tilt` deg from the vertical towards the centre,
+//!   the U-joint's first axis tangent to the base circle, `rod_length`;
+//! - home `[0, 0, home_height, 0, 0, 0]`.
 //!
 //! The legs' bodies are either the same for every member (`mass_rule =
-//! "fixed"`) or follow from the stroke (`"per_length"`): the cylinder is a
+//! "fixed"`, every kind) or, for UPS legs, follow from the stroke
+//! (`"per_length"`): the cylinder is a
 //! solid cylinder of length `stroke_min` (the retracted leg) and the rod
 //! one of length `stroke_max - stroke_min` (the travel), each of the given
 //! radius and linear density, centre of mass at mid-length. See
@@ -28,25 +37,114 @@ use crate::math::{Mat3, Real, Vec3, LEGS};
 use crate::model::reader::{parse_toml, TableReader};
 use crate::model::{ModelError, Robot};
 
-/// The parameters of a family, in this order everywhere (`designs.parquet`
-/// columns, `--set`).
-pub const PARAMETERS: [&str; 7] = [
+/// The leg kind of a family, which fixes its seven parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FamilyKind {
+    /// 6-UPS: prismatic legs.
+    Ups,
+    /// 6-RUS: base motors turning cranks.
+    Rus,
+    /// 6-PUS: sliders on inclined rails.
+    Pus,
+}
+
+/// The parameters every kind shares, first in its list.
+const SHARED: [&str; 5] = [
     "base_radius",
     "platform_radius",
     "base_spacing",
     "platform_spacing",
     "home_height",
-    "stroke_min",
-    "stroke_max",
 ];
 
-/// Unit of each parameter of [`PARAMETERS`].
-pub const PARAMETER_UNITS: [&str; 7] = ["m", "m", "deg", "deg", "m", "m", "m"];
+impl FamilyKind {
+    /// The parameters, in this order everywhere (`designs.parquet`
+    /// columns, `--set`).
+    pub fn parameters(self) -> [&'static str; PARAMETER_COUNT] {
+        let own = match self {
+            FamilyKind::Ups => ["stroke_min", "stroke_max"],
+            FamilyKind::Rus => ["crank_length", "rod_length"],
+            FamilyKind::Pus => ["rod_length", "rail_tilt"],
+        };
+        [
+            SHARED[0], SHARED[1], SHARED[2], SHARED[3], SHARED[4], own[0], own[1],
+        ]
+    }
 
-/// Number of parameters.
-pub const PARAMETER_COUNT: usize = PARAMETERS.len();
+    /// The unit of each parameter.
+    pub fn units(self) -> [&'static str; PARAMETER_COUNT] {
+        let own = match self {
+            FamilyKind::Ups | FamilyKind::Rus => ["m", "m"],
+            FamilyKind::Pus => ["m", "deg"],
+        };
+        ["m", "m", "deg", "deg", "m", own[0], own[1]]
+    }
 
-/// Values of every parameter, in [`PARAMETERS`] order.
+    /// The drives' kind.
+    pub fn actuator(self) -> crate::model::Actuator {
+        match self {
+            FamilyKind::Rus => crate::model::Actuator::Rotary,
+            FamilyKind::Ups | FamilyKind::Pus => crate::model::Actuator::Linear,
+        }
+    }
+
+    /// The robot file's name of the legs' kind.
+    pub fn name(self) -> &'static str {
+        match self {
+            FamilyKind::Ups => "UPS",
+            FamilyKind::Rus => "RUS",
+            FamilyKind::Pus => "PUS",
+        }
+    }
+
+    /// Checks a member's parameters: `Err((index, problem))` for the first
+    /// value no hexapod of this kind can have.
+    pub fn check(self, values: &Parameters) -> Result<(), (usize, String)> {
+        let positive = |k: usize| -> Result<(), (usize, String)> {
+            let x = values[k];
+            if x.is_finite() && x > 0.0 {
+                Ok(())
+            } else {
+                Err((k, format!("must be positive, found {x}")))
+            }
+        };
+        for k in [0, 1, 4, 5] {
+            positive(k)?;
+        }
+        for k in [2, 3] {
+            let x = values[k];
+            if !(x.is_finite() && (0.0..120.0).contains(&x)) {
+                return Err((
+                    k,
+                    format!(
+                        "the two joints of a pair must be 0 to 120 deg apart (exclusive), found {x}"
+                    ),
+                ));
+            }
+        }
+        match self {
+            FamilyKind::Ups => {
+                let (lo, hi) = (values[5], values[6]);
+                if !(hi.is_finite() && hi > lo) {
+                    return Err((6, format!("must be above stroke_min ({lo}), found {hi}")));
+                }
+            }
+            FamilyKind::Rus => positive(6)?,
+            FamilyKind::Pus => {
+                let x = values[6];
+                if !(x.is_finite() && (0.0..90.0).contains(&x)) {
+                    return Err((6, format!("a tilt from 0 to 90 deg (exclusive), found {x}")));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Number of parameters of every family.
+pub const PARAMETER_COUNT: usize = 7;
+
+/// Values of every parameter, in the kind's [`FamilyKind::parameters`] order.
 pub type Parameters = [Real; PARAMETER_COUNT];
 
 /// How a member's leg bodies are made.
@@ -60,6 +158,9 @@ enum LegBodies {
         rod_density: Real,
         radius: Real,
     },
+    /// RUS and PUS: the body tables (`crank` or `slider`, and `rod`) as
+    /// the family gives them, copied into every leg.
+    Tables(Vec<(&'static str, toml::Table)>),
 }
 
 /// A leg body as the robot file writes it: mass, centre-of-mass distance
@@ -80,6 +181,8 @@ pub struct Family {
     pub path: PathBuf,
     /// Its text, for provenance.
     pub text: String,
+    /// The legs' kind.
+    pub kind: FamilyKind,
     /// The nominal member: the `[parameters]` table.
     pub nominal: Parameters,
     gravity: Vec3,
@@ -87,6 +190,9 @@ pub struct Family {
     legs: LegBodies,
     force_limit: Option<Real>,
     friction: (Real, Real),
+    /// RUS and PUS: the stroke (rad or m) and the branch of every leg.
+    stroke: Option<[Real; 2]>,
+    branch: Real,
 }
 
 impl Family {
@@ -104,23 +210,28 @@ impl Family {
         let table = parse_toml(text, path)?;
         let mut root = TableReader::new(path, String::new(), &table);
         let name = root.string("name")?.to_string();
-        let kind = root.string("kind")?;
-        if kind != "UPS" {
-            return Err(root.error(
-                "kind",
-                format!("`{kind}`: families are 6-UPS hexapods (`kind = \"UPS\"`)"),
-            ));
-        }
+        let kind = match root.string("kind")? {
+            "UPS" => FamilyKind::Ups,
+            "RUS" => FamilyKind::Rus,
+            "PUS" => FamilyKind::Pus,
+            other => {
+                return Err(root.error(
+                    "kind",
+                    format!("`{other}`: expected \"UPS\", \"RUS\" or \"PUS\""),
+                ))
+            }
+        };
         let gravity = root
             .optional_vector("gravity")?
             .unwrap_or(Vec3::from(crate::model::DEFAULT_GRAVITY));
         let mut p = root.table("parameters")?;
         let mut nominal = [0.0; PARAMETER_COUNT];
-        for (k, key) in PARAMETERS.iter().enumerate() {
+        let names = kind.parameters();
+        for (k, key) in names.iter().enumerate() {
             nominal[k] = p.number(key)?;
         }
-        if let Err((k, problem)) = check_parameters(&nominal) {
-            return Err(p.error(PARAMETERS[k], problem));
+        if let Err((k, problem)) = kind.check(&nominal) {
+            return Err(p.error(names[k], problem));
         }
         p.finish()?;
         let mut t = root.table("platform")?;
@@ -137,47 +248,102 @@ impl Family {
             l.non_negative_or_zero("viscous")?,
             l.non_negative_or_zero("coulomb")?,
         );
+        let (stroke, branch) = match kind {
+            FamilyKind::Ups => (None, -1.0),
+            FamilyKind::Rus | FamilyKind::Pus => {
+                let stroke = l.optional_numbers::<2>("stroke")?;
+                let branch = l.optional_number("branch")?.unwrap_or(-1.0);
+                if branch != 1.0 && branch != -1.0 {
+                    return Err(l.error("branch", format!("must be 1 or -1, found {branch}")));
+                }
+                (stroke, branch)
+            }
+        };
         let rule = l.string("mass_rule")?;
-        let legs = match rule {
-            "fixed" => LegBodies::Fixed {
+        let legs = match (kind, rule) {
+            (FamilyKind::Ups, "fixed") => LegBodies::Fixed {
                 cylinder: leg_body(l.table("cylinder")?)?,
                 rod: leg_body(l.table("rod")?)?,
             },
-            "per_length" => LegBodies::PerLength {
+            (FamilyKind::Ups, "per_length") => LegBodies::PerLength {
                 cylinder_density: l.positive("cylinder_density")?,
                 rod_density: l.positive("rod_density")?,
                 radius: l.positive("radius")?,
             },
-            other => {
+            (FamilyKind::Rus | FamilyKind::Pus, "fixed") => {
+                let first = if kind == FamilyKind::Rus {
+                    "crank"
+                } else {
+                    "slider"
+                };
+                let mut tables = Vec::new();
+                for key in [first, "rod"] {
+                    // Validated with the nominal member below.
+                    l.table(key)?;
+                    let raw = table
+                        .get("legs")
+                        .and_then(|v| v.get(key))
+                        .and_then(|v| v.as_table())
+                        .cloned()
+                        .unwrap_or_default();
+                    tables.push((key, raw));
+                }
+                LegBodies::Tables(tables)
+            }
+            (_, other) => {
                 return Err(l.error(
                     "mass_rule",
-                    format!("`{other}`: expected \"fixed\" or \"per_length\""),
+                    format!(
+                        "`{other}`: expected \"fixed\"{}",
+                        if kind == FamilyKind::Ups {
+                            " or \"per_length\""
+                        } else {
+                            " (for RUS and PUS legs)"
+                        }
+                    ),
                 ))
             }
         };
         l.finish()?;
         root.finish()?;
-        Ok(Self {
+        let family = Self {
             name,
             path: path.to_path_buf(),
             text: text.to_string(),
+            kind,
             nominal,
             gravity,
             platform,
             legs,
             force_limit,
             friction,
-        })
+            stroke,
+            branch,
+        };
+        // What the robot reader checks of the legs (body tables, stroke),
+        // checked once here and named as the family's fields.
+        if let Err(e) = family.member(&family.nominal, "nominal", path) {
+            let problem = match e {
+                ModelError::Field { field, problem, .. } => format!("{field}: {problem}"),
+                other => other.to_string(),
+            };
+            return Err(root_error(
+                path,
+                "legs",
+                &format!("the nominal member's {problem}"),
+            ));
+        }
+        Ok(family)
     }
 
     /// Index of a parameter by name.
-    pub fn parameter(name: &str) -> Option<usize> {
-        PARAMETERS.iter().position(|p| *p == name)
+    pub fn parameter(&self, name: &str) -> Option<usize> {
+        self.kind.parameters().iter().position(|p| *p == name)
     }
 
     /// The robot-file table of the member with `values`, named `name`.
     pub fn robot_table(&self, values: &Parameters, name: &str) -> toml::Table {
-        let [rb, rp, sb, sp, height, lo, hi] = *values;
+        let height = values[4];
         let mut root = toml::Table::new();
         root.insert("name".into(), name.into());
         root.insert("gravity".into(), vector(&self.gravity));
@@ -188,44 +354,8 @@ impl Family {
         platform.insert("com".into(), vector(com));
         platform.insert("inertia".into(), matrix(inertia));
         root.insert("platform".into(), platform.into());
-        let (cylinder, rod) = self.leg_bodies(lo, hi);
         let legs: Vec<toml::Value> = (0..LEGS)
-            .map(|i| {
-                let (base, platform) = joint_angles(i, sb, sp);
-                let mut leg = toml::Table::new();
-                leg.insert("kind".into(), "UPS".into());
-                leg.insert(
-                    "base".into(),
-                    vector(&Vec3::new(rb * base.cos(), rb * base.sin(), 0.0)),
-                );
-                leg.insert(
-                    "platform".into(),
-                    vector(&Vec3::new(rp * platform.cos(), rp * platform.sin(), 0.0)),
-                );
-                leg.insert(
-                    "u_axis".into(),
-                    vector(&Vec3::new(-base.sin(), base.cos(), 0.0)),
-                );
-                leg.insert("stroke".into(), numbers(&[lo, hi]));
-                if let Some(f) = self.force_limit {
-                    leg.insert("force_limit".into(), f.into());
-                }
-                let (viscous, coulomb) = self.friction;
-                if viscous > 0.0 {
-                    leg.insert("viscous".into(), viscous.into());
-                }
-                if coulomb > 0.0 {
-                    leg.insert("coulomb".into(), coulomb.into());
-                }
-                for (key, body) in [("cylinder", &cylinder), ("rod", &rod)] {
-                    let mut t = toml::Table::new();
-                    t.insert("mass".into(), body.mass.into());
-                    t.insert("com".into(), body.com.into());
-                    t.insert("inertia".into(), matrix(&body.inertia));
-                    leg.insert(key.into(), t.into());
-                }
-                leg.into()
-            })
+            .map(|i| self.leg_table(i, values).into())
             .collect();
         root.insert("legs".into(), legs.into());
         root
@@ -242,8 +372,9 @@ impl Family {
             self.name,
             self.path.display()
         );
-        for (k, key) in PARAMETERS.iter().enumerate() {
-            let _ = writeln!(s, "#   {key} = {:?} {}", values[k], PARAMETER_UNITS[k]);
+        let units = self.kind.units();
+        for (k, key) in self.kind.parameters().iter().enumerate() {
+            let _ = writeln!(s, "#   {key} = {:?} {}", values[k], units[k]);
         }
         s.push_str(&toml::to_string(&self.robot_table(values, name)).unwrap_or_default());
         s
@@ -260,9 +391,77 @@ impl Family {
         Robot::from_table(&self.robot_table(values, name), path)
     }
 
-    fn leg_bodies(&self, lo: Real, hi: Real) -> (Body, Body) {
-        match &self.legs {
+    /// Leg `i`'s `[[legs]]` table.
+    fn leg_table(&self, i: usize, values: &Parameters) -> toml::Table {
+        let [rb, rp, sb, sp, _, a, b] = *values;
+        let (base, platform) = joint_angles(i, sb, sp);
+        let (cos, sin) = (base.cos(), base.sin());
+        let mut leg = toml::Table::new();
+        leg.insert("kind".into(), self.kind.name().into());
+        leg.insert("base".into(), vector(&Vec3::new(rb * cos, rb * sin, 0.0)));
+        leg.insert(
+            "platform".into(),
+            vector(&Vec3::new(rp * platform.cos(), rp * platform.sin(), 0.0)),
+        );
+        let tangent = Vec3::new(-sin, cos, 0.0);
+        let outwards = Vec3::new(cos, sin, 0.0);
+        match self.kind {
+            FamilyKind::Ups => {
+                leg.insert("u_axis".into(), vector(&tangent));
+                leg.insert("stroke".into(), numbers(&[a, b]));
+            }
+            FamilyKind::Rus => {
+                leg.insert("axis".into(), vector(&-tangent));
+                leg.insert("crank_zero".into(), vector(&outwards));
+                leg.insert("crank_length".into(), a.into());
+                leg.insert("rod_length".into(), b.into());
+                leg.insert("branch".into(), (self.branch as i64).into());
+            }
+            FamilyKind::Pus => {
+                let tilt = b.to_radians();
+                let rail = Vec3::z() * tilt.cos() - outwards * tilt.sin();
+                leg.insert("rail".into(), vector(&rail));
+                leg.insert("u_axis".into(), vector(&tangent));
+                leg.insert("rod_length".into(), a.into());
+                leg.insert("branch".into(), (self.branch as i64).into());
+            }
+        }
+        if let Some(stroke) = self.stroke {
+            leg.insert("stroke".into(), numbers(&stroke));
+        }
+        if let Some(f) = self.force_limit {
+            leg.insert("force_limit".into(), f.into());
+        }
+        let (viscous, coulomb) = self.friction;
+        if viscous > 0.0 {
+            leg.insert("viscous".into(), viscous.into());
+        }
+        if coulomb > 0.0 {
+            leg.insert("coulomb".into(), coulomb.into());
+        }
+        if let LegBodies::Tables(tables) = &self.legs {
+            for (key, t) in tables {
+                leg.insert((*key).into(), t.clone().into());
+            }
+        }
+        if let Some((cylinder, rod)) = self.leg_bodies(a, b) {
+            for (key, body) in [("cylinder", &cylinder), ("rod", &rod)] {
+                let mut t = toml::Table::new();
+                t.insert("mass".into(), body.mass.into());
+                t.insert("com".into(), body.com.into());
+                t.insert("inertia".into(), matrix(&body.inertia));
+                leg.insert(key.into(), t.into());
+            }
+        }
+        leg
+    }
+
+    /// A UPS leg's cylinder and rod for the stroke `[lo, hi]` (RUS and
+    /// PUS legs keep their tables: `None`).
+    fn leg_bodies(&self, lo: Real, hi: Real) -> Option<(Body, Body)> {
+        Some(match &self.legs {
             LegBodies::Fixed { cylinder, rod } => (*cylinder, *rod),
+            LegBodies::Tables(_) => return None,
             LegBodies::PerLength {
                 cylinder_density,
                 rod_density,
@@ -271,34 +470,8 @@ impl Family {
                 solid_cylinder(*cylinder_density, lo, *radius),
                 solid_cylinder(*rod_density, hi - lo, *radius),
             ),
-        }
+        })
     }
-}
-
-/// Checks a member's parameters: `Err((index, problem))` for the first
-/// value no hexapod of this family can have.
-pub fn check_parameters(values: &Parameters) -> Result<(), (usize, String)> {
-    let [rb, rp, sb, sp, height, lo, hi] = *values;
-    let positive = [(0, rb), (1, rp), (4, height), (5, lo)];
-    for (k, x) in positive {
-        if !(x.is_finite() && x > 0.0) {
-            return Err((k, format!("must be positive, found {x}")));
-        }
-    }
-    for (k, x) in [(2, sb), (3, sp)] {
-        if !(x.is_finite() && (0.0..120.0).contains(&x)) {
-            return Err((
-                k,
-                format!(
-                    "the two joints of a pair must be 0 to 120 deg apart (exclusive), found {x}"
-                ),
-            ));
-        }
-    }
-    if !(hi.is_finite() && hi > lo) {
-        return Err((6, format!("must be above stroke_min ({lo}), found {hi}")));
-    }
-    Ok(())
 }
 
 /// Base and platform joint angles of leg `i` (rad).
@@ -328,6 +501,14 @@ fn solid_cylinder(density: Real, length: Real, radius: Real) -> Body {
         mass,
         com: length / 2.0,
         inertia: Mat3::from_diagonal(&Vec3::new(transverse, transverse, axial)),
+    }
+}
+
+fn root_error(path: &Path, field: &str, problem: &str) -> ModelError {
+    ModelError::Field {
+        path: path.to_path_buf(),
+        field: field.to_string(),
+        problem: problem.to_string(),
     }
 }
 
@@ -474,7 +655,7 @@ inertia = [[5.0e-5, 0.0, 0.0], [0.0, 5.0e-5, 0.0], [0.0, 0.0, 1.0e-6]]
         // Cylinder 0.5 kg/m x 0.40 m, rod 0.25 kg/m x 0.70 m.
         let leg = &robot.legs[0];
         assert!((leg.mass - (0.2 + 0.175)).abs() < 1e-15, "{}", leg.mass);
-        let (_, rod) = f.leg_bodies(0.4, 1.1);
+        let (_, rod) = f.leg_bodies(0.4, 1.1).expect("UPS legs");
         let (l, r) = (1.1 - 0.4, 0.02);
         let m = 0.25 * l;
         assert_eq!(rod.inertia[(0, 0)], m * (3.0 * r * r + l * l) / 12.0);
@@ -494,11 +675,11 @@ inertia = [[5.0e-5, 0.0, 0.0], [0.0, 5.0e-5, 0.0], [0.0, 0.0, 1.0e-6]]
             "f.toml: `parameters.stroke_max`: must be above stroke_min (0.4), found 0.3"
         );
         let e = Family::from_toml_str(
-            &SEED_FAMILY.replace("kind = \"UPS\"", "kind = \"RUS\""),
+            &SEED_FAMILY.replace("kind = \"UPS\"", "kind = \"RPS\""),
             Path::new("f.toml"),
         )
         .expect_err("kind");
-        assert!(e.to_string().contains("`kind`: `RUS`"), "{e}");
+        assert!(e.to_string().contains("`kind`: `RPS`"), "{e}");
         let e = Family::from_toml_str(
             &SEED_FAMILY.replace("base_spacing = 30.0", "base_spacing = 130.0"),
             Path::new("f.toml"),

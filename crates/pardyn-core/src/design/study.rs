@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::family::{check_parameters, Family, Parameters, PARAMETERS};
+use super::family::{Family, Parameters};
 use super::sampling::{unit_points, Sampling, MAX_HALTON_DIMENSIONS};
 use crate::files::DataFiles;
 use crate::math::Real;
@@ -37,7 +37,7 @@ pub struct Study {
     pub family: Family,
     /// How the variants were drawn.
     pub sampling: Sampling,
-    /// The parameters that vary, as indices into [`PARAMETERS`].
+    /// The parameters that vary, as indices into the family's parameters.
     pub varied: Vec<usize>,
     /// Every variant's parameters, in variant order.
     pub variants: Vec<Parameters>,
@@ -113,7 +113,8 @@ impl Study {
         }
         let mut p = t.table("parameters")?;
         let mut ranges: Vec<(usize, [Real; 2], usize)> = Vec::new();
-        for (k, key) in PARAMETERS.iter().enumerate() {
+        let names = family.kind.parameters();
+        for (k, key) in names.iter().enumerate() {
             let range = if sampling == Sampling::Grid {
                 match p.optional_number_or_array::<3>(key)? {
                     Some(Err([lo, hi, steps])) => {
@@ -144,7 +145,7 @@ impl Study {
             for x in [lo, hi] {
                 let mut values = family.nominal;
                 values[k] = x;
-                if let Err((j, problem)) = check_parameters(&values) {
+                if let Err((j, problem)) = family.kind.check(&values) {
                     if j == k {
                         return Err(p.error(key, problem));
                     }
@@ -159,7 +160,7 @@ impl Study {
                 "parameters",
                 format!(
                     "name at least one parameter to vary (of {})",
-                    PARAMETERS.join(", ")
+                    names.join(", ")
                 ),
             ));
         }
@@ -184,11 +185,11 @@ impl Study {
         if let Some((v, (k, problem))) = variants
             .iter()
             .enumerate()
-            .find_map(|(v, x)| check_parameters(x).err().map(|e| (v, e)))
+            .find_map(|(v, x)| family.kind.check(x).err().map(|e| (v, e)))
         {
             return Err(t_error(
                 path,
-                &format!("design.parameters.{}", PARAMETERS[k]),
+                &format!("design.parameters.{}", names[k]),
                 &format!("variant {v}: {problem} (the ranges of two parameters cross)"),
             ));
         }
@@ -317,16 +318,6 @@ fn variants(
     }
 }
 
-/// Parameters of `values` as `name = value` pairs, for messages.
-pub fn describe(values: &Parameters) -> String {
-    PARAMETERS
-        .iter()
-        .zip(values)
-        .map(|(k, x)| format!("{k} = {x}"))
-        .collect::<Vec<_>>()
-        .join(", ")
-}
-
 /// Applies `--set name=value,...` to the family's nominal member.
 pub fn parameters_with(family: &Family, settings: &str) -> Result<Parameters, String> {
     let mut values = family.nominal;
@@ -335,16 +326,20 @@ pub fn parameters_with(family: &Family, settings: &str) -> Result<Parameters, St
             return Err(format!("`{item}`: expected name=value"));
         };
         let (key, value) = (key.trim(), value.trim());
-        let Some(k) = Family::parameter(key) else {
+        let Some(k) = family.parameter(key) else {
             return Err(format!(
-                "`{key}` is not a family parameter (one of {})",
-                PARAMETERS.join(", ")
+                "`{key}` is not a parameter of this family (one of {})",
+                family.kind.parameters().join(", ")
             ));
         };
         values[k] = value
             .parse::<Real>()
             .map_err(|_| format!("`{key}`: `{value}` is not a number"))?;
     }
-    check_parameters(&values).map_err(|(k, problem)| format!("`{}`: {problem}", PARAMETERS[k]))?;
+    let names = family.kind.parameters();
+    family
+        .kind
+        .check(&values)
+        .map_err(|(k, problem)| format!("`{}`: {problem}", names[k]))?;
     Ok(values)
 }
