@@ -17,6 +17,7 @@
 //! - [`output`]: the run's tables (envelopes, workspace, samples, capacity,
 //!   drives, simulations) as Arrow schemas and batches.
 //! - [`plot`]: PNG and SVG figures of those tables.
+//! - [`export`]: the robot in other programs' model formats (MuJoCo's MJCF).
 //!
 //! The command line (`src/main.rs`, `src/cli/`) is a thin layer over these.
 //! `ARCHITECTURE.md` at the repository's root maps the whole.
@@ -27,6 +28,7 @@ pub use pardyn_core::{
 };
 
 pub mod exec;
+pub mod export;
 pub mod io;
 pub mod output;
 pub mod pipeline;

@@ -13,6 +13,7 @@ mod identities;
 mod kernel;
 mod layers;
 mod malformed;
+mod mjcf;
 mod oracle;
 mod payload_sweep;
 mod props;

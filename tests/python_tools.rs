@@ -1,7 +1,8 @@
 //! The Parquet outputs read back by the Python tools users reach for:
 //! pyarrow, polars and DuckDB (`tests/python/test_outputs.py`), and the
 //! notebook-style example `examples/notebook.py` (which also needs
-//! matplotlib).
+//! matplotlib); and the MJCF export run in MuJoCo against pardyn's own
+//! forces (`tests/python/test_mjcf.py`, which needs mujoco).
 //!
 //! Runs `pardyn run` on the `seed-paper` and `workspace-map` workloads into a
 //! temporary folder, then both scripts on the results. Without Python 3.11+
@@ -247,4 +248,42 @@ fn python_tools_read_the_shards_as_one_dataset() {
         stdout.lines().last() == Some("3 passed, 0 failed"),
         "{report}"
     );
+}
+
+/// The MJCF export in MuJoCo (`tests/python/test_mjcf.py`): it loads with
+/// its loops closed, its static actuator forces at home equal pardyn's,
+/// and pardyn's inverse-dynamics forces drive it along the shipped
+/// trajectories within the documented tolerance (docs/mjcf.md).
+#[test]
+fn python_mujoco_runs_the_exported_model_as_pardyn_computes_it() {
+    if let Err(why) = python_has("tomllib, numpy, pyarrow, mujoco") {
+        skip(
+            "tests/python/test_mjcf.py",
+            &format!("{why} (needs Python 3.11+ with mujoco and pyarrow)"),
+        );
+        return;
+    }
+    let tmp = tempfile::Builder::new()
+        .prefix("pardyn-python-mjcf-")
+        .tempdir()
+        .expect("temporary folder");
+    let bin = PathBuf::from(env!("CARGO_BIN_EXE_pardyn"));
+    let checks = python(
+        &root().join("tests/python/test_mjcf.py"),
+        &[&bin, &root(), tmp.path()],
+        tmp.path(),
+    );
+    let report = describe("tests/python/test_mjcf.py", &checks);
+    assert!(checks.status.success(), "{report}");
+    let stdout = String::from_utf8_lossy(&checks.stdout);
+    let summary = stdout.lines().last().unwrap_or("");
+    assert!(
+        summary.ends_with(" passed, 0 failed")
+            && summary
+                .split(' ')
+                .next()
+                .is_some_and(|n| n.parse::<u32>().is_ok_and(|n| n > 0)),
+        "unexpected closing line {summary:?}\n{report}"
+    );
+    println!("{stdout}");
 }

@@ -20,7 +20,7 @@ pub struct CheckArgs {
     pose: Option<[f64; 6]>,
 }
 
-fn parse_pose(text: &str) -> Result<[f64; 6], String> {
+pub(crate) fn parse_pose(text: &str) -> Result<[f64; 6], String> {
     let values: Vec<f64> = text
         .split(',')
         .map(|v| {

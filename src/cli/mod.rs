@@ -6,6 +6,7 @@ mod bench;
 mod capacity;
 mod check;
 mod drives;
+mod export;
 mod finish;
 mod merge;
 mod run;
@@ -39,7 +40,8 @@ Examples:
   pardyn inverse --robot workloads/robots/seed.toml --states workloads/states/seed-paper.csv --out results/forces.csv
   pardyn simulate workloads/seed-paper.toml --only error-closed-loop
   pardyn capacity --robot workloads/robots/seed.toml --states workloads/states/seed-paper.csv --out results/capacity.csv
-  pardyn run workloads/sizing-industrial.toml --drives workloads/drives/example-catalogue.csv --drive-margin 0.2";
+  pardyn run workloads/sizing-industrial.toml --drives workloads/drives/example-catalogue.csv --drive-margin 0.2
+  pardyn export-mjcf workloads/robots/seed.toml --out results/seed.xml";
 
 /// Inverse and direct dynamics of parallel robots (Gough-Stewart hexapods,
 /// 6-RUS, 6-PUS) in bulk, by Khalil's structural decomposition.
@@ -138,6 +140,10 @@ enum Command {
     /// batched SIMD kernel on one thread and across threads, a workspace
     /// sweep end to end, and 100 payload variants through the payload sweep.
     Bench(bench::BenchArgs),
+    /// Write the robot as a MuJoCo model (MJCF XML): legs as chains of
+    /// bodies, loops closed by equality constraints, motors on the
+    /// actuated joints.
+    ExportMjcf(export::ExportMjcfArgs),
 }
 
 /// Parses the command line and runs the command.
@@ -152,6 +158,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Command::Simulate(args) => simulate::run(args),
         Command::Merge(args) => merge::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::ExportMjcf(args) => export::run(args),
     }
 }
 
