@@ -56,6 +56,14 @@ pub fn run(args: ExportMjcfArgs) -> anyhow::Result<ExitCode> {
     let xml = to_mjcf(robot, &options).with_context(|| format!("{}", args.robot.display()))?;
     write_atomically(&args.out, xml.as_bytes())
         .with_context(|| format!("cannot write {}", args.out.display()))?;
+    let wrench = &robot.wrench;
+    if wrench.force.norm() > 0.0 || wrench.moment.norm() > 0.0 {
+        eprintln!(
+            "{}: note: the robot's [wrench] is a load, not part of the MuJoCo model; apply it \
+             through xfrc_applied on `platform` (docs/mjcf.md)",
+            args.robot.display()
+        );
+    }
     eprintln!(
         "{}: MuJoCo model of `{}` at pose {:?} written to {}",
         args.robot.display(),

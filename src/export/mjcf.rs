@@ -10,13 +10,15 @@ use std::fmt::Write;
 use nalgebra::{Rotation3, UnitQuaternion};
 
 use crate::kinematics::{inverse_geometry, robot_geometry};
-use crate::math::{Mat3, Real, Vec3, LEGS};
+use crate::math::{Mat3, Real, Vec3};
 use crate::model::{JointType, Leg, LinkInertia, Robot};
 use crate::state::{State, Status};
 
-/// Integration step written into `<option timestep>`, s: small enough that
-/// RK4 and the equality constraints' time constant below resolve a
-/// hexapod's fastest leg motions (see `docs/mjcf.md`).
+/// Integration step written into `<option timestep>`, s. MuJoCo's
+/// departure from the rigid model is second order in it (the loop
+/// closures' time constant is four steps); at this step the shipped robots
+/// follow pardyn's forces open loop within 2.5e-6 m over a second
+/// (`docs/mjcf.md`).
 pub const DEFAULT_TIMESTEP: Real = 2.5e-4;
 
 /// Why a robot cannot be written as MJCF.
@@ -88,7 +90,7 @@ pub fn to_mjcf(robot: &Robot, options: &MjcfOptions) -> Result<String, MjcfError
     let _ = writeln!(
         x,
         "  <option timestep=\"{}\" gravity=\"{}\" integrator=\"RK4\" solver=\"Newton\" \
-         cone=\"elliptic\" jacobian=\"dense\" iterations=\"200\" tolerance=\"1e-12\" \
+         jacobian=\"dense\" iterations=\"200\" tolerance=\"1e-12\" \
          ls_iterations=\"50\">",
         num(options.timestep),
         vec3(&robot.gravity)
@@ -146,12 +148,12 @@ pub fn to_mjcf(robot: &Robot, options: &MjcfOptions) -> Result<String, MjcfError
         );
     }
     x.push_str("  </equality>\n  <actuator>\n");
-    for i in 0..LEGS {
+    for (i, leg) in robot.legs.iter().enumerate() {
         let n = i + 1;
         let _ = writeln!(
             x,
             "    <motor name=\"tau_{n}\" joint=\"leg{n}_q{}\" gear=\"1\"/>",
-            robot.legs[i].chain.actuated + 1
+            leg.chain.actuated + 1
         );
     }
     x.push_str("  </actuator>\n</mujoco>\n");
