@@ -16,19 +16,17 @@ fn robot(name: &str) -> Robot {
     Robot::from_file(&root().join(format!("workloads/robots/{name}.toml"))).expect("robot")
 }
 
-/// The value of `attribute` in the element whose `name` is `name`.
-fn attribute(xml: &str, name: &str, attribute: &str) -> String {
+/// The value of `attribute` in the element whose `name` is `name`, if it
+/// has one.
+fn attribute(xml: &str, name: &str, attribute: &str) -> Option<String> {
     let start = xml
         .find(&format!("name=\"{name}\""))
         .unwrap_or_else(|| panic!("no element named {name}"));
     let element = &xml[xml[..start].rfind('<').expect("element")..];
     let element = &element[..element.find('>').expect("end of element")];
     let key = format!(" {attribute}=\"");
-    let from = element
-        .find(&key)
-        .unwrap_or_else(|| panic!("{name} has no {attribute}: {element}"))
-        + key.len();
-    element[from..from + element[from..].find('"').expect("quote")].to_string()
+    let from = element.find(&key)? + key.len();
+    Some(element[from..from + element[from..].find('"').expect("quote")].to_string())
 }
 
 #[test]
@@ -56,21 +54,24 @@ fn every_shipped_robot_exports_with_its_loops_motors_and_home_joint_values() {
         let sample = inverse_dynamics(&robot, &state);
         assert_eq!(sample.status, Status::Ok, "{name}");
         for (i, leg) in robot.legs.iter().enumerate() {
-            let joint = attribute(&xml, &format!("tau_{}", i + 1), "joint");
+            let joint = attribute(&xml, &format!("tau_{}", i + 1), "joint").expect("joint");
             assert_eq!(joint, format!("leg{}_q{}", i + 1, leg.chain.actuated + 1));
-            let value: f64 = attribute(&xml, &joint, "ref").parse().expect("number");
+            let value: f64 = attribute(&xml, &joint, "ref")
+                .expect("ref")
+                .parse()
+                .expect("number");
             assert!(
                 (value - sample.q[i]).abs() <= 1e-12 * sample.q[i].abs().max(1.0),
                 "{name} leg {}: ref {value}, q {}",
                 i + 1,
                 sample.q[i]
             );
-            match leg.stroke {
-                Some([lo, hi]) => {
-                    assert_eq!(attribute(&xml, &joint, "range"), format!("{lo:?} {hi:?}"))
-                }
-                None => assert!(!xml.contains(&format!("name=\"{joint}\" range"))),
-            }
+            assert_eq!(
+                attribute(&xml, &joint, "range"),
+                leg.stroke.map(|[lo, hi]| format!("{lo:?} {hi:?}")),
+                "{name} leg {}",
+                i + 1
+            );
         }
     }
 }

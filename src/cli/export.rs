@@ -36,6 +36,9 @@ pub struct ExportMjcfArgs {
     /// constant is four steps).
     #[arg(long, default_value_t = DEFAULT_TIMESTEP)]
     timestep: f64,
+    /// No summary on stderr (a note about an unexported [wrench] is still shown).
+    #[arg(long, short = 'q')]
+    quiet: bool,
 }
 
 /// `pardyn export-mjcf`.
@@ -64,13 +67,15 @@ pub fn run(args: ExportMjcfArgs) -> anyhow::Result<ExitCode> {
             args.robot.display()
         );
     }
-    eprintln!(
-        "{}: MuJoCo model of `{}` at pose {:?} written to {}",
-        args.robot.display(),
-        robot.name,
-        pose,
-        args.out.display()
-    );
+    if !args.quiet {
+        eprintln!(
+            "{}: MuJoCo model of `{}` at pose {:?} written to {}",
+            args.robot.display(),
+            robot.name,
+            pose,
+            args.out.display()
+        );
+    }
     Ok(ExitCode::SUCCESS)
 }
 
