@@ -14,6 +14,7 @@ mod identities;
 mod kernel;
 mod layers;
 mod malformed;
+mod mjcf;
 mod oracle;
 mod payload_sweep;
 mod props;
