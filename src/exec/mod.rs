@@ -137,6 +137,21 @@ impl BatchScratch {
         }
     }
 
+    /// Sets columns `columns` (of the 18 state columns) of the first
+    /// `states.len()` rows from `states`, column by column.
+    pub fn set_columns(&mut self, states: &[[Real; 18]], columns: std::ops::Range<usize>) {
+        for k in columns {
+            for (slot, x) in self.columns[k].iter_mut().zip(states) {
+                *slot = x[k];
+            }
+        }
+    }
+
+    /// Sets state column `k` of every row to `value`.
+    pub fn fill_column(&mut self, k: usize, value: Real) {
+        self.columns[k].fill(value);
+    }
+
     /// Puts `state` at `row`.
     pub fn set(&mut self, row: usize, state: &State) {
         for (column, x) in self.columns.iter_mut().zip(state.to_array()) {

@@ -144,6 +144,28 @@ pub fn load_state(pose: &State, kind: &LoadKind) -> State {
     }
 }
 
+/// The 12 twist and acceleration columns a load case puts on every grid
+/// pose, as [`load_state`] does.
+fn load_motion(kind: &LoadKind) -> [Real; 12] {
+    let mut m = [0.0; 12];
+    match kind {
+        LoadKind::Static => {}
+        LoadKind::Motion {
+            twist,
+            acceleration,
+        }
+        | LoadKind::Capacity {
+            twist,
+            acceleration,
+        } => {
+            m[..6].copy_from_slice(twist);
+            m[6..].copy_from_slice(acceleration);
+        }
+        LoadKind::WorstAcceleration { twist, .. } => m[..6].copy_from_slice(twist),
+    }
+    m
+}
+
 /// Per-thread buffers of the workers.
 #[derive(Default)]
 struct Scratch {
@@ -204,12 +226,13 @@ fn compute_chunk(
         }
         Source::Workspace(i) => {
             let sweep = &workload.workspaces[i];
-            let mut digits = sweep.grid_index(chunk.start);
+            let mut cursor = sweep.cursor(chunk.start);
             for _ in samples {
-                let pose = sweep.pose_at(&digits);
-                sweep.advance(&mut digits);
+                let mut x = [0.0; 18];
+                x[..6].copy_from_slice(cursor.pose());
+                cursor.advance();
                 r.time.push(Real::NAN);
-                r.states.push(pose.to_array());
+                r.states.push(x);
             }
             Some(&sweep.loads)
         }
@@ -219,13 +242,18 @@ fn compute_chunk(
         |c: usize| kernel.is_some() && !matches!(kind(c), Some(LoadKind::WorstAcceleration { .. }));
     let mut condition_known = false;
     if let Some(model) = kernel {
+        batch.resize(n);
+        // The poses are the same for every load; a load's twist and
+        // acceleration are the same at every pose (`load_state`).
+        batch.set_columns(&r.states, 0..6);
         for c in (0..cases).filter(|&c| batched(c)) {
-            batch.resize(n);
-            for (row, x) in r.states.iter().enumerate() {
-                let state = State::from_array(x);
-                match kind(c) {
-                    Some(k) => batch.set(row, &load_state(&state, k)),
-                    None => batch.set(row, &state),
+            match kind(c) {
+                None => batch.set_columns(&r.states, 6..18),
+                Some(k) => {
+                    let motion = load_motion(k);
+                    for (j, &x) in motion.iter().enumerate() {
+                        batch.fill_column(6 + j, x);
+                    }
                 }
             }
             // Only sweeps write the condition number, once per pose.

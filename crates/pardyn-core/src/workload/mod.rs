@@ -7,7 +7,7 @@ mod sweep;
 
 use std::path::{Path, PathBuf};
 
-pub use sweep::{Axis, LoadCase, LoadKind, WorkspaceSweep};
+pub use sweep::{Axis, GridCursor, LoadCase, LoadKind, WorkspaceSweep};
 
 use crate::drives::{Catalogue, DriveChoice, DriveError};
 use crate::files::{DataDir, DataFiles};

@@ -29,6 +29,39 @@ impl Axis {
     }
 }
 
+/// Walks a sweep's grid in pose order, recomputing only the axes whose
+/// step changed (the values are those of [`WorkspaceSweep::pose_at`]).
+#[derive(Clone, Debug)]
+pub struct GridCursor<'a> {
+    sweep: &'a WorkspaceSweep,
+    digits: [usize; 6],
+    pose: [Real; 6],
+}
+
+impl GridCursor<'_> {
+    /// `x y z roll pitch yaw` of the current pose.
+    // Called per sample from the engine, in another crate.
+    #[inline]
+    pub fn pose(&self) -> &[Real; 6] {
+        &self.pose
+    }
+
+    /// Moves to the next pose.
+    #[inline]
+    pub fn advance(&mut self) {
+        let axes = &self.sweep.axes;
+        for k in (0..6).rev() {
+            self.digits[k] += 1;
+            if self.digits[k] < axes[k].steps {
+                self.pose[k] = axes[k].value(self.digits[k]);
+                return;
+            }
+            self.digits[k] = 0;
+            self.pose[k] = axes[k].value(0);
+        }
+    }
+}
+
 /// How a load case loads the platform at each grid pose.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum LoadKind {
@@ -124,6 +157,17 @@ impl WorkspaceSweep {
                 return;
             }
             digits[k] = 0;
+        }
+    }
+
+    /// A cursor at grid pose `index`, to walk the grid in order.
+    pub fn cursor(&self, index: u64) -> GridCursor<'_> {
+        let digits = self.grid_index(index);
+        let pose = std::array::from_fn(|k| self.axes[k].value(digits[k]));
+        GridCursor {
+            sweep: self,
+            digits,
+            pose,
         }
     }
 
