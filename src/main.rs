@@ -13,6 +13,18 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    // glibc serves blocks above 128 KiB with their own mmap and unmaps
+    // them on free: a chunk's buffers (a few hundred KiB, made and dropped
+    // thousands of times a second, and anew for each variant of a design
+    // study) then cost a system call and page faults each time. Keep them
+    // on the heap, where freed memory is reused; peak memory is unchanged.
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: called before any thread exists or any allocation is large;
+    // both are documented mallopt parameters.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 64 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 128 << 20);
+    }
     match cli::run() {
         Ok(code) => code,
         Err(err) => {
