@@ -11,7 +11,9 @@ use crate::dynamics::{inverse_dynamics_with, Workspace};
 use crate::exec::capacity::has_capacity_loads;
 use crate::exec::sink::{ChunkSink, RowBuilder, SinkError};
 use crate::exec::stripes::CaseTotals;
-use crate::exec::{run_ranges, ChunkResult, Progress, RunError, RunOptions, SampleRange};
+use crate::exec::{
+    run_ranges, ChunkResult, Progress, RunError, RunOptions, SampleRange, REDUCTION_BLOCK,
+};
 use crate::files::DataFiles;
 use crate::math::Real;
 use crate::plan::{Plan, Source};
@@ -110,11 +112,19 @@ pub fn duty_figures(
         min_payload_capacity: None,
         min_linear_capacity: None,
     });
+    // A study's duties are often small (10^3 to 10^4 samples): chunks of a
+    // quarter of each thread's share keep every thread busy. Results do not
+    // depend on the chunk size.
+    let share = plan.total_samples as usize / (4 * rayon::current_num_threads().max(1));
+    let options = RunOptions {
+        chunk: options.chunk.min(share.max(REDUCTION_BLOCK)),
+        ..options.clone()
+    };
     let mut totals = CaseTotals::new(&plan);
     run_ranges(
         workload,
         &plan,
-        options,
+        &options,
         &ranges,
         &rows,
         &mut sink,
