@@ -1,7 +1,8 @@
 //! The Parquet outputs read back by the Python tools users reach for:
 //! pyarrow, polars and DuckDB (`tests/python/test_outputs.py`), and the
 //! notebook-style example `examples/notebook.py` (which also needs
-//! matplotlib).
+//! matplotlib); and state files those tools write, read by `pardyn inverse`
+//! (`tests/python/test_state_files.py`).
 //!
 //! Runs `pardyn run` on the `seed-paper` and `workspace-map` workloads into a
 //! temporary folder, then both scripts on the results. Without Python 3.11+
@@ -245,6 +246,42 @@ fn python_tools_read_the_shards_as_one_dataset() {
     let stdout = String::from_utf8_lossy(&checks.stdout);
     assert!(
         stdout.lines().last() == Some("3 passed, 0 failed"),
+        "{report}"
+    );
+}
+
+/// State files as users' tools write them (pyarrow under every codec and
+/// page layout, float32 and integer columns, tiny row groups; polars; DuckDB,
+/// a file and a Hive-partitioned folder), read by `pardyn inverse` with the
+/// efforts of the same values read from CSV, bit for bit
+/// (`tests/python/test_state_files.py`).
+#[test]
+fn python_tools_write_state_files_pardyn_inverse_reads() {
+    if let Err(why) = python_has("numpy, pyarrow, polars, duckdb") {
+        skip(
+            "tests/python/test_state_files.py",
+            &format!("{why} (needs numpy, pyarrow, polars, duckdb)"),
+        );
+        return;
+    }
+    let tmp = tempfile::Builder::new()
+        .prefix("pardyn-python-states-")
+        .tempdir()
+        .expect("temporary folder");
+    let checks = python(
+        &root().join("tests/python/test_state_files.py"),
+        &[
+            Path::new(env!("CARGO_BIN_EXE_pardyn")),
+            &root().join("workloads/robots/seed.toml"),
+            tmp.path(),
+        ],
+        tmp.path(),
+    );
+    let report = describe("tests/python/test_state_files.py", &checks);
+    assert!(checks.status.success(), "{report}");
+    let stdout = String::from_utf8_lossy(&checks.stdout);
+    assert!(
+        stdout.lines().last() == Some("19 passed, 0 failed"),
         "{report}"
     );
 }
