@@ -62,6 +62,7 @@ pub fn run(args: CapacityArgs) -> anyhow::Result<ExitCode> {
         &prov,
         &args.output,
         args.run.quiet,
+        &pool,
         |table, states, progress| {
             let samples = pool
                 .install(|| capacity_of_states(&model, states, args.run.chunk as usize, progress));

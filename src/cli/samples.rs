@@ -121,48 +121,97 @@ pub(crate) fn report(out: &Path, counts: &RowCounts, quiet: bool) -> ExitCode {
 /// rows, and which rows had a missing state value.
 type Computed = (RecordBatch, Vec<Status>, Vec<bool>);
 
+/// What the computing thread hands the writing thread.
+enum ToWrite {
+    /// The next rows of the output.
+    Rows(RecordBatch),
+    /// Every row was computed: finish the file and move it into place.
+    /// Without this message the writer is dropped, leaving nothing.
+    Finish,
+}
+
 /// Writes `pieces` of input (`total` rows, where known) through `compute`
-/// into `out`, piece by piece: memory is bounded by a piece whatever the
-/// input's size, rows stay in input order, and nothing is under `out` until
-/// every piece is written. Errors of `compute` name `input`. Returns what
-/// became of the rows.
+/// into `out`, piece by piece: memory is bounded by a few pieces whatever
+/// the input's size, rows stay in input order, and nothing is under `out`
+/// until every piece is written. Reading, computing and writing overlap:
+/// the next piece is read on a thread of its own while this one computes
+/// (on `pool`), and the previous piece is encoded by a writing thread (its
+/// column chunks on `pool` too), each hand-over a channel of one piece.
+/// Errors of `compute` name `input`. Returns what became of the rows.
 #[allow(clippy::too_many_arguments)]
-fn stream<P>(
-    pieces: impl Iterator<Item = Result<P, io::IoError>>,
+fn stream<P: Send>(
+    pieces: impl Iterator<Item = Result<P, io::IoError>> + Send,
     total: Option<u64>,
     input: &Path,
     out: &Path,
     provenance: &Provenance,
     output: &OutputOptions,
     quiet: bool,
+    pool: &rayon::ThreadPool,
     mut compute: impl FnMut(P, exec::Progress<'_>) -> anyhow::Result<Computed>,
 ) -> anyhow::Result<RowCounts> {
     let bar = match total {
         Some(total) => progress_bar(total, quiet),
         None => progress_spinner(quiet),
     };
-    let mut writer: Option<io::TableWriter> = None;
+    let table_options = output.table_options();
     let mut counts = vec![0; Status::ALL.len() + 1];
-    for piece in pieces {
-        let (batch, status, missing) =
-            compute(piece?, &|n| bar.inc(n)).with_context(|| format!("{}", input.display()))?;
-        let batch = mark_missing(batch, &missing, &status, &mut counts)?;
-        let batch = output.select(batch)?;
-        let writer = match &mut writer {
-            Some(w) => w,
-            None => writer.insert(io::TableWriter::create_with(
-                out,
-                batch.schema(),
-                provenance,
-                &output.table_options(),
-            )?),
-        };
-        writer.write(&batch)?;
-    }
-    bar.finish_and_clear();
-    if let Some(writer) = writer {
-        writer.finish()?;
-    }
+    std::thread::scope(|scope| {
+        let (to_compute, read) = std::sync::mpsc::sync_channel(1);
+        scope.spawn(move || {
+            for piece in pieces {
+                // The computing side stopped (an error): stop reading.
+                if to_compute.send(piece).is_err() {
+                    return;
+                }
+            }
+        });
+        let (to_write, computed) = std::sync::mpsc::sync_channel::<ToWrite>(1);
+        let writing = scope.spawn(move || -> anyhow::Result<()> {
+            let mut writer: Option<io::TableWriter> = None;
+            for message in computed {
+                let batch = match message {
+                    ToWrite::Rows(batch) => batch,
+                    ToWrite::Finish => {
+                        if let Some(writer) = writer.take() {
+                            writer.finish()?;
+                        }
+                        break;
+                    }
+                };
+                let writer = match &mut writer {
+                    Some(w) => w,
+                    None => writer.insert(io::TableWriter::create_with(
+                        out,
+                        batch.schema(),
+                        provenance,
+                        &table_options,
+                    )?),
+                };
+                pool.install(|| writer.write(&batch))?;
+            }
+            Ok(())
+        });
+        // `Ok(false)`: the writing thread stopped early, its error says why.
+        let computing = (|| -> anyhow::Result<bool> {
+            for piece in read {
+                let (batch, status, missing) = compute(piece?, &|n| bar.inc(n))
+                    .with_context(|| format!("{}", input.display()))?;
+                let batch = mark_missing(batch, &missing, &status, &mut counts)?;
+                if to_write.send(ToWrite::Rows(output.select(batch)?)).is_err() {
+                    return Ok(false);
+                }
+            }
+            Ok(to_write.send(ToWrite::Finish).is_ok())
+        })();
+        drop(to_write);
+        let written = writing
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        bar.finish_and_clear();
+        computing?;
+        written
+    })?;
     Ok(counts)
 }
 
@@ -175,6 +224,7 @@ pub(crate) fn stream_states(
     provenance: &Provenance,
     output: &OutputOptions,
     quiet: bool,
+    pool: &rayon::ThreadPool,
     mut compute: impl FnMut(
         &io::StateTable,
         StateColumns<'_>,
@@ -192,6 +242,7 @@ pub(crate) fn stream_states(
         provenance,
         output,
         quiet,
+        pool,
         |piece, progress| {
             let piece = io::StateTable::from(piece);
             let states = StateColumns::new(piece.columns.each_ref().map(Vec::as_slice))
@@ -253,6 +304,7 @@ pub fn inverse(args: InverseArgs) -> anyhow::Result<ExitCode> {
         &prov,
         &args.output,
         args.run.quiet,
+        &pool,
         |table, states, progress| {
             let results = pool.install(|| {
                 exec::inverse_columns(&loaded.robot, states, args.run.chunk as usize, progress)
@@ -300,6 +352,7 @@ pub fn direct(args: DirectArgs) -> anyhow::Result<ExitCode> {
         &prov,
         &args.output,
         args.run.quiet,
+        &pool,
         |(table, efforts), progress| {
             let table = io::StateTable::from(table);
             let states = StateColumns::new(table.columns.each_ref().map(Vec::as_slice))

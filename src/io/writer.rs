@@ -7,16 +7,21 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use arrow::array::new_empty_array;
-use arrow::compute::concat_batches;
+use arrow::compute::concat;
 use arrow::datatypes::{DataType, Field, SchemaRef};
 use arrow::record_batch::RecordBatch;
 use arrow::util::display::{ArrayFormatter, FormatOptions};
+use parquet::arrow::arrow_writer::{
+    compute_leaves, ArrowColumnChunk, ArrowColumnWriter, ArrowRowGroupWriterFactory,
+};
 use parquet::arrow::ArrowWriter;
 use parquet::basic::{Compression, ZstdLevel};
 use parquet::errors::ParquetError;
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
+use parquet::file::writer::SerializedFileWriter;
 use parquet::schema::types::ColumnPath;
+use rayon::prelude::*;
 use sha2::{Digest, Sha256};
 
 use super::error::IoError;
@@ -166,54 +171,138 @@ impl Default for TableOptions {
     }
 }
 
-/// Rows handed to the Parquet encoder in runs of this many, counted from
-/// the file's first row: the encoder cuts pages where a run ends, so the
-/// file's bytes depend on its rows alone, not on how the caller batched
-/// them (a merge of shards writes the bytes of the unsharded run).
+/// Rows handed to a column's encoder in runs of this many, counted from the
+/// file's first row (and cut where a row group ends): the encoder cuts
+/// pages where a run ends, so the file's bytes depend on its rows alone, not
+/// on how the caller batched them (a merge of shards writes the bytes of the
+/// unsharded run), nor on threads.
 const ENCODER_RUN_ROWS: usize = 8192;
 
+/// A Parquet file written a row group at a time, the row group's column
+/// chunks encoded and compressed in parallel (on rayon's current pool), then
+/// appended in column order: the bytes are those of one thread.
 struct ParquetSink {
-    writer: ArrowWriter<File>,
-    /// The current run's rows so far, fewer than [`ENCODER_RUN_ROWS`].
+    file: SerializedFileWriter<File>,
+    /// Makes each row group's column writers (with the embedded Arrow
+    /// schema's types).
+    columns: ArrowRowGroupWriterFactory,
+    schema: SchemaRef,
+    /// For each Parquet leaf column, the Arrow field it belongs to.
+    leaf_field: Vec<usize>,
+    row_group_rows: usize,
+    /// The current row group's rows so far, fewer than `row_group_rows`.
     pending: Vec<RecordBatch>,
     pending_rows: usize,
+    /// Rows of the file in the row groups already written.
+    written_rows: usize,
 }
 
 impl ParquetSink {
+    fn new(
+        writer: ArrowWriter<File>,
+        schema: SchemaRef,
+        row_group_rows: usize,
+    ) -> Result<Self, ParquetError> {
+        let (file, columns) = writer.into_serialized_writer()?;
+        let descr = file.schema_descr();
+        let leaf_field = (0..descr.num_columns())
+            .map(|leaf| descr.get_column_root_idx(leaf))
+            .collect();
+        Ok(Self {
+            file,
+            columns,
+            schema,
+            leaf_field,
+            row_group_rows: row_group_rows.max(1),
+            pending: Vec::new(),
+            pending_rows: 0,
+            written_rows: 0,
+        })
+    }
+
     fn write(&mut self, batch: &RecordBatch) -> Result<(), ParquetError> {
         let mut offset = 0;
         while offset < batch.num_rows() {
-            let left = batch.num_rows() - offset;
-            if self.pending_rows == 0 && left >= ENCODER_RUN_ROWS {
-                self.writer.write(&batch.slice(offset, ENCODER_RUN_ROWS))?;
-                offset += ENCODER_RUN_ROWS;
-                continue;
-            }
-            let take = left.min(ENCODER_RUN_ROWS - self.pending_rows);
+            let take = (batch.num_rows() - offset).min(self.row_group_rows - self.pending_rows);
             self.pending.push(batch.slice(offset, take));
             self.pending_rows += take;
             offset += take;
-            if self.pending_rows == ENCODER_RUN_ROWS {
+            if self.pending_rows == self.row_group_rows {
                 self.flush()?;
             }
         }
         Ok(())
     }
 
+    /// Writes the pending rows as one row group.
     fn flush(&mut self) -> Result<(), ParquetError> {
-        if self.pending_rows > 0 {
-            let run = concat_batches(&self.pending[0].schema(), &self.pending)?;
-            self.writer.write(&run)?;
-            self.pending.clear();
-            self.pending_rows = 0;
+        if self.pending_rows == 0 {
+            return Ok(());
         }
+        let writers = self
+            .columns
+            .create_column_writers(self.file.flushed_row_groups().len())?;
+        // The leaf writers of each field (one, for a flat column).
+        let mut per_field: Vec<Vec<ArrowColumnWriter>> = (0..self.schema.fields().len())
+            .map(|_| Vec::new())
+            .collect();
+        for (writer, &field) in writers.into_iter().zip(&self.leaf_field) {
+            per_field[field].push(writer);
+        }
+        let (pending, first_row) = (&self.pending, self.written_rows);
+        let chunks = per_field
+            .into_par_iter()
+            .enumerate()
+            .map(|(c, writers)| {
+                encode_column(&self.schema.fields()[c], pending, c, first_row, writers)
+            })
+            .collect::<Result<Vec<_>, ParquetError>>()?;
+        let mut row_group = self.file.next_row_group()?;
+        for chunk in chunks.into_iter().flatten() {
+            chunk.append_to_row_group(&mut row_group)?;
+        }
+        row_group.close()?;
+        self.written_rows += self.pending_rows;
+        self.pending.clear();
+        self.pending_rows = 0;
         Ok(())
     }
 
     fn into_inner(mut self) -> Result<File, ParquetError> {
         self.flush()?;
-        self.writer.into_inner()
+        self.file.into_inner()
     }
+}
+
+/// Column `c` of a row group's batches (the row group starting at the
+/// file's row `first_row`) through its leaf writers, in encoder runs.
+fn encode_column(
+    field: &Field,
+    batches: &[RecordBatch],
+    c: usize,
+    first_row: usize,
+    mut writers: Vec<ArrowColumnWriter>,
+) -> Result<Vec<ArrowColumnChunk>, ParquetError> {
+    let column = match batches {
+        [one] => Arc::clone(one.column(c)),
+        _ => concat(
+            &batches
+                .iter()
+                .map(|b| b.column(c).as_ref())
+                .collect::<Vec<_>>(),
+        )?,
+    };
+    let mut offset = 0;
+    while offset < column.len() {
+        let row = first_row + offset;
+        let run = (ENCODER_RUN_ROWS - row % ENCODER_RUN_ROWS).min(column.len() - offset);
+        let leaves = compute_leaves(field, &column.slice(offset, run))?;
+        for (writer, leaf) in writers.iter_mut().zip(&leaves) {
+            writer.write(leaf)?;
+        }
+        offset += run;
+    }
+    writers.into_iter().map(ArrowColumnWriter::close).collect()
 }
 
 /// Writes one RecordBatch (or several, streamed) to CSV or Parquet chosen by
@@ -224,8 +313,10 @@ impl ParquetSink {
 /// any error the temporary is removed and nothing is left under `path` (an
 /// existing file at `path` is left untouched until the rename succeeds).
 ///
-/// Parquet: zstd compression (level 1: writing keeps up with the kernel), row groups of at most 131_072
-/// rows, the Arrow schema embedded (so field metadata like units
+/// Parquet: the codec and row groups of [`TableOptions`] (zstd level 3 and
+/// 131,072 rows by default), each row group's column chunks encoded and
+/// compressed in parallel on rayon's current pool (the bytes do not depend
+/// on it), the Arrow schema embedded (so field metadata like units
 /// round-trips), provenance entries as file key-value metadata, `created_by`
 /// = `"pardyn <version>"` where version is given in provenance under
 /// "pardyn.version" if present (plain "pardyn" otherwise).
@@ -381,7 +472,6 @@ impl TableWriter {
                 }
                 let props = builder
                     .set_compression(compression)
-                    .set_max_row_group_row_count(Some(options.row_group_rows.max(1)))
                     .set_created_by(created_by)
                     .set_key_value_metadata((!key_values.is_empty()).then_some(key_values))
                     .build();
@@ -398,11 +488,14 @@ impl TableWriter {
                 );
                 let arrow_writer = ArrowWriter::try_new(file, schema, Some(props))
                     .map_err(|e| writer.parquet_error(e))?;
-                Sink::Parquet(Box::new(ParquetSink {
-                    writer: arrow_writer,
-                    pending: Vec::new(),
-                    pending_rows: 0,
-                }))
+                Sink::Parquet(Box::new(
+                    ParquetSink::new(
+                        arrow_writer,
+                        SchemaRef::clone(&writer.schema),
+                        options.row_group_rows,
+                    )
+                    .map_err(|e| writer.parquet_error(e))?,
+                ))
             }
         };
         writer.sink = Some(sink);
