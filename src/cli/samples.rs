@@ -173,8 +173,9 @@ fn stream<P: Send>(
                 let batch = match message {
                     ToWrite::Rows(batch) => batch,
                     ToWrite::Finish => {
+                        // The last row group is encoded here, on the pool too.
                         if let Some(writer) = writer.take() {
-                            writer.finish()?;
+                            pool.install(|| writer.finish())?;
                         }
                         break;
                     }
