@@ -23,7 +23,7 @@ and prints them with the issue's target ratios: (c) on 2 threads within
 on 1; peak RSS under 300 MB. Each time is the median of K runs (default 1).
 Needs Python 3.11+ (tomllib) with pyarrow and numpy (which pyarrow installs); build
 pardyn first (`cargo test --release --no-run` or `cargo build --release`).
-The scratch files take about 0.2 KB per row (2 GB at 10^7): --dir chooses
+The scratch files take roughly 0.7 KB per row (about 7 GB at 10^7): --dir chooses
 where (default a temporary folder, removed at the end).
 """
 
