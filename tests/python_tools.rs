@@ -6,7 +6,8 @@
 //! files those tools write, read by `pardyn inverse`
 //! (`tests/python/test_state_files.py`).
 //!
-//! Runs `pardyn run` on the `seed-paper` and `workspace-map` workloads into a
+//! Runs `pardyn run` on the `seed-paper` and `workspace-map` workloads (and
+//! `pardyn design` on `design-seed`, checked by `tests/python/test_designs.py`) into a
 //! temporary folder, then both scripts on the results. Without Python 3.11+
 //! or its packages the test says `skipped: ...` on stderr and passes, unless
 //! `PARDYN_REQUIRE_PYTHON=1` (as in CI), where a missing tool is a failure.
@@ -144,6 +145,42 @@ fn python_tools_read_the_run_outputs() {
     );
     println!("{stdout}");
 
+    // A design study's table, and the notebook's look at it.
+    let designs = results.join("design-seed");
+    let output = Command::new(env!("CARGO_BIN_EXE_pardyn"))
+        .current_dir(root())
+        .args([
+            "design",
+            "workloads/design-seed.toml",
+            "--no-plots",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&designs)
+        .output()
+        .expect("start pardyn");
+    assert!(
+        output.status.success(),
+        "{}",
+        describe("pardyn design design-seed", &output)
+    );
+    let checks = python(
+        &root().join("tests/python/test_designs.py"),
+        &[
+            &designs.join("designs.parquet"),
+            &root().join("workloads/families/seed.toml"),
+        ],
+        tmp.path(),
+    );
+    let report = describe("tests/python/test_designs.py", &checks);
+    assert!(checks.status.success(), "{report}");
+    let stdout = String::from_utf8_lossy(&checks.stdout);
+    assert_eq!(
+        stdout.lines().last(),
+        Some("5 passed, 0 failed"),
+        "{report}"
+    );
+
     // The example a user would run next.
     if let Err(why) = python_has("matplotlib") {
         skip(
@@ -159,6 +196,10 @@ fn python_tools_read_the_run_outputs() {
     );
     let report = describe("examples/notebook.py", &notebook);
     assert!(notebook.status.success(), "{report}");
+    assert!(
+        String::from_utf8_lossy(&notebook.stdout).contains("(d) design study 'design-seed'"),
+        "the notebook's design cell did not run\n{report}"
+    );
     let png = seed.join("worst-actuator.png");
     let size = std::fs::metadata(&png)
         .unwrap_or_else(|e| panic!("{}: {e}\n{report}", png.display()))
