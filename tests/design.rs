@@ -283,6 +283,13 @@ kind = "static"
 
 #[test]
 fn bad_studies_and_settings_name_the_field() {
+    let o = run(&["run", STUDY, "-q"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("`design`: this is a design study: run it with `pardyn design`"),
+        "{}",
+        stderr(&o)
+    );
     let o = run(&[
         "family",
         "workloads/families/seed.toml",

@@ -14,6 +14,11 @@ fn shipped_workloads() -> Vec<PathBuf> {
         .expect("workloads/")
         .map(|e| e.expect("entry").path())
         .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        // Design studies run with `pardyn design` (tests/design.rs).
+        .filter(|p| {
+            let text = std::fs::read_to_string(p).expect("workload");
+            !text.lines().any(|l| l.trim() == "[design]")
+        })
         .collect();
     w.sort();
     assert!(w.len() >= 6, "{w:?}");

@@ -56,7 +56,7 @@ pub struct DriveArgs {
     pub drives: Option<PathBuf>,
     /// Margin above every requirement for drive selection, as a fraction
     /// (0.2: 20 %) [default: the workload's, else 0].
-    #[arg(long, value_name = "FRACTION", value_parser = super::run::parse_margin)]
+    #[arg(long, value_name = "FRACTION", value_parser = parse_margin)]
     pub drive_margin: Option<f64>,
     /// `common`: one part number for every actuator (of a drive kind), the
     /// lightest covering them all; `per-actuator`: each its own lightest
@@ -150,4 +150,14 @@ pub fn choose(
     io::write_batch(&path, &table, &provenance)
         .with_context(|| format!("writing {}", path.display()))?;
     Ok(path)
+}
+
+/// A margin: a finite fraction, not negative.
+fn parse_margin(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
+        _ => Err(format!(
+            "expected a fraction >= 0 (0.2 for 20 %), found `{text}`"
+        )),
+    }
 }

@@ -119,16 +119,6 @@ pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// A margin: a finite fraction, not negative.
-pub(crate) fn parse_margin(text: &str) -> Result<f64, String> {
-    match text.parse::<f64>() {
-        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
-        _ => Err(format!(
-            "expected a fraction >= 0 (0.2 for 20 %), found `{text}`"
-        )),
-    }
-}
-
 /// A flag that Ctrl-C sets, so that a run stops between windows and
 /// removes its temporary files instead of dying mid-write. A second Ctrl-C
 /// is left to the default handler.

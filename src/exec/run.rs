@@ -446,42 +446,55 @@ pub fn run_ranges<B: RowBuilder, S: ChunkSink<Rows = B::Rows>>(
         Vec::new()
     };
     let window = rayon::current_num_threads().max(1) * 16;
+    // Whole blocks per chunk: the sums then depend on the block size
+    // alone, never on the chunk size or the threads.
+    let chunk = options.chunk.max(1).div_ceil(REDUCTION_BLOCK) * REDUCTION_BLOCK;
+    let mut chunks = ranges.iter().flat_map(|r| {
+        (r.start..r.end).step_by(chunk).map(move |start| Chunk {
+            job: r.job,
+            start,
+            len: (chunk as u64).min(r.end - start) as usize,
+        })
+    });
+    let capacity_models = &capacity_models;
+    let compute = |batch: Vec<Chunk>| -> Result<Vec<Computed<B::Rows>>, SinkError> {
+        batch
+            .into_par_iter()
+            .map_init(Scratch::default, |scratch, chunk| {
+                let mut r = compute_chunk(workload, &dynamics, plan, chunk, scratch);
+                r.blocks = block_envelopes(plan, &r);
+                if capacity_wanted && matches!(plan.jobs[chunk.job].source, Source::Workspace(_)) {
+                    r.capacity = Some(sweep_capacity(
+                        workload,
+                        plan,
+                        chunk,
+                        capacity_models,
+                        &mut scratch.ws,
+                    ));
+                }
+                let chunk_rows = rows.rows(&r)?;
+                progress(chunk.len as u64);
+                Ok((r, chunk_rows))
+            })
+            .collect()
+    };
+    let total: u64 = ranges
+        .iter()
+        .map(|r| (r.end - r.start).div_ceil(chunk as u64))
+        .sum();
+    if total <= window as u64 {
+        // One window (a small run, a design variant's duty): computed, then
+        // consumed here, without a consumer thread to start.
+        if stopped(options) {
+            return Err(RunError::Interrupted);
+        }
+        let results = compute(chunks.collect()).map_err(RunError::Output)?;
+        return consume(std::iter::once(results), sink, on_stripe);
+    }
 
     std::thread::scope(|scope| -> Result<(), RunError> {
-        type Computed<R> = (ChunkResult, Option<R>);
         let (tx, rx) = sync_channel::<Vec<Computed<B::Rows>>>(1);
-        let capacity_models = &capacity_models;
-        let consumer = scope.spawn(move || -> Result<(), RunError> {
-            let mut reducer = StripeReducer::new();
-            for results in rx {
-                for (result, chunk_rows) in results {
-                    let chunk = result.chunk;
-                    for (b, block) in result.blocks.iter().enumerate() {
-                        let start = chunk.start + (b * REDUCTION_BLOCK) as u64;
-                        if let Some(stripe) = reducer.add_block(chunk.job, start, block) {
-                            on_stripe(stripe);
-                        }
-                    }
-                    if let Some(r) = chunk_rows {
-                        sink.write(r).map_err(RunError::Output)?;
-                    }
-                }
-            }
-            if let Some(stripe) = reducer.finish() {
-                on_stripe(stripe);
-            }
-            Ok(())
-        });
-        // Whole blocks per chunk: the sums then depend on the block size
-        // alone, never on the chunk size or the threads.
-        let chunk = options.chunk.max(1).div_ceil(REDUCTION_BLOCK) * REDUCTION_BLOCK;
-        let mut chunks = ranges.iter().flat_map(|r| {
-            (r.start..r.end).step_by(chunk).map(move |start| Chunk {
-                job: r.job,
-                start,
-                len: (chunk as u64).min(r.end - start) as usize,
-            })
-        });
+        let consumer = scope.spawn(move || consume(rx.into_iter(), sink, on_stripe));
         let mut failure: Option<SinkError> = None;
         let mut interrupted = false;
         loop {
@@ -493,28 +506,7 @@ pub fn run_ranges<B: RowBuilder, S: ChunkSink<Rows = B::Rows>>(
             if batch.is_empty() {
                 break;
             }
-            let results: Result<Vec<Computed<B::Rows>>, SinkError> = batch
-                .into_par_iter()
-                .map_init(Scratch::default, |scratch, chunk| {
-                    let mut r = compute_chunk(workload, &dynamics, plan, chunk, scratch);
-                    r.blocks = block_envelopes(plan, &r);
-                    if capacity_wanted
-                        && matches!(plan.jobs[chunk.job].source, Source::Workspace(_))
-                    {
-                        r.capacity = Some(sweep_capacity(
-                            workload,
-                            plan,
-                            chunk,
-                            capacity_models,
-                            &mut scratch.ws,
-                        ));
-                    }
-                    let chunk_rows = rows.rows(&r)?;
-                    progress(chunk.len as u64);
-                    Ok((r, chunk_rows))
-                })
-                .collect();
-            let results = match results {
+            let results = match compute(batch) {
                 Ok(r) => r,
                 Err(e) => {
                     failure = Some(e);
@@ -534,6 +526,37 @@ pub fn run_ranges<B: RowBuilder, S: ChunkSink<Rows = B::Rows>>(
         }
         failure.map_or(Ok(()), |e| Err(RunError::Output(e)))
     })
+}
+
+/// A chunk's results and the rows built from them.
+type Computed<R> = (ChunkResult, Option<R>);
+
+/// Reduces windows of computed chunks in order: blocks into stripes (to
+/// `on_stripe`), rows into `sink`.
+fn consume<S: ChunkSink>(
+    windows: impl Iterator<Item = Vec<Computed<S::Rows>>>,
+    sink: &mut S,
+    on_stripe: &mut (dyn FnMut(StripeEnvelope) + Send),
+) -> Result<(), RunError> {
+    let mut reducer = StripeReducer::new();
+    for results in windows {
+        for (result, chunk_rows) in results {
+            let chunk = result.chunk;
+            for (b, block) in result.blocks.iter().enumerate() {
+                let start = chunk.start + (b * REDUCTION_BLOCK) as u64;
+                if let Some(stripe) = reducer.add_block(chunk.job, start, block) {
+                    on_stripe(stripe);
+                }
+            }
+            if let Some(r) = chunk_rows {
+                sink.write(r).map_err(RunError::Output)?;
+            }
+        }
+    }
+    if let Some(stripe) = reducer.finish() {
+        on_stripe(stripe);
+    }
+    Ok(())
 }
 
 fn stopped(options: &RunOptions) -> bool {

@@ -188,6 +188,14 @@ impl Workload {
                 }
                 given
             }
+            None if table.contains_key("design") => {
+                return Err(root
+                    .error(
+                        "design",
+                        "this is a design study: run it with `pardyn design` (docs/design.md)",
+                    )
+                    .into())
+            }
             None => robot_file(&mut root, &base_dir, path)?,
         };
         let payloads = payloads(&mut root, &robot)?;
