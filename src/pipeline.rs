@@ -41,16 +41,7 @@ pub fn run_workload(
     let mut sink = TableSink::open(workload, wanted, |name, schema| {
         TableWriter::create(&dir.join(format!("{name}.parquet")), schema, &provenance)
     })?;
-    let ranges: Vec<SampleRange> = plan
-        .jobs
-        .iter()
-        .enumerate()
-        .map(|(job, j)| SampleRange {
-            job,
-            start: 0,
-            end: j.samples,
-        })
-        .collect();
+    let ranges = SampleRange::whole_plan(&plan);
     let mut totals = CaseTotals::new(&plan);
     run_ranges(
         workload,

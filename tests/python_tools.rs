@@ -64,6 +64,23 @@ fn describe(what: &str, output: &Output) -> String {
     )
 }
 
+/// A check script succeeded and its closing line is `N passed, 0 failed`
+/// with N > 0; its output is printed for the log.
+fn all_passed(checks: &Output, report: &str) {
+    assert!(checks.status.success(), "{report}");
+    let stdout = String::from_utf8_lossy(&checks.stdout);
+    let summary = stdout.lines().last().unwrap_or("");
+    assert!(
+        summary.ends_with(" passed, 0 failed")
+            && summary
+                .split(' ')
+                .next()
+                .is_some_and(|n| n.parse::<u32>().is_ok_and(|n| n > 0)),
+        "unexpected closing line {summary:?}\n{report}"
+    );
+    println!("{stdout}");
+}
+
 fn pardyn_run(workload: &str, out: &Path) {
     let output = Command::new(env!("CARGO_BIN_EXE_pardyn"))
         .current_dir(root())
@@ -132,18 +149,7 @@ fn python_tools_read_the_run_outputs() {
         tmp.path(),
     );
     let report = describe("tests/python/test_outputs.py", &checks);
-    assert!(checks.status.success(), "{report}");
-    let stdout = String::from_utf8_lossy(&checks.stdout);
-    let summary = stdout.lines().last().unwrap_or("");
-    assert!(
-        summary.ends_with(" passed, 0 failed")
-            && summary
-                .split(' ')
-                .next()
-                .is_some_and(|n| n.parse::<u32>().is_ok_and(|n| n > 0)),
-        "unexpected closing line {summary:?}\n{report}"
-    );
-    println!("{stdout}");
+    all_passed(&checks, &report);
 
     // A design study's table, and the notebook's look at it.
     let designs = results.join("design-seed");
@@ -317,18 +323,7 @@ fn python_mujoco_runs_the_exported_model_as_pardyn_computes_it() {
         tmp.path(),
     );
     let report = describe("tests/python/test_mjcf.py", &checks);
-    assert!(checks.status.success(), "{report}");
-    let stdout = String::from_utf8_lossy(&checks.stdout);
-    let summary = stdout.lines().last().unwrap_or("");
-    assert!(
-        summary.ends_with(" passed, 0 failed")
-            && summary
-                .split(' ')
-                .next()
-                .is_some_and(|n| n.parse::<u32>().is_ok_and(|n| n > 0)),
-        "unexpected closing line {summary:?}\n{report}"
-    );
-    println!("{stdout}");
+    all_passed(&checks, &report);
 }
 
 /// State files as users' tools write them (pyarrow under every codec and

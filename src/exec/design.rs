@@ -91,16 +91,7 @@ pub fn duty_figures(
     progress: Progress<'_>,
 ) -> Result<Figures, RunError> {
     let plan = Plan::new(workload);
-    let ranges: Vec<SampleRange> = plan
-        .jobs
-        .iter()
-        .enumerate()
-        .map(|(job, j)| SampleRange {
-            job,
-            start: 0,
-            end: j.samples,
-        })
-        .collect();
+    let ranges = SampleRange::whole_plan(&plan);
     let rows = DutyRows {
         plan: &plan,
         capacity: has_capacity_loads(workload),

@@ -118,34 +118,19 @@ fn demand_from(
     })
 }
 
-fn with_motion(pose: &State, twist: &[Real; 6], acceleration: &[Real; 6]) -> State {
-    let mut s = *pose;
-    s.velocity = Vec3::new(twist[0], twist[1], twist[2]);
-    s.angular_velocity = Vec3::new(twist[3], twist[4], twist[5]);
-    s.acceleration = Vec3::new(acceleration[0], acceleration[1], acceleration[2]);
-    s.angular_acceleration = Vec3::new(acceleration[3], acceleration[4], acceleration[5]);
-    s
-}
-
 /// The state a load case puts on a grid pose (worst-case loads: the twist
 /// only).
 pub fn load_state(pose: &State, kind: &LoadKind) -> State {
-    match kind {
-        LoadKind::Static => *pose,
-        LoadKind::Motion {
-            twist,
-            acceleration,
-        }
-        | LoadKind::Capacity {
-            twist,
-            acceleration,
-        } => with_motion(pose, twist, acceleration),
-        LoadKind::WorstAcceleration { twist, .. } => with_motion(pose, twist, &[0.0; 6]),
-    }
+    let m = load_motion(kind);
+    let v = |k: usize| Vec3::new(m[k], m[k + 1], m[k + 2]);
+    let mut s = *pose;
+    (s.velocity, s.angular_velocity) = (v(0), v(3));
+    (s.acceleration, s.angular_acceleration) = (v(6), v(9));
+    s
 }
 
-/// The 12 twist and acceleration columns a load case puts on every grid
-/// pose, as [`load_state`] does.
+/// The 12 twist and acceleration columns (`vx` .. `dwz`) a load case puts
+/// on every grid pose.
 fn load_motion(kind: &LoadKind) -> [Real; 12] {
     let mut m = [0.0; 12];
     match kind {
@@ -415,6 +400,21 @@ pub struct SampleRange {
     pub start: u64,
     /// One past the last sample.
     pub end: u64,
+}
+
+impl SampleRange {
+    /// Every sample of every job of `plan`, in job order.
+    pub fn whole_plan(plan: &Plan) -> Vec<SampleRange> {
+        plan.jobs
+            .iter()
+            .enumerate()
+            .map(|(job, j)| SampleRange {
+                job,
+                start: 0,
+                end: j.samples,
+            })
+            .collect()
+    }
 }
 
 /// Computes the samples of `ranges` (in order) chunk by chunk, hands their

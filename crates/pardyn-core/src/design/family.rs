@@ -34,7 +34,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use crate::math::{Mat3, Real, Vec3, LEGS};
-use crate::model::reader::{parse_toml, TableReader};
+use crate::model::reader::{parse_toml, read_text, TableReader};
 use crate::model::{ModelError, Robot};
 
 /// The leg kind of a family, which fixes its seven parameters.
@@ -198,11 +198,7 @@ pub struct Family {
 impl Family {
     /// Reads and validates a family file.
     pub fn from_file(path: &Path) -> Result<Self, ModelError> {
-        let text = std::fs::read_to_string(path).map_err(|error| ModelError::Read {
-            path: path.to_path_buf(),
-            error,
-        })?;
-        Self::from_toml_str(&text, path)
+        Self::from_toml_str(&read_text(path)?, path)
     }
 
     /// Validates family text; `path` names the file in messages.

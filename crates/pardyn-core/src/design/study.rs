@@ -8,7 +8,7 @@ use super::family::{Family, Parameters};
 use super::sampling::{unit_points, Sampling, MAX_HALTON_DIMENSIONS};
 use crate::files::DataFiles;
 use crate::math::Real;
-use crate::model::reader::{parse_toml, TableReader};
+use crate::model::reader::{parse_toml, read_text, TableReader};
 use crate::model::ModelError;
 use crate::workload::{GivenRobot, Workload, WorkloadError};
 
@@ -50,11 +50,7 @@ pub struct Study {
 impl Study {
     /// Reads and validates a design workload and its family file.
     pub fn from_file(path: &Path) -> Result<Self, ModelError> {
-        let text = std::fs::read_to_string(path).map_err(|error| ModelError::Read {
-            path: path.to_path_buf(),
-            error,
-        })?;
-        Self::from_toml_str(&text, path)
+        Self::from_toml_str(&read_text(path)?, path)
     }
 
     /// Validates design-workload text; `path` names the file and anchors

@@ -106,11 +106,7 @@ pub struct Robot {
 impl Robot {
     /// Reads and validates a robot file.
     pub fn from_file(path: &Path) -> Result<Self, ModelError> {
-        let text = std::fs::read_to_string(path).map_err(|error| ModelError::Read {
-            path: path.to_path_buf(),
-            error,
-        })?;
-        Self::from_toml_str(&text, path)
+        Self::from_toml_str(&reader::read_text(path)?, path)
     }
 
     /// Validates robot-file text; `path` names the file in messages.

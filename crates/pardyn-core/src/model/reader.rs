@@ -9,6 +9,14 @@ use toml::{Table, Value};
 use super::error::ModelError;
 use crate::math::{Mat3, Vec3};
 
+/// A text file's contents; failing, an error naming the file.
+pub(crate) fn read_text(path: &Path) -> Result<String, ModelError> {
+    std::fs::read_to_string(path).map_err(|error| ModelError::Read {
+        path: path.to_path_buf(),
+        error,
+    })
+}
+
 /// Parses TOML text; a syntax error names the file, line and column.
 pub(crate) fn parse_toml(text: &str, path: &Path) -> Result<Table, ModelError> {
     text.parse()

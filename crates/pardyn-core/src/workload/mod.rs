@@ -123,11 +123,7 @@ impl Workload {
     /// Reads and validates a workload file and the robot file it names;
     /// `files` reads the data files it names (state and force files).
     pub fn from_file(path: &Path, files: &dyn DataFiles) -> Result<Self, WorkloadError> {
-        let text = std::fs::read_to_string(path).map_err(|error| ModelError::Read {
-            path: path.to_path_buf(),
-            error,
-        })?;
-        Self::from_toml_str(&text, path, files)
+        Self::from_toml_str(&crate::model::reader::read_text(path)?, path, files)
     }
 
     /// Validates workload text; `path` names the file and anchors relative
