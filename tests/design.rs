@@ -31,6 +31,13 @@ fn column<'a, T: 'static>(b: &'a RecordBatch, name: &str) -> &'a T {
         .expect("type")
 }
 
+/// `pardyn design STUDY --out OUT -q ARGS`, asserting success.
+fn design(out: &Path, args: &[&str]) {
+    let mut all = vec!["design", STUDY, "--out", s(out), "-q"];
+    all.extend_from_slice(args);
+    ok(run(&all));
+}
+
 /// The design workload's duty as a plain workload on `robot`.
 fn plain_workload(robot: &Path) -> String {
     let text = std::fs::read_to_string(root().join(STUDY)).expect("study");
@@ -44,16 +51,7 @@ fn plain_workload(robot: &Path) -> String {
 fn a_variants_row_is_a_plain_run_of_the_robot_file_it_writes() {
     let dir = tmp();
     let out = dir.path().join("study");
-    ok(run(&[
-        "design",
-        STUDY,
-        "--out",
-        s(&out),
-        "--write-robots",
-        "best:2",
-        "--no-plots",
-        "-q",
-    ]));
+    design(&out, &["--write-robots", "best:2", "--no-plots"]);
     let designs = read_parquet(&out.join("designs.parquet"));
     let rank = column::<UInt32Array>(&designs, "rank");
     let best = (0..designs.num_rows())
@@ -139,37 +137,14 @@ fn a_variants_row_is_a_plain_run_of_the_robot_file_it_writes() {
 fn sharded_and_killed_studies_merge_to_the_unsharded_file() {
     let dir = tmp();
     let whole = dir.path().join("whole");
-    ok(run(&[
-        "design",
-        STUDY,
-        "--out",
-        s(&whole),
-        "--no-plots",
-        "-q",
-    ]));
+    design(&whole, &["--no-plots"]);
     let expected = std::fs::read(whole.join("designs.parquet")).expect("designs");
     for n in [1u64, 3, 7] {
         let out = dir.path().join(format!("n{n}"));
         for k in 0..n {
-            ok(run(&[
-                "design",
-                STUDY,
-                "--out",
-                s(&out),
-                "--shard",
-                &format!("{k}/{n}"),
-                "-q",
-            ]));
+            design(&out, &["--shard", &format!("{k}/{n}")]);
         }
-        ok(run(&[
-            "design",
-            STUDY,
-            "--out",
-            s(&out),
-            "--merge",
-            "--no-plots",
-            "-q",
-        ]));
+        design(&out, &["--merge", "--no-plots"]);
         assert!(
             std::fs::read(out.join("designs.parquet")).expect("merged") == expected,
             "{n} shards merge to the unsharded designs.parquet"
@@ -182,24 +157,8 @@ fn sharded_and_killed_studies_merge_to_the_unsharded_file() {
     std::thread::sleep(std::time::Duration::from_millis(60));
     let _ = child.kill();
     let _ = child.wait();
-    ok(run(&[
-        "design",
-        STUDY,
-        "--out",
-        s(&out),
-        "--shard",
-        "0/1",
-        "-q",
-    ]));
-    ok(run(&[
-        "design",
-        STUDY,
-        "--out",
-        s(&out),
-        "--merge",
-        "--no-plots",
-        "-q",
-    ]));
+    design(&out, &["--shard", "0/1"]);
+    design(&out, &["--merge", "--no-plots"]);
     assert!(std::fs::read(out.join("designs.parquet")).expect("merged") == expected);
     // Losing a segment: the merge names the missing variants.
     let segments = out.join("designs/shard=0");
@@ -283,36 +242,26 @@ kind = "static"
 
 #[test]
 fn bad_studies_and_settings_name_the_field() {
-    let o = run(&["run", STUDY, "-q"]);
-    assert_eq!(o.status.code(), Some(1));
-    assert!(
-        stderr(&o).contains("`design`: this is a design study: run it with `pardyn design`"),
-        "{}",
-        stderr(&o)
-    );
-    let o = run(&[
-        "family",
-        "workloads/families/seed.toml",
-        "--set",
-        "base_radius=-1",
-    ]);
-    assert_eq!(o.status.code(), Some(1));
-    assert!(
-        stderr(&o).contains("--set: `base_radius`: must be positive, found -1"),
-        "{}",
-        stderr(&o)
-    );
-    let o = run(&[
-        "family",
-        "workloads/families/seed.toml",
-        "--set",
-        "radius=1",
-    ]);
-    assert!(
-        stderr(&o).contains("`radius` is not a parameter of this family"),
-        "{}",
-        stderr(&o)
-    );
+    let family = "workloads/families/seed.toml";
+    let commands: [(&[&str], &str); 3] = [
+        (
+            &["run", STUDY, "-q"],
+            "`design`: this is a design study: run it with `pardyn design`",
+        ),
+        (
+            &["family", family, "--set", "base_radius=-1"],
+            "--set: `base_radius`: must be positive, found -1",
+        ),
+        (
+            &["family", family, "--set", "radius=1"],
+            "`radius` is not a parameter of this family",
+        ),
+    ];
+    for (args, message) in commands {
+        let o = run(args);
+        assert_eq!(o.status.code(), Some(1), "{args:?}");
+        assert!(stderr(&o).contains(message), "{args:?}: {}", stderr(&o));
+    }
 
     let dir = tmp();
     let text = std::fs::read_to_string(root().join(STUDY))

@@ -11,8 +11,9 @@ Plain Python, no pytest: every check prints a line, the last line is
 
 import hashlib
 import sys
-import traceback
 from pathlib import Path
+
+from checks import Checks
 
 try:
     import duckdb
@@ -23,21 +24,15 @@ except ImportError as error:
     sys.exit(2)
 
 DESIGNS, FAMILY = Path(sys.argv[1]), Path(sys.argv[2])
-results = []
+CHECKS = Checks()
 
 
 def check(name):
-    def wrap(f):
-        try:
-            f()
-            results.append(True)
-            print(f"ok   {name}")
-        except Exception:
-            results.append(False)
-            print(f"FAIL {name}")
-            traceback.print_exc()
-        return f
-    return wrap
+    """Registers and runs the decorated function as a check named `name`."""
+    def run(body):
+        CHECKS.check(name, body)
+        return body
+    return run
 
 
 table = pq.read_table(DESIGNS)
@@ -100,6 +95,4 @@ def _():
         assert r["rank"] == expected.get(r["variant"]), (r["variant"], r["rank"])
 
 
-passed = sum(results)
-print(f"{passed} passed, {len(results) - passed} failed")
-sys.exit(0 if passed == len(results) else 1)
+sys.exit(CHECKS.summary())

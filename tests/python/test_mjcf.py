@@ -35,7 +35,7 @@ import re
 import subprocess
 import sys
 import tomllib
-import traceback
+from checks import Checks
 from pathlib import Path
 
 try:
@@ -85,19 +85,8 @@ CASES = [
     ("industrial 6-UPS, circle", "robots/industrial.toml", "sizing-industrial.toml", "circle"),
 ]
 
-PASSED = 0
-FAILED: list[str] = []
-
-
-def check(name: str, body) -> None:
-    global PASSED
-    try:
-        body()
-        PASSED += 1
-        print(f"ok   {name}")
-    except Exception:  # noqa: BLE001 - every failure is reported, none stops the others
-        FAILED.append(name)
-        print(f"FAIL {name}\n{traceback.format_exc()}")
+CHECKS = Checks()
+check = CHECKS.check
 
 
 def run(*args) -> None:
@@ -355,8 +344,7 @@ def main() -> int:
     print(f"mujoco {mujoco.__version__}")
     for k, spec in enumerate(CASES):
         case(pardyn, root, scratch / f"case{k}", spec)
-    print(f"{PASSED} passed, {len(FAILED)} failed")
-    return 0 if not FAILED else 1
+    return CHECKS.summary()
 
 
 if __name__ == "__main__":

@@ -13,7 +13,7 @@ The last line is `N passed, M failed`; the exit status is non-zero on failure.
 """
 
 import sys
-import traceback
+from checks import Checks
 from pathlib import Path
 
 try:
@@ -25,19 +25,8 @@ except ImportError as error:
     print(f"test_shards.py: error: {error}; pip install pyarrow polars duckdb", file=sys.stderr)
     sys.exit(2)
 
-PASSED = 0
-FAILED: list[str] = []
-
-
-def check(name: str, body) -> None:
-    global PASSED
-    try:
-        body()
-        PASSED += 1
-        print(f"ok   {name}")
-    except Exception:  # noqa: BLE001 - every failure is reported, none stops the others
-        FAILED.append(name)
-        print(f"FAIL {name}\n{traceback.format_exc()}")
+CHECKS = Checks()
+check = CHECKS.check
 
 
 def main() -> int:
@@ -71,8 +60,7 @@ def main() -> int:
 
     check("workspace: the parts in shard order are the merged table", workspace_in_shard_order)
 
-    print(f"{PASSED} passed, {len(FAILED)} failed")
-    return 1 if FAILED else 0
+    return CHECKS.summary()
 
 
 if __name__ == "__main__":

@@ -20,7 +20,7 @@ The last line is `N passed, M failed`; the exit status is non-zero on failure.
 import math
 import subprocess
 import sys
-import traceback
+from checks import Checks
 from pathlib import Path
 
 try:
@@ -41,19 +41,8 @@ OUT_OF_REACH_ROW = 17  # z far above the base: out_of_stroke
 NULL_ROW = 400          # a null in one state column: missing_input
 HOME = {"x": 0.0, "y": 0.0, "z": 0.533, "roll": 0.0, "pitch": 0.0, "yaw": 0.0}
 
-PASSED = 0
-FAILED: list[str] = []
-
-
-def check(name: str, body) -> None:
-    global PASSED
-    try:
-        body()
-        PASSED += 1
-        print(f"ok   {name}")
-    except Exception:  # noqa: BLE001 - every failure is reported, none stops the others
-        FAILED.append(name)
-        print(f"FAIL {name}\n{traceback.format_exc()}")
+CHECKS = Checks()
+check = CHECKS.check
 
 
 def states(kind: str) -> pa.Table:
@@ -232,8 +221,7 @@ def main() -> int:
             assert_same_efforts(got, references[kind])
         check(name, body)
 
-    print(f"{PASSED} passed, {len(FAILED)} failed")
-    return 1 if FAILED else 0
+    return CHECKS.summary()
 
 
 if __name__ == "__main__":
