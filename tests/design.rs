@@ -295,6 +295,11 @@ fn bad_studies_and_settings_name_the_field() {
             "`design.samples`",
         ),
         (
+            "sampling = \"sobol\"",
+            "sampling = \"latin_hypercube\"\nseed = 1.5",
+            "`design.seed`: a whole number from 0 to 2^53, found 1.5",
+        ),
+        (
             "[design]",
             "robot = \"robots/seed.toml\"\n[design]",
             "`robot`: a design study takes its robots",

@@ -88,7 +88,7 @@ pub fn family(args: FamilyArgs) -> anyhow::Result<ExitCode> {
     let name = args
         .name
         .unwrap_or_else(|| format!("{}-custom", family.name));
-    let text = family.robot_toml(&values, &name);
+    let text = family.robot_toml(&values, &name)?;
     // The member must be a valid robot: say so here, not when it is used.
     pardyn::Robot::from_toml_str(&text, &args.family)
         .context("the family's member is not a valid robot")?;
@@ -232,7 +232,7 @@ fn write_best_robots(
     for r in by_rank(ranked).into_iter().take(k) {
         let v = variant.value(r) as usize;
         let path = dir.join(format!("{}.toml", study.member_name(v)));
-        write_text(&path, &study.robot_toml(v))?;
+        write_text(&path, &study.robot_toml(v)?)?;
         files.push(path);
     }
     Ok(files)

@@ -360,7 +360,7 @@ impl Family {
     /// The robot file of the member with `values`, named `name`: the
     /// member's table, so it reads back to exactly the robot a study
     /// evaluates, under a comment giving the family and the parameters.
-    pub fn robot_toml(&self, values: &Parameters, name: &str) -> String {
+    pub fn robot_toml(&self, values: &Parameters, name: &str) -> Result<String, ModelError> {
         let mut s = String::with_capacity(4096);
         let _ = writeln!(
             s,
@@ -372,8 +372,15 @@ impl Family {
         for (k, key) in self.kind.parameters().iter().enumerate() {
             let _ = writeln!(s, "#   {key} = {:?} {}", values[k], units[k]);
         }
-        s.push_str(&toml::to_string(&self.robot_table(values, name)).unwrap_or_default());
-        s
+        let table = toml::to_string(&self.robot_table(values, name)).map_err(|e| {
+            root_error(
+                &self.path,
+                "parameters",
+                &format!("member `{name}` cannot be written as TOML: {e}"),
+            )
+        })?;
+        s.push_str(&table);
+        Ok(s)
     }
 
     /// The member with `values` as a validated robot; `path` names it in
@@ -631,7 +638,7 @@ inertia = [[5.0e-5, 0.0, 0.0], [0.0, 5.0e-5, 0.0], [0.0, 0.0, 1.0e-6]]
         values[0] = 0.1 + 0.2 + 0.3;
         values[3] = 1.0 / 3.0;
         let member = f.member(&values, "m", Path::new("m.toml")).expect("member");
-        let text = f.robot_toml(&values, "m");
+        let text = f.robot_toml(&values, "m").expect("robot file");
         let read = Robot::from_toml_str(&text, Path::new("m.toml")).expect("robot file");
         assert_eq!(format!("{read:?}"), format!("{member:?}"));
         assert!(text.starts_with("# Member of the robot family `seed-family`"));

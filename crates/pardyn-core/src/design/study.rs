@@ -77,9 +77,16 @@ impl Study {
             "grid" => Sampling::Grid,
             "sobol" => Sampling::Sobol,
             "halton" => Sampling::Halton,
-            "latin_hypercube" => Sampling::LatinHypercube {
-                seed: t.optional_number("seed")?.map_or(0, |s| s as u64),
-            },
+            "latin_hypercube" => {
+                let seed = t.optional_number("seed")?.unwrap_or(0.0);
+                if !(seed >= 0.0 && seed.fract() == 0.0 && seed < 2f64.powi(53)) {
+                    return Err(t.error(
+                        "seed",
+                        format!("a whole number from 0 to 2^53, found {seed}"),
+                    ));
+                }
+                Sampling::LatinHypercube { seed: seed as u64 }
+            }
             other => {
                 return Err(t.error(
                     "sampling",
@@ -211,7 +218,7 @@ impl Study {
     }
 
     /// Variant `v`'s robot file text.
-    pub fn robot_toml(&self, v: usize) -> String {
+    pub fn robot_toml(&self, v: usize) -> Result<String, ModelError> {
         self.family
             .robot_toml(&self.variants[v], &self.member_name(v))
     }
