@@ -151,17 +151,19 @@ fn list_workloads(dir: &Path) {
         );
         return;
     }
-    println!("Shipped workloads (pardyn run FILE):");
+    println!("Shipped workloads (pardyn run FILE; design studies: pardyn design FILE):");
     for f in files {
-        let about = std::fs::read_to_string(&f)
+        let table = std::fs::read_to_string(&f)
             .ok()
-            .and_then(|t| t.parse::<toml::Table>().ok())
-            .and_then(|t| {
-                t.get("description")
-                    .and_then(|d| d.as_str())
-                    .map(str::to_string)
-            })
+            .and_then(|t| t.parse::<toml::Table>().ok());
+        let about = table
+            .as_ref()
+            .and_then(|t| t.get("description").and_then(|d| d.as_str()))
             .unwrap_or_default();
-        println!("  {:<36} {}", f.display(), about);
+        let command = match table.as_ref().is_some_and(|t| t.contains_key("design")) {
+            true => "design",
+            false => "run",
+        };
+        println!("  {command:<7} {:<36} {about}", f.display());
     }
 }
