@@ -5,6 +5,7 @@
 //! later piece names its row in the file and leaves no output.
 
 use std::path::Path;
+use std::process::Output;
 use std::sync::Arc;
 
 use arrow::array::{Array, ArrayRef, Float64Array, Int64Array};
@@ -112,6 +113,22 @@ fn assert_same_results(a: &RecordBatch, b: &RecordBatch, from: &str) {
     assert!(compared >= 10, "{compared} numeric output columns compared");
 }
 
+/// `pardyn inverse` of the seed robot on `states` into `out`, with `extra`
+/// options.
+fn seed_inverse(states: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "inverse",
+        "-r",
+        "workloads/robots/seed.toml",
+        "-s",
+        s(states),
+        "-o",
+        s(out),
+    ];
+    args.extend_from_slice(extra);
+    run(&args)
+}
+
 /// `command`'s output table for `input` read whole and computed at once.
 fn whole_file(command: &str, robot: &str, input: &Path) -> RecordBatch {
     use pardyn::exec::StateColumns;
@@ -187,8 +204,7 @@ fn an_error_in_a_later_piece_names_its_row_and_leaves_no_output() {
         .collect();
     std::fs::write(&csv, text).expect("write");
     let out = dir.path().join("out.parquet");
-    let seed = "workloads/robots/seed.toml";
-    let o = run(&["inverse", "-r", seed, "-s", s(&csv), "-o", s(&out)]);
+    let o = seed_inverse(&csv, &out, &[]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let message = stderr(&o);
     assert!(
@@ -243,7 +259,7 @@ fn missing_values_are_per_row() {
     let expected_status = text_of(&reference);
     for input in [&parquet, &csv] {
         let out = input.with_extension("out.parquet");
-        let o = run(&["inverse", "-r", seed, "-s", s(input), "-o", s(&out)]);
+        let o = seed_inverse(input, &out, &[]);
         assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
         assert!(stderr(&o).contains("  1 missing_input"), "{}", stderr(&o));
         let b = read_parquet(&out);
@@ -289,25 +305,21 @@ fn output_options_choose_codec_row_groups_and_columns() {
         dir.path().join("full.parquet"),
         dir.path().join("some.parquet"),
     );
-    let seed = "workloads/robots/seed.toml";
-    let o = run(&["inverse", "-r", seed, "-s", s(&input), "-o", s(&full), "-q"]);
+    let o = seed_inverse(&input, &full, &["-q"]);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
-    let o = run(&[
-        "inverse",
-        "-r",
-        seed,
-        "-s",
-        s(&input),
-        "-o",
-        s(&some),
-        "-q",
-        "--compression",
-        "snappy",
-        "--row-group-rows",
-        "50000",
-        "--columns",
-        "tau_3,status,id",
-    ]);
+    let o = seed_inverse(
+        &input,
+        &some,
+        &[
+            "-q",
+            "--compression",
+            "snappy",
+            "--row-group-rows",
+            "50000",
+            "--columns",
+            "tau_3,status,id",
+        ],
+    );
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     let (a, b) = (read_parquet(&full), read_parquet(&some));
     let names: Vec<String> = b
@@ -342,30 +354,10 @@ fn output_options_choose_codec_row_groups_and_columns() {
         .unwrap_or_default();
     assert!(keys.contains(&"pardyn.robot_sha256"), "{keys:?}");
 
-    let o = run(&[
-        "inverse",
-        "-r",
-        seed,
-        "-s",
-        s(&input),
-        "-o",
-        s(&some),
-        "--columns",
-        "tau_7",
-    ]);
+    let o = seed_inverse(&input, &some, &["--columns", "tau_7"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("no column `tau_7`") && stderr(&o).contains("tau_6"));
-    let o = run(&[
-        "inverse",
-        "-r",
-        seed,
-        "-s",
-        s(&input),
-        "-o",
-        s(&some),
-        "--compression",
-        "zip",
-    ]);
+    let o = seed_inverse(&input, &some, &["--compression", "zip"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("snappy"), "{}", stderr(&o));
 }
@@ -383,20 +375,17 @@ fn direct_reads_states_and_efforts_in_step() {
     write_csv(&csv, &columns);
     let seed = "workloads/robots/seed.toml";
     let efforts = dir.path().join("tau.parquet");
-    let o = run(&[
-        "inverse",
-        "-r",
-        seed,
-        "-s",
-        s(&parquet),
-        "-o",
-        s(&efforts),
-        "-q",
-        "--row-group-rows",
-        "7000",
-        "--columns",
-        "tau_1,tau_2,tau_3,tau_4,tau_5,tau_6",
-    ]);
+    let o = seed_inverse(
+        &parquet,
+        &efforts,
+        &[
+            "-q",
+            "--row-group-rows",
+            "7000",
+            "--columns",
+            "tau_1,tau_2,tau_3,tau_4,tau_5,tau_6",
+        ],
+    );
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     let out = dir.path().join("direct.parquet");
     let o = run(&[

@@ -6,11 +6,10 @@ use std::process::ExitCode;
 
 use pardyn::dynamics::capacity::CapacityModel;
 use pardyn::exec::capacity::capacity_of_states;
-use pardyn::io::Provenance;
 use pardyn::math::Real;
 use pardyn::output;
 
-use super::samples::{report, stream_states};
+use super::samples::{provenance, report, stream_states};
 use super::{load_robot, thread_pool, OutputOptions, RunOptions};
 
 /// Arguments of `pardyn capacity`.
@@ -47,13 +46,7 @@ pub fn run(args: CapacityArgs) -> anyhow::Result<ExitCode> {
     }
     let model = CapacityModel::new(&loaded.robot);
     let pool = thread_pool(args.run.threads)?;
-    let mut prov: Provenance = output::robot_provenance(
-        &loaded.robot,
-        &loaded.path.display().to_string(),
-        &loaded.text,
-    );
-    prov.push("pardyn.command", "capacity");
-    prov.push("pardyn.states_file", args.states.display().to_string());
+    let prov = provenance(&loaded, "capacity", &[("states_file", &args.states)]);
     // The smallest of each capacity over every row, for the summary.
     let mut least: [Option<Real>; 4] = [None; 4];
     let counts = stream_states(

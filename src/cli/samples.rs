@@ -68,7 +68,11 @@ pub struct DirectArgs {
 }
 
 /// Provenance of a sample command.
-fn provenance(loaded: &super::LoadedRobot, command: &str, inputs: &[(&str, &Path)]) -> Provenance {
+pub(crate) fn provenance(
+    loaded: &super::LoadedRobot,
+    command: &str,
+    inputs: &[(&str, &Path)],
+) -> Provenance {
     let mut p = output::robot_provenance(
         &loaded.robot,
         &loaded.path.display().to_string(),
