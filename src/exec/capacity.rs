@@ -9,6 +9,7 @@ use crate::dynamics::capacity::{CapacityModel, CapacitySample};
 use crate::dynamics::Workspace;
 use crate::exec::{load_state, Progress, StateColumns};
 use crate::plan::{Chunk, Plan, Source};
+use crate::state::State;
 use crate::workload::{LoadCase, LoadKind, Workload, WorkspaceSweep};
 
 /// The capacities of every state of `states`, in order.
@@ -53,10 +54,10 @@ pub fn sweep_capacity(
     let model = &models[job.payload];
     let loads: Vec<&LoadKind> = capacity_loads(sweep).map(|(_, l)| &l.kind).collect();
     let mut out = Vec::with_capacity(chunk.len * loads.len());
-    let mut digits = sweep.grid_index(chunk.start);
+    let mut cursor = sweep.cursor(chunk.start);
     for _ in 0..chunk.len {
-        let pose = sweep.pose_at(&digits);
-        sweep.advance(&mut digits);
+        let pose = State::from_array(&cursor.state_columns());
+        cursor.advance();
         for kind in &loads {
             out.push(model.evaluate(ws, &load_state(&pose, kind)));
         }

@@ -213,11 +213,9 @@ fn compute_chunk(
             let sweep = &workload.workspaces[i];
             let mut cursor = sweep.cursor(chunk.start);
             for _ in samples {
-                let mut x = [0.0; 18];
-                x[..6].copy_from_slice(cursor.pose());
-                cursor.advance();
                 r.time.push(Real::NAN);
-                r.states.push(x);
+                r.states.push(cursor.state_columns());
+                cursor.advance();
             }
             Some(&sweep.loads)
         }

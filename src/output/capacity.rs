@@ -196,14 +196,13 @@ pub fn capacity_map_batch(
     let payload = &workload.payloads[job.payload].name;
     let mut poses: Vec<[Real; 6]> = Vec::with_capacity(n);
     let mut index = Vec::with_capacity(n);
-    let mut digits = sweep.grid_index(chunk.start);
+    let mut cursor = sweep.cursor(chunk.start);
     for s in 0..chunk.len as u64 {
-        let pose = sweep.pose_at(&digits).to_array();
-        sweep.advance(&mut digits);
         for _ in &loads {
-            poses.push(std::array::from_fn(|k| pose[k]));
+            poses.push(*cursor.pose());
             index.push(chunk.start + s);
         }
+        cursor.advance();
     }
     let mut columns: Vec<ArrayRef> = vec![
         Arc::new(StringArray::from_iter_values(std::iter::repeat_n(

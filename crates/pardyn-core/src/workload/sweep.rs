@@ -29,8 +29,9 @@ impl Axis {
     }
 }
 
-/// Walks a sweep's grid in pose order, recomputing only the axes whose
-/// step changed (the values are those of [`WorkspaceSweep::pose_at`]).
+/// Walks a sweep's grid in pose order, as an odometer, recomputing only
+/// the axes whose step changed (the values are those of
+/// [`WorkspaceSweep::pose`]).
 #[derive(Clone, Debug)]
 pub struct GridCursor<'a> {
     sweep: &'a WorkspaceSweep,
@@ -44,6 +45,14 @@ impl GridCursor<'_> {
     #[inline]
     pub fn pose(&self) -> &[Real; 6] {
         &self.pose
+    }
+
+    /// The current pose at rest, as the 18 state columns.
+    #[inline]
+    pub fn state_columns(&self) -> [Real; 18] {
+        let mut x = [0.0; 18];
+        x[..6].copy_from_slice(&self.pose);
+        x
     }
 
     /// Moves to the next pose.
@@ -146,20 +155,6 @@ impl WorkspaceSweep {
         digits
     }
 
-    /// Moves `digits` to the next pose, as an odometer (no divisions: the
-    /// kernel walks the grid in order).
-    // Called per sample from the engine, in another crate.
-    #[inline]
-    pub fn advance(&self, digits: &mut [usize; 6]) {
-        for k in (0..6).rev() {
-            digits[k] += 1;
-            if digits[k] < self.axes[k].steps {
-                return;
-            }
-            digits[k] = 0;
-        }
-    }
-
     /// A cursor at grid pose `index`, to walk the grid in order.
     pub fn cursor(&self, index: u64) -> GridCursor<'_> {
         let digits = self.grid_index(index);
@@ -172,9 +167,7 @@ impl WorkspaceSweep {
     }
 
     /// The pose at per-axis step numbers `digits`, at rest.
-    // Called per sample from the engine, in another crate.
-    #[inline]
-    pub fn pose_at(&self, digits: &[usize; 6]) -> State {
+    fn pose_at(&self, digits: &[usize; 6]) -> State {
         let mut s = [0.0; 18];
         for k in 0..6 {
             s[k] = self.axes[k].value(digits[k]);
@@ -323,10 +316,11 @@ mod tests {
             loads: vec![],
         };
         assert_eq!(sweep.poses(), 30);
-        let mut digits = sweep.grid_index(7);
+        let mut cursor = sweep.cursor(7);
         for index in 7..30 {
-            assert_eq!(sweep.pose_at(&digits), sweep.pose(index), "pose {index}");
-            sweep.advance(&mut digits);
+            let x = cursor.state_columns();
+            assert_eq!(State::from_array(&x), sweep.pose(index), "pose {index}");
+            cursor.advance();
         }
         let last = sweep.pose(29);
         assert_eq!(last.position.x, 1.0);
