@@ -17,7 +17,7 @@ use pardyn::design::{Family, Study};
 use pardyn::exec::RunOptions as ExecOptions;
 use pardyn::io::{write_batch, TableFiles};
 use pardyn::math::Real;
-use pardyn::output::{design_provenance, designs_batch, rank_designs};
+use pardyn::output::{design_provenance, designs_batch, rank_designs, typed_column};
 use pardyn::scale::designs::{evaluate_variants, read_study_segments, run_study_shard};
 use pardyn::scale::shard::Shard;
 
@@ -203,10 +203,7 @@ fn variant_bar(total: u64, quiet: bool) -> ProgressBar {
 
 /// Row indices of the feasible variants by rank.
 fn by_rank(ranked: &RecordBatch) -> Vec<usize> {
-    let Some(rank) = ranked
-        .column_by_name("rank")
-        .and_then(|c| c.as_any().downcast_ref::<UInt32Array>())
-    else {
+    let Some(rank) = typed_column::<UInt32Array>(ranked, "rank") else {
         return Vec::new();
     };
     let mut rows: Vec<usize> = (0..ranked.num_rows())
@@ -224,9 +221,7 @@ fn write_best_robots(
 ) -> anyhow::Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir)
         .with_context(|| format!("cannot create the folder {}", dir.display()))?;
-    let variant = ranked
-        .column_by_name("variant")
-        .and_then(|c| c.as_any().downcast_ref::<UInt32Array>())
+    let variant = typed_column::<UInt32Array>(ranked, "variant")
         .context("designs table without a variant column")?;
     let mut files = Vec::new();
     for r in by_rank(ranked).into_iter().take(k) {
@@ -250,22 +245,9 @@ fn write_text(path: &Path, text: &str) -> anyhow::Result<()> {
 
 /// The terminal table of the ten best feasible variants.
 fn print_best(study: &Study, ranked: &RecordBatch) {
-    let f64s = |n: &str| {
-        ranked
-            .column_by_name(n)
-            .and_then(|c| c.as_any().downcast_ref::<Float64Array>())
-            .cloned()
-    };
-    let text = |n: &str| {
-        ranked
-            .column_by_name(n)
-            .and_then(|c| c.as_any().downcast_ref::<StringArray>())
-            .cloned()
-    };
-    let feasible = ranked
-        .column_by_name("feasible")
-        .and_then(|c| c.as_any().downcast_ref::<BooleanArray>())
-        .map_or(0, |a| a.true_count());
+    let f64s = |n: &str| typed_column::<Float64Array>(ranked, n);
+    let text = |n: &str| typed_column::<StringArray>(ranked, n);
+    let feasible = typed_column::<BooleanArray>(ranked, "feasible").map_or(0, |a| a.true_count());
     println!(
         "{}: {} variants of `{}`, {feasible} feasible",
         study.name,
@@ -300,17 +282,11 @@ fn print_best(study: &Study, ranked: &RecordBatch) {
         "peak_force", "stroke_used", "condition", "pareto", "drive"
     ));
     println!("{header}");
-    let variant = ranked
-        .column_by_name("variant")
-        .and_then(|c| c.as_any().downcast_ref::<UInt32Array>())
-        .cloned();
-    let pareto = ranked
-        .column_by_name("pareto")
-        .and_then(|c| c.as_any().downcast_ref::<BooleanArray>())
-        .cloned();
-    let value = |a: &Option<Float64Array>, r: usize| {
-        a.as_ref()
-            .filter(|a| a.is_valid(r))
+    let variant = typed_column::<UInt32Array>(ranked, "variant");
+    let pareto = typed_column::<BooleanArray>(ranked, "pareto");
+    let varied_columns: Vec<Option<&Float64Array>> = varied.iter().map(|n| f64s(n)).collect();
+    let value = |a: Option<&Float64Array>, r: usize| {
+        a.filter(|a| a.is_valid(r))
             .map_or(Real::NAN, |a| a.value(r))
     };
     let actuator = study.family.kind.actuator();
@@ -322,28 +298,21 @@ fn print_best(study: &Study, ranked: &RecordBatch) {
         text("drive"),
     );
     for (k, &r) in rows.iter().take(10).enumerate() {
-        let mut line = format!(
-            "{:>4} {:>7}",
-            k + 1,
-            variant.as_ref().map_or(0, |a| a.value(r))
-        );
-        for name in &varied {
-            line.push_str(&format!(" {:>16.6}", value(&f64s(name), r)));
+        let mut line = format!("{:>4} {:>7}", k + 1, variant.map_or(0, |a| a.value(r)));
+        for column in &varied_columns {
+            line.push_str(&format!(" {:>16.6}", value(*column, r)));
         }
         line.push_str(&format!(
             " {:>13} {:>12} {:>9.3} {:>7} {:<12}",
-            format!("{:.4} {effort}", value(&peak, r)),
-            format!("{:.4} {position}", value(&stroke, r)),
-            value(&condition, r),
-            if pareto.as_ref().is_some_and(|a| a.value(r)) {
+            format!("{:.4} {effort}", value(peak, r)),
+            format!("{:.4} {position}", value(stroke, r)),
+            value(condition, r),
+            if pareto.is_some_and(|a| a.value(r)) {
                 "yes"
             } else {
                 ""
             },
-            drive
-                .as_ref()
-                .filter(|a| a.is_valid(r))
-                .map_or("", |a| a.value(r))
+            drive.filter(|a| a.is_valid(r)).map_or("", |a| a.value(r))
         ));
         println!("{line}");
     }

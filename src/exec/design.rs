@@ -15,7 +15,7 @@ use crate::exec::{
     run_ranges, ChunkResult, Progress, RunError, RunOptions, SampleRange, REDUCTION_BLOCK,
 };
 use crate::files::DataFiles;
-use crate::math::Real;
+use crate::math::{Real, Vec3};
 use crate::plan::{Plan, Source};
 use crate::state::{State, Status};
 use crate::workload::Workload;
@@ -73,7 +73,10 @@ fn home_condition(workload: &Workload) -> Result<Real, String> {
     let Some(home) = robot.home else {
         return Err("home_unreachable: the robot has no home".into());
     };
-    let state = State::from_array(&std::array::from_fn(|k| if k < 6 { home[k] } else { 0.0 }));
+    let state = State::at_rest(
+        Vec3::new(home[0], home[1], home[2]),
+        Vec3::new(home[3], home[4], home[5]),
+    );
     let mut ws = Workspace::default();
     let out = inverse_dynamics_with(robot, &mut ws, &state);
     if out.status == Status::Ok {

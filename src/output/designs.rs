@@ -144,9 +144,7 @@ pub fn rank_designs(kind: FamilyKind, batches: &[RecordBatch]) -> Result<RecordB
     let schema = designs_schema(kind);
     let all = concat_batches(&schema, batches)?;
     let f64s = |name: &str| -> Vec<Real> {
-        let a = all
-            .column_by_name(name)
-            .and_then(|c| c.as_any().downcast_ref::<Float64Array>());
+        let a = typed_column::<Float64Array>(&all, name);
         (0..all.num_rows())
             .map(|r| {
                 a.filter(|a| a.is_valid(r))
@@ -154,9 +152,7 @@ pub fn rank_designs(kind: FamilyKind, batches: &[RecordBatch]) -> Result<RecordB
             })
             .collect()
     };
-    let feasible: Vec<bool> = all
-        .column_by_name("feasible")
-        .and_then(|c| c.as_any().downcast_ref::<BooleanArray>())
+    let feasible: Vec<bool> = typed_column::<BooleanArray>(&all, "feasible")
         .map(|a| (0..a.len()).map(|r| a.value(r)).collect())
         .unwrap_or_default();
     let (peak, stroke, coverage, condition, drive_mass) = (
@@ -208,6 +204,13 @@ pub fn rank_designs(kind: FamilyKind, batches: &[RecordBatch]) -> Result<RecordB
 
 fn drive(f: &Figures) -> Option<&DriveFit> {
     f.drive.as_ref().and_then(|d| d.as_ref().ok())
+}
+
+/// Column `name` of `batch` as array type `T`, if it has one of that type.
+pub fn typed_column<'a, T: 'static>(batch: &'a RecordBatch, name: &str) -> Option<&'a T> {
+    batch
+        .column_by_name(name)
+        .and_then(|c| c.as_any().downcast_ref::<T>())
 }
 
 /// The study's provenance: version, workload and family files.

@@ -13,7 +13,7 @@ mod stripes;
 mod tables;
 
 pub use capacity::{capacity_columns, capacity_map_batch, capacity_map_schema, capacity_table};
-pub use designs::{design_provenance, designs_batch, designs_schema, rank_designs};
+pub use designs::{design_provenance, designs_batch, designs_schema, rank_designs, typed_column};
 pub use drives::{drives_provenance, drives_table};
 pub use run::{envelope_table, run_provenance, samples_batch, samples_schema, WorkspaceColumns};
 pub use simulation::{simulation_batch, simulation_provenance, simulation_schema};

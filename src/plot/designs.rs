@@ -10,6 +10,7 @@ use plotters::prelude::*;
 
 use super::{colour, text, write_figure, Figure, PlotError};
 use crate::math::Real;
+use crate::output::typed_column;
 
 struct Front {
     title: String,
@@ -81,18 +82,8 @@ pub fn design_plot(
     name: &str,
     ranked: &RecordBatch,
 ) -> Result<Vec<PathBuf>, PlotError> {
-    let float = |n: &str| {
-        ranked
-            .column_by_name(n)
-            .and_then(|c| c.as_any().downcast_ref::<Float64Array>())
-            .cloned()
-    };
-    let flag = |n: &str| {
-        ranked
-            .column_by_name(n)
-            .and_then(|c| c.as_any().downcast_ref::<BooleanArray>())
-            .cloned()
-    };
+    let float = |n: &str| typed_column::<Float64Array>(ranked, n);
+    let flag = |n: &str| typed_column::<BooleanArray>(ranked, n);
     let (Some(condition), Some(peak), Some(feasible), Some(pareto)) = (
         float("worst_condition"),
         float("peak_force"),

@@ -89,7 +89,7 @@ impl Figures {
                 force_margin = Some(force_margin.map_or(m, |x| x.min(m)));
             }
             if let Some([lo, hi]) = leg.stroke {
-                let (q_min, q_max) = used_range(plan, envelopes, i);
+                let (q_min, q_max) = used_range(envelopes, i);
                 let m = (q_min - lo).min(hi - q_max);
                 stroke_margin = Some(stroke_margin.map_or(m, |x| x.min(m)));
             }
@@ -188,12 +188,11 @@ pub enum Verdict {
 }
 
 /// Lowest and highest `q` of actuator `i` over the cases with ok samples.
-fn used_range(plan: &Plan, envelopes: &[CaseEnvelope], i: usize) -> (Real, Real) {
-    plan.cases
+fn used_range(envelopes: &[CaseEnvelope], i: usize) -> (Real, Real) {
+    envelopes
         .iter()
-        .zip(envelopes)
-        .filter(|(_, e)| e.ok() > 0)
-        .fold((Real::INFINITY, Real::NEG_INFINITY), |(lo, hi), (_, e)| {
+        .filter(|e| e.ok() > 0)
+        .fold((Real::INFINITY, Real::NEG_INFINITY), |(lo, hi), e| {
             (lo.min(e.actuators[i].q_min), hi.max(e.actuators[i].q_max))
         })
 }
