@@ -11,9 +11,7 @@ use crate::dynamics::{inverse_dynamics_with, Workspace};
 use crate::exec::capacity::has_capacity_loads;
 use crate::exec::sink::{ChunkSink, RowBuilder, SinkError};
 use crate::exec::stripes::CaseTotals;
-use crate::exec::{
-    run_ranges, ChunkResult, Progress, RunError, RunOptions, SampleRange, REDUCTION_BLOCK,
-};
+use crate::exec::{run_ranges, ChunkResult, RunError, RunOptions, SampleRange, REDUCTION_BLOCK};
 use crate::files::DataFiles;
 use crate::math::{Real, Vec3};
 use crate::plan::{Plan, Source};
@@ -61,7 +59,7 @@ pub fn evaluate_variant(
         Ok(c) => c,
         Err(why) => return Ok(result(None, Verdict::Infeasible(why))),
     };
-    let figures = duty_figures(&workload, home_condition, options, &|_| {})?;
+    let figures = duty_figures(&workload, home_condition, options)?;
     let verdict = figures.verdict(&study.requirements);
     Ok(result(Some(figures), verdict))
 }
@@ -86,12 +84,12 @@ fn home_condition(workload: &Workload) -> Result<Real, String> {
     }
 }
 
-/// Runs a workload's whole plan and reduces it to a variant's figures.
-pub fn duty_figures(
+/// Runs a workload's whole plan and reduces it to a variant's figures
+/// (progress is counted in variants, by the caller).
+fn duty_figures(
     workload: &Workload,
     home_condition: Real,
     options: &RunOptions,
-    progress: Progress<'_>,
 ) -> Result<Figures, RunError> {
     let plan = Plan::new(workload);
     let ranges = SampleRange::whole_plan(&plan);
@@ -123,7 +121,7 @@ pub fn duty_figures(
         &rows,
         &mut sink,
         &mut |stripe| totals.add(&plan, &stripe),
-        progress,
+        &|_| {},
     )?;
     let drives = workload.drives.as_ref().map(|d| (&d.catalogue, d.margin));
     Ok(Figures::new(
