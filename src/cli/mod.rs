@@ -181,6 +181,7 @@ pub(crate) fn load_robot(path: &Path) -> anyhow::Result<LoadedRobot> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read the robot file {}", path.display()))?;
     let robot = Robot::from_toml_str(&text, path)?;
+    pardyn::kinematics::validate_degrees_of_freedom(&robot, path)?;
     Ok(LoadedRobot {
         robot,
         path: path.to_path_buf(),

@@ -366,7 +366,7 @@ fn evaluate_load(
         } => {
             let (inertia, bias) = actuator_space_model(robot, &ws.geometry, &s);
             let (lo, hi) = efforts_over_accelerations(&inertia, &bias, *linear, *angular);
-            (lo, hi, ws.geometry.joint_rates(&s))
+            (lo, hi, ws.geometry.joint_rates(robot, &s))
         }
         LoadKind::Static | LoadKind::Motion { .. } | LoadKind::Capacity { .. } => {
             let (tau, qd) = actuator_efforts(robot, &ws.geometry, &s);

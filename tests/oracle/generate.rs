@@ -210,6 +210,7 @@ fn rand_leg(rng: &mut ChaCha8Rng, kind: Kind, base_pt: F3, theta: f64, b: F3, bp
         viscous: 0.0,
         coulomb: 0.0,
         stroke: None,
+        platform_u: None,
     }
 }
 
@@ -277,6 +278,9 @@ pub fn random_robot(rng: &mut ChaCha8Rng, kind: Kind) -> Generated {
             legs: geo
                 .iter()
                 .map(|&(base, tb, b, bpt)| rand_leg(rng, kind, base, tb, b, bpt))
+                .collect(),
+            free: (0..6)
+                .map(|k| std::array::from_fn(|j| if j == k { 1.0 } else { 0.0 }))
                 .collect(),
         };
         // Re-draw single legs that are near a singularity at the nominal pose.

@@ -33,12 +33,17 @@
 //!   robots (tau, q, qd to 1e-9 relative), the engine's output against the
 //!   oracle's energy balance, and Tsai's robot.
 //! * [`shipped`]: the robots in `workloads/robots/` against the oracle.
+//! * [`reduced`]: robots with fewer than six degrees of freedom (the
+//!   shipped 3-UPU and Delta): virtual work along the free twists only,
+//!   power balance, the crosses' assembly, statics by hand, direct of
+//!   inverse, and refused inconsistent designs.
 //! * [`simulation_energy`]: energy of simulated motions (the oracle's
 //!   energies of every body) conserved without friction.
 
 mod generate;
 mod jet;
 mod model;
+mod reduced;
 mod robot;
 mod self_checks;
 mod shipped;

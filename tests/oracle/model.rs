@@ -71,6 +71,10 @@ pub struct Eval {
     /// Per leg, the smallest of its "distance to singularity" sines
     /// (U-joint `|s1 x z|`; RUS `|w.(a x c)|`; PUS `|w.e|`).
     pub margin: [f64; 6],
+    /// Per leg with a U-joint at the platform, `x_leg . R a`: zero where
+    /// its cross (turning about the leg frame's x in the leg and about `a`
+    /// in the platform) can be assembled.
+    pub assembly: Vec<Jet>,
 }
 
 /// A state row (x y z roll pitch yaw vx vy vz wx wy wz ax ay az dwx dwy dwz).
@@ -97,19 +101,14 @@ impl Motion {
         }
     }
 
-    /// The same pose moving along one unit twist (`k < 3`: linear, else
-    /// angular), with no acceleration.
-    pub fn unit_twist(&self, k: usize) -> Motion {
+    /// The same pose moving along the twist `t = [v, w]`, with no
+    /// acceleration.
+    pub fn along(&self, t: [f64; 6]) -> Motion {
         let mut m = *self;
-        m.v = [0.0; 3];
-        m.w = [0.0; 3];
+        m.v = [t[0], t[1], t[2]];
+        m.w = [t[3], t[4], t[5]];
         m.a = [0.0; 3];
         m.dw = [0.0; 3];
-        if k < 3 {
-            m.v[k] = 1.0;
-        } else {
-            m.w[k - 3] = 1.0;
-        }
         m
     }
 
@@ -186,9 +185,43 @@ pub fn evaluate(robot: &OracleRobot, p: V3, r: M3) -> Result<Eval, OracleFail> {
     }
     let mut q = [Jet::cst(0.0); 6];
     let mut margin = [0.0; 6];
+    let mut assembly = Vec::new();
     for (i, leg) in robot.legs.iter().enumerate() {
         let b = on_platform(leg.platform);
         let tag = BodyTag::Leg(i);
+        evaluate_leg(leg, i, b, tag, &mut q, &mut margin, &mut bodies)?;
+        if let Some(a) = leg.platform_u {
+            // Every kind's last body is its rod, in the leg frame.
+            let rod = bodies.last().expect("a leg has bodies").r;
+            let x = [rod[0][0], rod[1][0], rod[2][0]];
+            let residual = v_dot(x, m_vec(r, v_cst(a)));
+            if residual.c0.abs() > 1e-9 {
+                return Err(OracleFail::Unreachable(i));
+            }
+            assembly.push(residual);
+        }
+    }
+    Ok(Eval {
+        q,
+        bodies,
+        wrench_point: on_platform(robot.wrench_at),
+        platform_r: r,
+        margin,
+        assembly,
+    })
+}
+
+/// One leg's closed-form geometry: its actuated variable, margin and bodies.
+fn evaluate_leg(
+    leg: &super::robot::Leg,
+    i: usize,
+    b: V3,
+    tag: BodyTag,
+    q: &mut [Jet; 6],
+    margin: &mut [f64; 6],
+    bodies: &mut Vec<BodyJet>,
+) -> Result<(), OracleFail> {
+    {
         match &leg.kind {
             LegKind::Ups {
                 base,
@@ -305,13 +338,7 @@ pub fn evaluate(robot: &OracleRobot, p: V3, r: M3) -> Result<Eval, OracleFail> {
             }
         }
     }
-    Ok(Eval {
-        q,
-        bodies,
-        wrench_point: on_platform(robot.wrench_at),
-        platform_r: r,
-        margin,
-    })
+    Ok(())
 }
 
 /// A body's kinematics at t = 0 read off its jets.
@@ -369,9 +396,11 @@ fn sign0(x: f64) -> f64 {
     }
 }
 
-/// `D = dq/dX` at the pose of `m`, and per body (in [`evaluate`]'s order) the
-/// linear and angular velocity of that body per unit platform twist, and the
-/// same for the wrench point and the platform rotation.
+/// `D = dq/dX` at the pose of `m` (`X` the coordinates along the robot's
+/// free twists: the six unit twists, or the `n` of `dof`), and per body (in
+/// [`evaluate`]'s order) the linear and angular velocity of that body per
+/// unit rate of each, and the same for the wrench point and the platform
+/// rotation. Rows and columns beyond `n` are zero.
 pub struct Jacobians {
     pub d: [[f64; 6]; 6],
     pub bodies: Vec<[[F3; 2]; 6]>,
@@ -382,8 +411,8 @@ pub fn jacobians(robot: &OracleRobot, m: &Motion) -> Result<Jacobians, OracleFai
     let mut d = [[0.0; 6]; 6];
     let mut bodies: Vec<[[F3; 2]; 6]> = Vec::new();
     let mut ext = [[[0.0; 3]; 2]; 6];
-    for k in 0..6 {
-        let (p, r) = m.unit_twist(k).curve();
+    for (k, t) in robot.free.iter().enumerate() {
+        let (p, r) = m.along(*t).curve();
         let ev = evaluate(robot, p, r)?;
         if k == 0 {
             bodies = vec![[[[0.0; 3]; 2]; 6]; ev.bodies.len()];
@@ -437,8 +466,9 @@ pub fn inverse_dynamics_terms(
             *wk -= f_dot(robot.wrench_force, col[0]) + f_dot(robot.wrench_moment, col[1]);
         }
     }
-    let dt = nalgebra::Matrix6::from_fn(|i, k| jac.d[k][i]);
-    let rhs = nalgebra::Vector6::from_column_slice(&w);
+    let n = robot.free.len();
+    let dt = nalgebra::DMatrix::from_fn(n, n, |i, k| jac.d[k][i]);
+    let rhs = nalgebra::DVector::from_column_slice(&w[..n]);
     let tau_v = dt
         .lu()
         .solve(&rhs)
@@ -450,7 +480,7 @@ pub fn inverse_dynamics_terms(
         tau: [0.0; 6],
         d: jac.d,
     };
-    for i in 0..6 {
+    for i in 0..n {
         let leg = &robot.legs[i];
         sol.tau_rigid[i] = tau_v[i];
         sol.tau[i] = tau_v[i] + leg.viscous * sol.qd[i] + leg.coulomb * sign0(sol.qd[i]);

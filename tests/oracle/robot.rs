@@ -3,7 +3,7 @@
 //! crate into a generic table and walked by hand, so not even the engine's
 //! serde structs are shared. Unknown keys are rejected, as the contract says.
 
-use super::jet::{f_norm, F3, F33};
+use super::jet::{f_norm, f_unit, F3, F33};
 
 /// A rigid body fixed to the platform (the platform itself or the payload).
 #[derive(Clone, Debug)]
@@ -62,6 +62,9 @@ pub struct Leg {
     pub coulomb: f64,
     /// Inclusive `[min, max]` of `q_i`, if given.
     pub stroke: Option<[f64; 2]>,
+    /// The platform-side axis (platform frame) of a U-joint at `b_i`;
+    /// `None` for the default ball joint.
+    pub platform_u: Option<F3>,
 }
 
 #[derive(Clone, Debug)]
@@ -73,6 +76,9 @@ pub struct OracleRobot {
     pub wrench_at: F3,
     pub wrench_moment: F3,
     pub legs: Vec<Leg>,
+    /// The platform's free directions as unit twists `[v, w]` in base
+    /// axes, one per actuator: the six unit twists without `dof`.
+    pub free: Vec<[f64; 6]>,
 }
 
 type Table = toml::Table;
@@ -174,13 +180,15 @@ fn branch(t: &Table, what: &str) -> Res<f64> {
     }
 }
 
-const COMMON: [&str; 6] = [
+const COMMON: [&str; 8] = [
     "kind",
     "platform",
     "stroke",
     "force_limit",
     "viscous",
     "coulomb",
+    "platform_joint",
+    "platform_axis",
 ];
 
 fn leg(t: &Table, i: usize) -> Res<Leg> {
@@ -268,7 +276,57 @@ fn leg(t: &Table, i: usize) -> Res<Leg> {
             }
             None => None,
         },
+        platform_u: match t.get("platform_joint").map(|v| v.as_str()) {
+            None | Some(Some("S")) => None,
+            Some(Some("U")) => Some(f_unit(nonzero(
+                get_vec3(t, "platform_axis", what)?,
+                "platform_axis",
+            )?)),
+            _ => return Err(format!("{what}.platform_joint: not \"S\" or \"U\"")),
+        },
     })
+}
+
+/// The free twists of `dof` (names of pose coordinates), from the contract:
+/// x, y, z move the platform along the base axes; a single free angle turns
+/// it about its own axis at home (yaw about z, pitch about `Rz(yaw) y`,
+/// roll about `Rz(yaw) Ry(pitch) x`), all three about every axis.
+fn free_twists(dof: &toml::Value, home: [f64; 6]) -> Res<Vec<[f64; 6]>> {
+    let names: Vec<&str> = dof
+        .as_array()
+        .ok_or("dof: not an array")?
+        .iter()
+        .map(|v| v.as_str().ok_or_else(|| "dof: not a string".to_string()))
+        .collect::<Res<_>>()?;
+    let unit = |k: usize| {
+        let mut t = [0.0; 6];
+        t[k] = 1.0;
+        t
+    };
+    let mut out = Vec::new();
+    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+        if names.contains(axis) {
+            out.push(unit(k));
+        }
+    }
+    let angles: Vec<&str> = ["roll", "pitch", "yaw"]
+        .into_iter()
+        .filter(|a| names.contains(a))
+        .collect();
+    let [_, _, _, _, pitch, yaw] = home;
+    let (cy, sy) = (yaw.cos(), yaw.sin());
+    match angles.as_slice() {
+        [] => {}
+        ["yaw"] => out.push(unit(5)),
+        ["pitch"] => out.push([0.0, 0.0, 0.0, -sy, cy, 0.0]),
+        ["roll"] => {
+            let (cp, sp) = (pitch.cos(), pitch.sin());
+            out.push([0.0, 0.0, 0.0, cy * cp, sy * cp, -sp]);
+        }
+        [_, _, _] => out.extend([unit(3), unit(4), unit(5)]),
+        _ => return Err("dof: two free angles".to_string()),
+    }
+    Ok(out)
 }
 
 impl OracleRobot {
@@ -277,7 +335,7 @@ impl OracleRobot {
         check_keys(
             &t,
             &[
-                "name", "gravity", "home", "platform", "payload", "wrench", "legs",
+                "name", "gravity", "home", "platform", "payload", "wrench", "legs", "dof",
             ],
             "robot",
         )?;
@@ -304,8 +362,32 @@ impl OracleRobot {
         let legs_v = get(&t, "legs", "robot")?
             .as_array()
             .ok_or("legs: not an array of tables")?;
-        if legs_v.len() != 6 {
-            return Err(format!("need exactly six legs, got {}", legs_v.len()));
+        let home = match t.get("home") {
+            Some(v) => {
+                let a = v
+                    .as_array()
+                    .filter(|a| a.len() == 6)
+                    .ok_or("home: 6 numbers")?;
+                let mut h = [0.0; 6];
+                for (slot, x) in h.iter_mut().zip(a) {
+                    *slot = num(x, "home")?;
+                }
+                h
+            }
+            None => [0.0; 6],
+        };
+        let free = match t.get("dof") {
+            Some(v) => free_twists(v, home)?,
+            None => (0..6)
+                .map(|k| std::array::from_fn(|j| if j == k { 1.0 } else { 0.0 }))
+                .collect(),
+        };
+        if legs_v.len() != free.len() {
+            return Err(format!(
+                "need one leg per degree of freedom ({}), got {}",
+                free.len(),
+                legs_v.len()
+            ));
         }
         let mut legs = Vec::with_capacity(6);
         for (i, l) in legs_v.iter().enumerate() {
@@ -323,6 +405,7 @@ impl OracleRobot {
             wrench_at: wa,
             wrench_moment: wm,
             legs,
+            free,
         })
     }
 }

@@ -4,7 +4,10 @@
 //! `Gamma = A(X) dV + h(X, V)`. Its Cartesian-to-actuator inertia `A` and
 //! bias `h` therefore come from the inverse model itself, `h` at zero
 //! acceleration and column k of `A` at unit acceleration k less `h`; then
-//! `dV` solves `A dV = Gamma - h`.
+//! `dV` solves `A dV = Gamma - h`. With fewer than six degrees of freedom
+//! the unit accelerations are the columns of `S` (`dV = S dV_r`, `S`
+//! constant), `A` is `n x n` (padded with the identity) and `dV_r` solves
+//! it.
 
 use super::inverse::actuator_efforts;
 use super::inverse::Workspace;
@@ -23,7 +26,8 @@ pub struct DirectSample {
 }
 
 /// `A(X)` and `h(X, V)` of `Gamma = A dV + h` at the pose and twist of
-/// `state` (its acceleration is not used).
+/// `state` (its acceleration is not used); `A dV_r` for a robot with
+/// fewer than six degrees of freedom.
 pub fn actuator_space_model(
     robot: &Robot,
     geometry: &RobotGeometry,
@@ -33,13 +37,20 @@ pub fn actuator_space_model(
     s.acceleration = Vec3::zeros();
     s.angular_acceleration = Vec3::zeros();
     let bias = Vec6::from(actuator_efforts(robot, geometry, &s).0);
-    let mut inertia = Mat6::zeros();
-    for k in 0..6 {
+    let mut inertia = Mat6::identity();
+    let dof = &robot.dof;
+    for k in 0..dof.count() {
         let mut unit = s;
-        if k < 3 {
-            unit.acceleration[k] = 1.0;
+        if dof.is_full() {
+            if k < 3 {
+                unit.acceleration[k] = 1.0;
+            } else {
+                unit.angular_acceleration[k - 3] = 1.0;
+            }
         } else {
-            unit.angular_acceleration[k - 3] = 1.0;
+            let c = dof.column(k);
+            unit.acceleration = c.fixed_rows::<3>(0).into_owned();
+            unit.angular_acceleration = c.fixed_rows::<3>(3).into_owned();
         }
         let column = Vec6::from(actuator_efforts(robot, geometry, &unit).0) - bias;
         inertia.set_column(k, &column);
@@ -76,8 +87,18 @@ pub fn direct_dynamics_with(
         out.status = status;
         return out;
     }
+    if !super::inverse::moves_within_dof(robot, &s) {
+        out.status = Status::Unreachable;
+        return out;
+    }
     let (inertia, bias) = actuator_space_model(robot, &ws.geometry, &s);
-    solve_for_acceleration(&inertia, &bias, tau)
+    let mut tau = *tau;
+    tau[robot.legs.len()..].fill(0.0);
+    let mut sample = solve_for_acceleration(&inertia, &bias, &tau);
+    if !robot.dof.is_full() && sample.status == Status::Ok {
+        sample.acceleration = robot.dof.expand(&Vec6::from(sample.acceleration)).into();
+    }
+    sample
 }
 
 /// `dV` from `A dV = Gamma - h`; `singular_jacobian` if `A` cannot be

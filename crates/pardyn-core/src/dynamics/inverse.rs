@@ -63,6 +63,10 @@ pub fn inverse_dynamics_with(robot: &Robot, ws: &mut Workspace, state: &State) -
         out.status = Status::NonFinite;
         return out;
     }
+    if !moves_within_dof(robot, state) {
+        out.status = Status::Unreachable;
+        return out;
+    }
     if let Err(status) = robot_geometry_into(robot, state, &mut ws.geometry, &mut out.q) {
         out.status = status;
         return out;
@@ -75,6 +79,16 @@ pub fn inverse_dynamics_with(robot: &Robot, ws: &mut Workspace, state: &State) -
         out.status = Status::NonFinite;
     }
     out
+}
+
+/// Whether the twist and acceleration of `state` lie in the robot's
+/// subspace of twists (always, for six degrees of freedom).
+pub fn moves_within_dof(robot: &Robot, state: &State) -> bool {
+    let dof = &robot.dof;
+    let twist = |v: &Vec3, w: &Vec3| Vec6::new(v.x, v.y, v.z, w.x, w.y, w.z);
+    dof.is_full()
+        || (dof.holds_twist(&twist(&state.velocity, &state.angular_velocity))
+            && dof.holds_twist(&twist(&state.acceleration, &state.angular_acceleration)))
 }
 
 /// Leg `i`'s contribution at the motion of `state`.
@@ -108,20 +122,26 @@ pub fn leg_contribution(
 
 /// Eq. (16) from the legs' contributions:
 /// `Gamma = H^a + J_p^T [F_p + sum_i J_vi^T J_i^{-T}(:, p_i) H_i^p]`, less
-/// the external wrench, plus joint friction. Returns the efforts and the
-/// actuated joint rates.
+/// the external wrench, plus joint friction, with `J_p^T = J_r^T S^T`
+/// (eq. 3-5): the constraint wrenches of a platform with fewer than six
+/// degrees of freedom do no work on `S` and drop out. Returns the efforts
+/// and the actuated joint rates (zero beyond the robot's `n` actuators).
 pub fn project_onto_actuators(
     robot: &Robot,
     geometry: &RobotGeometry,
     state: &State,
-    legs: &[LegContribution; LEGS],
+    legs: &[LegContribution],
 ) -> ([Real; LEGS], [Real; LEGS]) {
     let mut wrench = platform_wrench(&robot.carried, &geometry.rotation, state, &robot.gravity)
         - external_wrench(&robot.wrench, &geometry.rotation);
     for c in legs {
         wrench += c.platform_wrench;
     }
-    let projected = geometry.jacobian.transpose() * wrench;
+    let projected = if robot.dof.is_full() {
+        geometry.jacobian.transpose() * wrench
+    } else {
+        geometry.jacobian.transpose() * robot.dof.reduce(&wrench)
+    };
     let mut tau = [0.0; LEGS];
     let mut qd = [0.0; LEGS];
     for (i, (leg, c)) in robot.legs.iter().zip(legs).enumerate() {
@@ -139,6 +159,9 @@ pub fn actuator_efforts(
     geometry: &RobotGeometry,
     state: &State,
 ) -> ([Real; LEGS], [Real; LEGS]) {
-    let legs = std::array::from_fn(|i| leg_contribution(robot, geometry, state, i));
-    project_onto_actuators(robot, geometry, state, &legs)
+    let mut legs = [LegContribution::default(); LEGS];
+    for (i, slot) in legs.iter_mut().enumerate().take(robot.legs.len()) {
+        *slot = leg_contribution(robot, geometry, state, i);
+    }
+    project_onto_actuators(robot, geometry, state, &legs[..robot.legs.len()])
 }

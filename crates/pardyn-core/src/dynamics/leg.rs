@@ -65,7 +65,7 @@ pub fn leg_inverse_dynamics(
 /// its origin) of its passive joints' efforts,
 /// `J_vi^T J_i^{-T}(:, p_i) H_i^p`. Legs are independent of each other
 /// (the paper's m processors).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct LegContribution {
     /// `H_i^a`.
     pub actuated_effort: Real,

@@ -148,7 +148,7 @@ impl RobotDynamics {
                     inertia,
                     bias,
                     q,
-                    qd: ws.geometry.joint_rates(&s),
+                    qd: ws.geometry.joint_rates(&self.robot, &s),
                     condition: match condition {
                         Condition::Exact => ws.geometry.condition,
                         Condition::Omitted => Real::NAN,

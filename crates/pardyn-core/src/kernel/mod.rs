@@ -94,8 +94,13 @@ fn array9(m: &crate::math::Mat3) -> [Real; 9] {
 }
 
 impl UpsModel {
-    /// The robot's constants, or `None` if a leg is not UPS.
+    /// The robot's constants, or `None` if a leg is not UPS or the platform
+    /// has fewer than six degrees of freedom.
     pub fn new(robot: &Robot) -> Option<Self> {
+        // The kernel's lanes carry six legs and `S = E_6`.
+        if !robot.dof.is_full() {
+            return None;
+        }
         let mut legs = Vec::with_capacity(LEGS);
         for leg in &robot.legs {
             let LegKind::Ups {

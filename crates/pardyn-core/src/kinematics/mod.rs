@@ -1,13 +1,17 @@
 //! Kinematics of the whole robot at one sample: every leg's inverse
 //! geometric model and Jacobian, the robot's inverse Jacobian `J_r^{-1}`
-//! from the legs (eq. 26) and its inverse `J_r = J_p` (eq. 2-5, S = E_6),
-//! and the legs' joint rates and accelerations from the platform motion.
+//! from the legs (eq. 26) and its inverse `J_r` (`J_p = S J_r`, eq. 2-5),
+//! the legs' constraints where the platform has fewer than six degrees of
+//! freedom, and the legs' joint rates and accelerations from the platform
+//! motion.
 
+mod constraints;
 pub mod leg;
 
-use crate::math::{invert6, Mat3, Mat6, Real, Vec3, LEGS};
+use crate::math::{invert6, Mat3, Mat6, Real, Vec3, Vec6, LEGS};
 use crate::model::{Leg, Robot};
 use crate::state::{State, Status};
+pub use constraints::validate_degrees_of_freedom;
 pub use leg::{
     acceleration_recursion, inverse_geometry, leg_geometry, velocity_recursion, JointPositions,
     LegGeometry, LegMotion, LinkMotion, LEG_JACOBIAN_THRESHOLD, UJOINT_THRESHOLD,
@@ -23,13 +27,18 @@ pub const JACOBIAN_CONDITION_LIMIT: Real = 1e8;
 pub struct RobotGeometry {
     /// `R`, platform orientation.
     pub rotation: Mat3,
-    /// `R b_i`: each S-joint centre relative to the platform origin, base axes, m.
+    /// `R b_i`: each S-joint centre relative to the platform origin, base
+    /// axes, m (the first `n` entries).
     pub arm: [Vec3; LEGS],
-    /// Each leg's geometry.
+    /// Each leg's geometry (the first `n` entries).
     pub legs: [LegGeometry; LEGS],
-    /// `J_r^{-1}` of eq. (26): `qd_a = J_r^{-1} V_p`, rows `L_i J_vi`.
+    /// `J_r^{-1}` of eq. (26): `qd_a = J_r^{-1} V_r`, rows `L_i J_vi S`
+    /// (`V_r = V_p`, `S = E_6` for six degrees of freedom). For `n < 6`
+    /// its `n x n` block is `J_r^{-1}` and the rest is the identity's, so
+    /// that it inverts as a whole.
     pub jacobian_inv: Mat6,
-    /// `J_r = J_p`: `V_p = J_p qd_a` (eq. 2, 5).
+    /// `J_r`: `V_r = J_r qd_a`, `V_p = S J_r qd_a` (eq. 2-5); padded as
+    /// `jacobian_inv` is.
     pub jacobian: Mat6,
     /// 1-norm condition number of the scaled `J_r^{-1}`.
     pub condition: Real,
@@ -70,7 +79,7 @@ pub fn robot_geometry(robot: &Robot, state: &State) -> GeometryOutcome {
 
 /// Fills `g` with the robot's geometry at the pose of `state`, and `q`
 /// with every leg's actuated variable where the leg's inverse geometric
-/// model could be solved (NaN otherwise). Fails with the first reason in
+/// model could be solved (NaN otherwise; zero beyond the robot's legs). Fails with the first reason in
 /// reporting order; `g` is then incomplete.
 pub fn robot_geometry_into(
     robot: &Robot,
@@ -81,6 +90,10 @@ pub fn robot_geometry_into(
     *q = [Real::NAN; LEGS];
     if !(state.position.iter().chain(state.orientation.iter())).all(|x| x.is_finite()) {
         return Err(Status::NonFinite);
+    }
+    let pose = state.to_array();
+    if !robot.dof.holds_pose(&std::array::from_fn(|k| pose[k])) {
+        return Err(Status::Unreachable);
     }
     g.rotation = state.rotation();
     let mut status = Status::Ok;
@@ -101,8 +114,12 @@ pub fn robot_geometry_into(
             status = status.worst(s);
         }
     }
+    q[robot.legs.len()..].fill(0.0);
     if status != Status::Ok {
         return Err(status);
+    }
+    if !robot.dof.is_full() {
+        constraints::check(robot, g)?;
     }
     robot_jacobian(robot, g)
 }
@@ -115,30 +132,38 @@ fn stroke_status(leg: &Leg, q: Real) -> Status {
     }
 }
 
-/// Eq. (26): row i of `J_r^{-1}` is `L_i J_vi = [L_i, (R b_i x L_i^T)^T]`,
-/// with `L_i` the actuated row of `J_i^{-1}` (eq. 24) and
-/// `J_vi = [E_3, -skew(R b_i)]` (eq. 14); then `J_r` and the condition
-/// number of the scaled `J_r^{-1}`.
+/// Eq. (26): row i of `J_r^{-1}` is `L_i J_vi S`, with
+/// `L_i J_vi = [L_i, (R b_i x L_i^T)^T]`, `L_i` the actuated row of
+/// `J_i^{-1}` (eq. 24) and `J_vi = [E_3, -skew(R b_i)]` (eq. 14); then
+/// `J_r` and the condition number of the scaled `J_r^{-1}`.
 fn robot_jacobian(robot: &Robot, g: &mut RobotGeometry) -> Result<(), Status> {
+    let dof = &robot.dof;
     for (i, leg) in robot.legs.iter().enumerate() {
         let l = g.legs[i].jacobian_inv.row(leg.chain.actuated).transpose();
         let angular = g.arm[i].cross(&l);
-        for k in 0..3 {
-            g.jacobian_inv[(i, k)] = l[k];
-            g.jacobian_inv[(i, 3 + k)] = angular[k];
+        let row = Vec6::new(l.x, l.y, l.z, angular.x, angular.y, angular.z);
+        if dof.is_full() {
+            for k in 0..6 {
+                g.jacobian_inv[(i, k)] = row[k];
+            }
+        } else {
+            for k in 0..dof.count() {
+                g.jacobian_inv[(i, k)] = row.dot(&dof.column(k));
+            }
         }
     }
     g.jacobian = invert6(&g.jacobian_inv).ok_or(Status::SingularJacobian)?;
-    // 1-norms of J_r^{-1} D and of its inverse D^{-1} J_r, with
-    // D = diag(1, 1, 1, 1/rho, 1/rho, 1/rho), without forming them.
+    // 1-norms of J_r^{-1} D and of its inverse D^{-1} J_r, with D scaling
+    // the angular columns by 1/rho, without forming them.
     let rho = robot.platform_radius;
-    let scale = |k: usize| if k < 3 { 1.0 } else { rho };
+    let n = dof.count();
+    let scale = |k: usize| if dof.is_angular(k) { rho } else { 1.0 };
     let mut norm = 0.0;
     let mut norm_inv = 0.0;
-    for k in 0..6 {
-        let column: Real = (0..6).map(|r| g.jacobian_inv[(r, k)].abs()).sum();
+    for k in 0..n {
+        let column: Real = (0..n).map(|r| g.jacobian_inv[(r, k)].abs()).sum();
         norm = Real::max(norm, column / scale(k));
-        let column_inv: Real = (0..6).map(|r| g.jacobian[(r, k)].abs() * scale(r)).sum();
+        let column_inv: Real = (0..n).map(|r| g.jacobian[(r, k)].abs() * scale(r)).sum();
         norm_inv = Real::max(norm_inv, column_inv);
     }
     g.condition = norm * norm_inv;
@@ -158,10 +183,18 @@ impl RobotGeometry {
         (v, a)
     }
 
-    /// Actuated joint rates `qd_a = J_r^{-1} V_p` (eq. 2, 26) at the twist of `state`.
-    pub fn joint_rates(&self, state: &State) -> [Real; LEGS] {
+    /// Actuated joint rates `qd_a = J_r^{-1} S^T V_p` (eq. 2-5, 26) at the
+    /// twist of `state` (zero beyond the robot's `n` actuators).
+    pub fn joint_rates(&self, robot: &Robot, state: &State) -> [Real; LEGS] {
         let v = &state.velocity;
         let w = &state.angular_velocity;
-        (self.jacobian_inv * crate::math::Vec6::new(v.x, v.y, v.z, w.x, w.y, w.z)).into()
+        let twist = Vec6::new(v.x, v.y, v.z, w.x, w.y, w.z);
+        let mut qd: [Real; LEGS] = if robot.dof.is_full() {
+            (self.jacobian_inv * twist).into()
+        } else {
+            (self.jacobian_inv * robot.dof.reduce(&twist)).into()
+        };
+        qd[robot.dof.count()..].fill(0.0);
+        qd
     }
 }

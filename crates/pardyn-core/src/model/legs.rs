@@ -54,6 +54,21 @@ pub enum LegKind {
     },
 }
 
+/// The joint between a leg and the platform at `B_i`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PlatformJoint {
+    /// A ball joint: it transmits a force and no moment (the contract's
+    /// default).
+    Spherical,
+    /// A U-joint whose cross turns about the leg frame's x axis `s2_i` in
+    /// the leg and about `axis` in the platform. Its crosses are massless;
+    /// it transmits, besides a force, a couple about `s2_i x R axis`.
+    Universal {
+        /// The platform-side axis, unit, platform frame.
+        axis: Vec3,
+    },
+}
+
 /// What the actuator is: a linear drive or a rotary one.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Actuator {
@@ -198,6 +213,26 @@ pub(crate) fn leg(mut t: TableReader<'_>) -> Result<Leg, ModelError> {
     }
     let viscous = t.non_negative_or_zero("viscous")?;
     let coulomb = t.non_negative_or_zero("coulomb")?;
+    let platform_joint = match t.optional_string("platform_joint")? {
+        None | Some("S") => {
+            if t.optional_vector("platform_axis")?.is_some() {
+                return Err(t.error(
+                    "platform_axis",
+                    "only a U-joint at the platform has an axis (set platform_joint = \"U\")",
+                ));
+            }
+            PlatformJoint::Spherical
+        }
+        Some("U") => PlatformJoint::Universal {
+            axis: direction(&mut t, "platform_axis")?,
+        },
+        Some(other) => {
+            return Err(t.error(
+                "platform_joint",
+                format!("unknown joint `{other}` (known: \"S\", \"U\")"),
+            ))
+        }
+    };
     let base = t.vector("base")?;
     let (kind, chain, mass) = match kind_name {
         "UPS" => ups(&mut t, base)?,
@@ -214,6 +249,7 @@ pub(crate) fn leg(mut t: TableReader<'_>) -> Result<Leg, ModelError> {
     Ok(Leg {
         kind,
         platform_point,
+        platform_joint,
         stroke,
         force_limit,
         viscous,

@@ -4,6 +4,7 @@
 //! it is built.
 
 mod chain;
+mod dof;
 mod error;
 mod legs;
 pub(crate) mod reader;
@@ -13,8 +14,9 @@ use std::path::Path;
 use nalgebra::SymmetricEigen;
 
 pub use chain::{Chain, Joint, JointType, LinkInertia};
+pub use dof::{Dof, COORDINATES, DOF_TOLERANCE};
 pub use error::ModelError;
-pub use legs::{Actuator, LegBody, LegKind};
+pub use legs::{Actuator, LegBody, LegKind, PlatformJoint};
 
 use crate::math::{Mat3, Real, Vec3, LEGS};
 use reader::TableReader;
@@ -64,6 +66,9 @@ pub struct Leg {
     pub kind: LegKind,
     /// S-joint centre `b_i`, platform frame, m.
     pub platform_point: Vec3,
+    /// The joint at `b_i`: spherical, or a U-joint that also holds the
+    /// platform's orientation about one axis.
+    pub platform_joint: PlatformJoint,
     /// Inclusive `[min, max]` of the actuated variable, if limited.
     pub stroke: Option<[Real; 2]>,
     /// Limit of `|tau_i|`, if given.
@@ -94,8 +99,10 @@ pub struct Robot {
     pub payload: Option<RigidBody>,
     /// External wrench on the platform (zero if the file gives none).
     pub wrench: ExternalWrench,
-    /// The six legs, in actuator order.
-    pub legs: [Leg; LEGS],
+    /// The platform's degrees of freedom, `S` of eq. (3-5).
+    pub dof: Dof,
+    /// The legs, one per degree of freedom, in actuator order.
+    pub legs: Vec<Leg>,
     /// Platform plus payload, eq. (9)'s parameters.
     pub carried: CarriedBody,
     /// Largest `|b_i|`: the length that makes the angular columns of
@@ -143,24 +150,39 @@ impl Robot {
                 moment: Vec3::zeros(),
             },
         };
+        let dof = degrees_of_freedom(&mut root, home)?;
+        let n = dof.count();
         let leg_tables = root.tables("legs")?;
-        if leg_tables.len() != LEGS {
-            return Err(root.error(
-                "legs",
+        if leg_tables.len() != n {
+            let why = if dof.is_full() {
+                format!("a robot needs exactly {LEGS} [[legs]] tables (one per actuator)")
+            } else {
                 format!(
-                    "a robot needs exactly {LEGS} [[legs]] tables (one per actuator), found {}",
-                    leg_tables.len()
-                ),
-            ));
+                    "a robot with dof = {:?} needs exactly {n} [[legs]] tables (one actuator per degree of freedom)",
+                    dof.names()
+                )
+            };
+            return Err(root.error("legs", format!("{why}, found {}", leg_tables.len())));
         }
-        let mut legs = Vec::with_capacity(LEGS);
+        let mut legs = Vec::with_capacity(n);
         for t in leg_tables {
             legs.push(legs::leg(t)?);
         }
         root.finish()?;
-        let legs: [Leg; LEGS] = legs
-            .try_into()
-            .map_err(|_| root_error(path, "legs", "expected six legs"))?;
+        if dof.is_full() {
+            if let Some(i) = legs
+                .iter()
+                .position(|l| l.platform_joint != PlatformJoint::Spherical)
+            {
+                return Err(root_error(
+                    path,
+                    &format!("legs[{}].platform_joint", i + 1),
+                    "a U-joint at the platform holds the platform's orientation about an axis, \
+                     so a robot with it has fewer than six degrees of freedom: declare them \
+                     with `dof` (e.g. dof = [\"x\", \"y\", \"z\"])",
+                ));
+            }
+        }
         let carried = carried_body(&platform, payload.as_ref());
         let platform_radius = legs
             .iter()
@@ -180,6 +202,7 @@ impl Robot {
             platform,
             payload,
             wrench,
+            dof,
             legs,
             carried,
             platform_radius,
@@ -193,6 +216,44 @@ impl Robot {
         robot.payload = payload;
         robot
     }
+}
+
+/// `dof`: the free pose coordinates, each at most once; without it all
+/// six. A reduced robot needs `home`, which holds the fixed coordinates.
+fn degrees_of_freedom(
+    root: &mut TableReader<'_>,
+    home: Option<[Real; 6]>,
+) -> Result<Dof, ModelError> {
+    let Some(names) = root.optional_strings("dof")? else {
+        return Ok(Dof::full());
+    };
+    let mut free = [false; 6];
+    for name in &names {
+        let Some(k) = COORDINATES.iter().position(|c| c == name) else {
+            return Err(root.error(
+                "dof",
+                format!(
+                    "unknown coordinate `{name}` (known: {})",
+                    COORDINATES.join(", ")
+                ),
+            ));
+        };
+        if free[k] {
+            return Err(root.error("dof", format!("`{name}` is named twice")));
+        }
+        free[k] = true;
+    }
+    if free.iter().all(|&f| f) {
+        return Ok(Dof::full());
+    }
+    let Some(home) = home else {
+        return Err(root.error(
+            "dof",
+            "a robot with fewer than six degrees of freedom needs `home`: the coordinates \
+             not in `dof` keep their home values",
+        ));
+    };
+    Dof::new(free, &home).map_err(|problem| root.error("dof", problem))
 }
 
 fn root_error(path: &Path, field: &str, problem: &str) -> ModelError {

@@ -207,6 +207,35 @@ impl<'a> TableReader<'a> {
         }
     }
 
+    /// An array of strings, optional.
+    pub(crate) fn optional_strings(
+        &mut self,
+        key: &'a str,
+    ) -> Result<Option<Vec<&'a str>>, ModelError> {
+        let Some(value) = self.get(key) else {
+            return Ok(None);
+        };
+        let Value::Array(items) = value else {
+            return Err(self.error(
+                key,
+                format!("expected an array of strings, found {}", kind(value)),
+            ));
+        };
+        let mut out = Vec::with_capacity(items.len());
+        for (n, item) in items.iter().enumerate() {
+            match item {
+                Value::String(s) => out.push(s.as_str()),
+                other => {
+                    return Err(self.error(
+                        &format!("{key}[{n}]"),
+                        format!("expected a string, found {}", kind(other)),
+                    ))
+                }
+            }
+        }
+        Ok(Some(out))
+    }
+
     /// A finite number (integers are accepted), required.
     pub(crate) fn number(&mut self, key: &'a str) -> Result<f64, ModelError> {
         let value = self.required(key, "a number")?;

@@ -285,7 +285,7 @@ impl Plant<'_> {
         robot_geometry_into(self.robot, &state, &mut self.workspace.geometry, &mut q)
             .map_err(|s| fail(q, Outcome::Plant(s)))?;
         let geometry = &self.workspace.geometry;
-        let qd = geometry.joint_rates(&state);
+        let qd = geometry.joint_rates(self.robot, &state);
         let view = PlantView {
             state: &state,
             geometry,

@@ -325,10 +325,15 @@ fn robot_file(
             error: e,
         },
     })?;
-    let robot = Robot::from_toml_str(&text, &robot_path).map_err(|error| WorkloadError::Robot {
-        workload: workload.to_path_buf(),
-        error,
-    })?;
+    let robot = Robot::from_toml_str(&text, &robot_path)
+        .and_then(|robot| {
+            crate::kinematics::validate_degrees_of_freedom(&robot, &robot_path)?;
+            Ok(robot)
+        })
+        .map_err(|error| WorkloadError::Robot {
+            workload: workload.to_path_buf(),
+            error,
+        })?;
     Ok(GivenRobot {
         path: robot_path,
         text,
