@@ -14,7 +14,7 @@ use super::tables::{
 use crate::envelope::{most_loaded, CaseEnvelope};
 use crate::exec::{load_state, ChunkResult};
 use crate::io::{field_with_unit, sha256_hex, Provenance};
-use crate::math::{Real, LEGS};
+use crate::math::Real;
 use crate::model::{Actuator, Robot};
 use crate::plan::{Plan, Source};
 use crate::state::{State, Status};
@@ -140,14 +140,15 @@ pub fn samples_batch(
             Real::NAN
         }
     };
-    for i in 0..LEGS {
+    let actuators = workload.robot.legs.len();
+    for i in 0..actuators {
         let q: Vec<Real> = rows.iter().map(|r| result.demand[r.3][i].q).collect();
         columns.push(joint_position_column(&q, &status));
     }
-    for i in 0..LEGS {
+    for i in 0..actuators {
         columns.push(floats(rows.iter().map(|r| ok(r, result.demand[r.3][i].qd))));
     }
-    for i in 0..LEGS {
+    for i in 0..actuators {
         columns.push(floats(
             rows.iter().map(|r| ok(r, result.demand[r.3][i].tau_lo)),
         ));
@@ -313,7 +314,7 @@ pub fn envelope_table(
         .cases
         .iter()
         .zip(envelopes)
-        .flat_map(|(case, env)| (0..LEGS).map(move |i| Row { case, env, i }))
+        .flat_map(|(case, env)| (0..robot.legs.len()).map(move |i| Row { case, env, i }))
         .collect();
     let mut fields = Vec::new();
     let mut columns: Vec<ArrayRef> = Vec::new();

@@ -9,16 +9,16 @@ use plotters::prelude::*;
 
 use super::{colour, text, write_figure, Figure, PlotError};
 use crate::exec::RunSummary;
-use crate::math::{Real, LEGS};
+use crate::math::Real;
 use crate::plan::Source;
 use crate::workload::Workload;
 
 struct Bars {
     title: String,
     unit: String,
-    peak: [Real; LEGS],
-    rms: [Real; LEGS],
-    limit: [Option<Real>; LEGS],
+    peak: Vec<Real>,
+    rms: Vec<Real>,
+    limit: Vec<Option<Real>>,
 }
 
 impl Figure for Bars {
@@ -37,11 +37,11 @@ impl Figure for Bars {
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(80)
-            .build_cartesian_2d(0.5..(LEGS as Real + 0.5), 0.0..top)
+            .build_cartesian_2d(0.5..(self.peak.len() as Real + 0.5), 0.0..top)
             .map_err(|e| e.to_string())?;
         c.configure_mesh()
             .disable_x_mesh()
-            .x_labels(LEGS)
+            .x_labels(self.peak.len())
             .x_label_formatter(&|x| format!("{}", x.round() as i64))
             .x_desc("actuator")
             .y_desc(format!("effort ({})", self.unit))
@@ -59,7 +59,7 @@ impl Figure for Bars {
         };
         let finite = |v: &Real| v.is_finite();
         c.draw_series(
-            (0..LEGS)
+            (0..self.peak.len())
                 .filter(|i| finite(&self.peak[*i]))
                 .map(|i| bar(i, 0.0, self.peak[i])),
         )
@@ -68,7 +68,7 @@ impl Figure for Bars {
         .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], colour(0).filled()));
         if self.rms.iter().any(finite) {
             c.draw_series(
-                (0..LEGS)
+                (0..self.rms.len())
                     .filter(|i| finite(&self.rms[*i]))
                     .map(|i| bar(i, 1.0, self.rms[i])),
             )
@@ -105,13 +105,14 @@ pub fn envelope_plot(
     summary: &RunSummary,
 ) -> Result<Vec<PathBuf>, PlotError> {
     let robot = &workload.robot;
-    let mut peak = [Real::NAN; LEGS];
-    let mut rms = [Real::NAN; LEGS];
+    let n = robot.legs.len();
+    let mut peak = vec![Real::NAN; n];
+    let mut rms = vec![Real::NAN; n];
     for (c, env) in summary.envelopes.iter().enumerate() {
         if env.ok() == 0 {
             continue;
         }
-        for i in 0..LEGS {
+        for i in 0..n {
             peak[i] = peak[i].max(env.actuators[i].peak_abs_tau);
             if matches!(summary.plan.cases[c].source, Source::Trajectory(_)) {
                 rms[i] = rms[i].max(env.rms(i));
@@ -127,7 +128,7 @@ pub fn envelope_plot(
         unit: robot.legs[0].kind.actuator().effort_unit().to_string(),
         peak,
         rms,
-        limit: std::array::from_fn(|i| robot.legs[i].force_limit),
+        limit: robot.legs.iter().map(|l| l.force_limit).collect(),
     };
     write_figure(dir, "envelopes", &bars)
 }

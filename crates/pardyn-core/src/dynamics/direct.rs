@@ -6,8 +6,9 @@
 //! acceleration and column k of `A` at unit acceleration k less `h`; then
 //! `dV` solves `A dV = Gamma - h`. With fewer than six degrees of freedom
 //! the unit accelerations are the columns of `S` (`dV = S dV_r`, `S`
-//! constant), `A` is `n x n` (padded with the identity) and `dV_r` solves
-//! it.
+//! constant), which give `A S`; `A = (A S) S^T` (its `n` rows) holds for
+//! every acceleration in the subspace, and `dV_r` solves `A S dV_r = Gamma
+//! - h`.
 
 use super::inverse::actuator_efforts;
 use super::inverse::Workspace;
@@ -26,8 +27,9 @@ pub struct DirectSample {
 }
 
 /// `A(X)` and `h(X, V)` of `Gamma = A dV + h` at the pose and twist of
-/// `state` (its acceleration is not used); `A dV_r` for a robot with
-/// fewer than six degrees of freedom.
+/// `state` (its acceleration is not used). For a robot with `n < 6`
+/// degrees of freedom `A` has `n` rows (the rest zero) and holds for
+/// accelerations `dV` in its subspace.
 pub fn actuator_space_model(
     robot: &Robot,
     geometry: &RobotGeometry,
@@ -37,7 +39,7 @@ pub fn actuator_space_model(
     s.acceleration = Vec3::zeros();
     s.angular_acceleration = Vec3::zeros();
     let bias = Vec6::from(actuator_efforts(robot, geometry, &s).0);
-    let mut inertia = Mat6::identity();
+    let mut inertia = Mat6::zeros();
     let dof = &robot.dof;
     for k in 0..dof.count() {
         let mut unit = s;
@@ -54,6 +56,13 @@ pub fn actuator_space_model(
         }
         let column = Vec6::from(actuator_efforts(robot, geometry, &unit).0) - bias;
         inertia.set_column(k, &column);
+    }
+    if !dof.is_full() {
+        let reduced = inertia;
+        inertia = Mat6::zeros();
+        for k in 0..dof.count() {
+            inertia += reduced.column(k) * dof.column(k).transpose();
+        }
     }
     (inertia, bias)
 }
@@ -92,11 +101,20 @@ pub fn direct_dynamics_with(
         return out;
     }
     let (inertia, bias) = actuator_space_model(robot, &ws.geometry, &s);
+    let dof = &robot.dof;
+    if dof.is_full() {
+        return solve_for_acceleration(&inertia, &bias, tau);
+    }
+    // A S, padded with the identity so that it solves as a whole.
+    let mut reduced = Mat6::identity();
+    for k in 0..dof.count() {
+        reduced.set_column(k, &(inertia * dof.column(k)));
+    }
     let mut tau = *tau;
-    tau[robot.legs.len()..].fill(0.0);
-    let mut sample = solve_for_acceleration(&inertia, &bias, &tau);
-    if !robot.dof.is_full() && sample.status == Status::Ok {
-        sample.acceleration = robot.dof.expand(&Vec6::from(sample.acceleration)).into();
+    tau[dof.count()..].fill(0.0);
+    let mut sample = solve_for_acceleration(&reduced, &bias, &tau);
+    if sample.status == Status::Ok {
+        sample.acceleration = dof.expand(&Vec6::from(sample.acceleration)).into();
     }
     sample
 }

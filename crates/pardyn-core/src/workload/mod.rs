@@ -207,7 +207,7 @@ impl Workload {
         let workspaces = match root.optional_tables("workspaces")? {
             Some(tables) => tables
                 .into_iter()
-                .map(|t| WorkspaceSweep::from_table(t, start))
+                .map(|t| WorkspaceSweep::from_table(t, start, &robot.dof))
                 .collect::<Result<Vec<_>, _>>()?,
             None => Vec::new(),
         };

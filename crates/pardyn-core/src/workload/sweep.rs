@@ -3,7 +3,7 @@
 
 use crate::math::Real;
 use crate::model::reader::TableReader;
-use crate::model::ModelError;
+use crate::model::{Dof, ModelError, DOF_TOLERANCE};
 use crate::state::State;
 
 /// One pose coordinate of a grid: `steps` values evenly spaced on
@@ -175,10 +175,13 @@ impl WorkspaceSweep {
         State::from_array(&s)
     }
 
-    /// Reads one `[[workspaces]]` table; axes not given take `home`'s value.
+    /// Reads one `[[workspaces]]` table; axes not given take `home`'s
+    /// value. A robot with fewer than six degrees of freedom sweeps only
+    /// its free coordinates.
     pub(crate) fn from_table(
         mut t: TableReader<'_>,
         home: Option<[Real; 6]>,
+        dof: &Dof,
     ) -> Result<Self, ModelError> {
         let name = t.string("name")?.to_string();
         let home = home.unwrap_or_default();
@@ -189,6 +192,18 @@ impl WorkspaceSweep {
         }; 6];
         for (k, key) in AXES.iter().enumerate() {
             axes[k] = axis(&mut t, key, home[k])?;
+            let a = &axes[k];
+            if !dof.is_free(k) && (a.steps > 1 || (a.lo - home[k]).abs() > DOF_TOLERANCE) {
+                return Err(t.error(
+                    key,
+                    format!(
+                        "`{key}` is not one of the robot's degrees of freedom ({}); it stays \
+                         at its home value {}: leave it out",
+                        dof.names().join(", "),
+                        home[k]
+                    ),
+                ));
+            }
         }
         // Products of steps could wrap around silently; no run ever gets
         // near this many (30 years at a million poses per second).
