@@ -18,6 +18,7 @@ mod mjcf;
 mod oracle;
 mod payload_sweep;
 mod props;
+mod reduced;
 mod run;
 mod shard;
 mod simulate;

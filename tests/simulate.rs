@@ -284,6 +284,7 @@ fn the_shipped_fig3_table_is_the_inverse_model_of_the_paper_trajectory() {
     let table = ForceTable::from_file(
         &root().join("workloads/forces/seed-paper-fig3.csv"),
         &pardyn::io::TableFiles,
+        6,
     )
     .expect("force table");
     assert_eq!(table.time.len(), 401);

@@ -92,9 +92,15 @@ pub fn choose(
     out_dir: &Path,
     quiet: bool,
 ) -> anyhow::Result<PathBuf> {
-    let needs = requirements(&summary.plan, &summary.envelopes);
     let robot = &workload.robot;
-    let groups = std::array::from_fn(|i| robot.legs[i].kind.actuator() as usize);
+    let needs = requirements(&summary.plan, &summary.envelopes, robot.legs.len());
+    // Slots beyond the robot's actuators share no part number with anyone.
+    let groups = std::array::from_fn(|i| {
+        robot
+            .legs
+            .get(i)
+            .map_or(usize::MAX - i, |l| l.kind.actuator() as usize)
+    });
     let choices = select_all(
         &drives.catalogue,
         &needs,
@@ -116,7 +122,7 @@ pub fn choose(
             "{:<4} {:<24} {:<17} {:>6}",
             "act", "drive", "binding", "use"
         );
-        for (i, c) in choices.iter().enumerate() {
+        for (i, c) in choices.iter().enumerate().take(robot.legs.len()) {
             match c {
                 Choice::Fits {
                     drive,

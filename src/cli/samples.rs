@@ -52,7 +52,7 @@ pub struct DirectArgs {
     /// (acceleration columns, if any, are replaced).
     #[arg(long, short)]
     states: PathBuf,
-    /// Effort file (.csv or .parquet) with columns tau_1 .. tau_6, row-aligned
+    /// Effort file (.csv or .parquet) with columns tau_1 .. tau_n (one per actuator), row-aligned
     /// with the states (it may be the output of `pardyn inverse`; empty
     /// efforts give the row status non_finite).
     #[arg(long, short)]
@@ -324,8 +324,9 @@ pub fn inverse(args: InverseArgs) -> anyhow::Result<ExitCode> {
 /// `pardyn direct`.
 pub fn direct(args: DirectArgs) -> anyhow::Result<ExitCode> {
     let loaded = load_robot(&args.robot)?;
+    let actuators = loaded.robot.legs.len();
     let names = per_leg("tau");
-    let names: Vec<&str> = names.iter().map(String::as_str).collect();
+    let names: Vec<&str> = names[..actuators].iter().map(String::as_str).collect();
     let units: Vec<&str> = loaded
         .robot
         .legs
@@ -362,7 +363,14 @@ pub fn direct(args: DirectArgs) -> anyhow::Result<ExitCode> {
             let table = io::StateTable::from(table);
             let states = StateColumns::new(table.columns.each_ref().map(Vec::as_slice))
                 .context("state columns of unequal length")?;
-            let tau: [&[f64]; 6] = std::array::from_fn(|i| efforts.columns[i].as_slice());
+            // A robot with fewer than six actuators has no efforts beyond them.
+            let none = vec![0.0; states.len()];
+            let tau: [&[f64]; 6] = std::array::from_fn(|i| {
+                efforts
+                    .columns
+                    .get(i)
+                    .map_or(none.as_slice(), Vec::as_slice)
+            });
             let results = pool.install(|| {
                 exec::direct_columns(
                     &loaded.robot,

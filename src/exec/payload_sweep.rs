@@ -19,7 +19,7 @@ use nalgebra::{DMatrix, SVector};
 use rayon::prelude::*;
 
 use crate::dynamics::payload_regressor::{inertial_parameters, wrench_regressor, Regressor};
-use crate::dynamics::{actuator_efforts, Workspace};
+use crate::dynamics::{actuator_efforts, moves_within_dof, Workspace};
 use crate::envelope::{ActuatorEnvelope, CaseEnvelope, Place};
 use crate::exec::REDUCTION_BLOCK;
 use crate::kernel::{Condition, KernelOutput, UpsModel};
@@ -280,12 +280,19 @@ impl VariantEnvelopes {
         if !state.is_finite() {
             return Status::NonFinite;
         }
+        if !moves_within_dof(robot, state) {
+            return Status::Unreachable;
+        }
         let mut q = [Real::NAN; LEGS];
         if let Err(status) = robot_geometry_into(robot, state, &mut ws.geometry, &mut q) {
             return status;
         }
         let (tau0, qd) = actuator_efforts(robot, &ws.geometry, state);
-        let y: Regressor = wrench_regressor(&ws.geometry.rotation, state, &robot.gravity);
+        let mut y: Regressor = wrench_regressor(&ws.geometry.rotation, state, &robot.gravity);
+        if !robot.dof.is_full() {
+            // J_p^T = J_r^T S^T (eq. 3-5).
+            y = robot.dof.reduction() * y;
+        }
         // R W with R = J_p^T Y: as J_p^T (Y W) for a low rank (fewer
         // products), as (J_p^T Y) W otherwise.
         let jt = ws.geometry.jacobian.transpose();

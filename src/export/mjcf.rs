@@ -11,7 +11,7 @@ use nalgebra::{Rotation3, UnitQuaternion};
 
 use crate::kinematics::{inverse_geometry, robot_geometry};
 use crate::math::{Mat3, Real, Vec3};
-use crate::model::{JointType, Leg, LinkInertia, Robot};
+use crate::model::{JointType, Leg, LinkInertia, PlatformJoint, Robot};
 use crate::state::{State, Status};
 
 /// Integration step written into `<option timestep>`, s. MuJoCo's
@@ -40,6 +40,14 @@ pub enum MjcfError {
     /// The time step is not a positive finite number.
     #[error("the time step must be positive and finite, found {0} s")]
     Timestep(Real),
+    /// A leg ends in a U-joint at the platform (a robot with fewer than
+    /// six degrees of freedom), which a ball-joint `connect` does not model.
+    #[error(
+        "leg {0} has a U-joint at the platform: the MJCF export closes every loop with a \
+         ball-joint `connect` equality, which would let the platform turn (robots with fewer \
+         than six degrees of freedom are not exported yet, docs/mjcf.md)"
+    )]
+    PlatformJoint(usize),
 }
 
 /// How the model is written.
@@ -57,6 +65,13 @@ pub fn to_mjcf(robot: &Robot, options: &MjcfOptions) -> Result<String, MjcfError
     let pose = options.pose;
     if !(options.timestep.is_finite() && options.timestep > 0.0) {
         return Err(MjcfError::Timestep(options.timestep));
+    }
+    if let Some(i) = robot
+        .legs
+        .iter()
+        .position(|l| l.platform_joint != PlatformJoint::Spherical)
+    {
+        return Err(MjcfError::PlatformJoint(i + 1));
     }
     let state = State::at_rest(
         Vec3::new(pose[0], pose[1], pose[2]),

@@ -41,18 +41,19 @@ pub fn drives_table(
     needs: &[Option<Requirement>; LEGS],
     choices: &[Choice; LEGS],
 ) -> Result<RecordBatch, OutputError> {
+    let n = robot.legs.len();
     let unit = |i: usize| robot.legs[i].kind.actuator();
     let chosen = |i: usize| match &choices[i] {
         Choice::Fits { drive, .. } => Some(&catalogue.drives[*drive]),
         Choice::NoFit(_) => None,
     };
     let need = |c: Criterion| -> Vec<Real> {
-        (0..LEGS)
+        (0..n)
             .map(|i| needs[i].and_then(|n| n.get(c)).unwrap_or(Real::NAN))
             .collect()
     };
     let rating = |f: fn(&Drive) -> Real| -> Vec<Real> {
-        (0..LEGS).map(|i| chosen(i).map_or(Real::NAN, f)).collect()
+        (0..n).map(|i| chosen(i).map_or(Real::NAN, f)).collect()
     };
     let mut fields = Vec::new();
     let mut columns: Vec<ArrayRef> = Vec::new();
@@ -60,13 +61,13 @@ pub fn drives_table(
         fields.push(field_with_unit(name, dt, nullable, &unit));
         columns.push(a);
     };
-    let per = |f: &dyn Fn(usize) -> String| -> Vec<String> { (0..LEGS).map(f).collect() };
+    let per = |f: &dyn Fn(usize) -> String| -> Vec<String> { (0..n).map(f).collect() };
     push(
         "actuator",
         DataType::UInt8,
         false,
         String::new(),
-        Arc::new(UInt8Array::from_iter_values(1..=LEGS as u8)),
+        Arc::new(UInt8Array::from_iter_values(1..=n as u8)),
     );
     push(
         "unit",
@@ -96,7 +97,7 @@ pub fn drives_table(
         true,
         String::new(),
         Arc::new(StringArray::from(
-            (0..LEGS)
+            (0..n)
                 .map(|i| chosen(i).map(|d| d.name.clone()))
                 .collect::<Vec<_>>(),
         )),
@@ -146,7 +147,7 @@ pub fn drives_table(
         DataType::Float64,
         false,
         String::new(),
-        Arc::new(Float64Array::from(vec![margin; LEGS])),
+        Arc::new(Float64Array::from(vec![margin; n])),
     );
     let effort = shared_unit(robot, Actuator::effort_unit);
     let speed = shared_unit(robot, Actuator::speed_unit);

@@ -10,7 +10,7 @@ use arrow::record_batch::RecordBatch;
 use super::run::run_provenance;
 use super::tables::{nullable_column, OutputError};
 use crate::io::{field_with_unit, Provenance};
-use crate::math::{Real, LEGS};
+use crate::math::Real;
 use crate::model::Robot;
 use crate::simulate::{Record, SimulationSpec};
 use crate::state::State;
@@ -50,13 +50,14 @@ pub fn simulation_batch(
         let v: Vec<Real> = states.iter().map(|s| s[k]).collect();
         columns.push(nullable_column(&v));
     }
-    for i in 0..LEGS {
+    let actuators = robot.legs.len();
+    for i in 0..actuators {
         columns.push(column(&|r| r.q[i]));
     }
-    for i in 0..LEGS {
+    for i in 0..actuators {
         columns.push(column(&|r| r.qd[i]));
     }
-    for i in 0..LEGS {
+    for i in 0..actuators {
         columns.push(column(&|r| r.tau[i]));
     }
     columns.push(Arc::new(StringArray::from_iter_values(

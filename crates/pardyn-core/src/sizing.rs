@@ -6,10 +6,18 @@ use crate::envelope::CaseEnvelope;
 use crate::math::{Real, LEGS};
 use crate::plan::{Plan, Source};
 
-/// Each actuator's requirement over the cases of `plan`; `None` for an
-/// actuator no sample of any case was computed for.
-pub fn requirements(plan: &Plan, envelopes: &[CaseEnvelope]) -> [Option<Requirement>; LEGS] {
+/// Each of the `actuators` actuators' requirement over the cases of
+/// `plan`; `None` for an actuator no sample of any case was computed for,
+/// and beyond the robot's actuators.
+pub fn requirements(
+    plan: &Plan,
+    envelopes: &[CaseEnvelope],
+    actuators: usize,
+) -> [Option<Requirement>; LEGS] {
     std::array::from_fn(|i| {
+        if i >= actuators {
+            return None;
+        }
         let mut r: Option<Requirement> = None;
         let (mut lo, mut hi) = (Real::INFINITY, Real::NEG_INFINITY);
         for (case, env) in plan.cases.iter().zip(envelopes) {

@@ -73,7 +73,7 @@ impl Figures {
         totals: DutyTotals,
         drives: Option<(&Catalogue, Real)>,
     ) -> Self {
-        let needs = requirements(plan, envelopes);
+        let needs = requirements(plan, envelopes, robot.legs.len());
         let fold = |f: &dyn Fn(usize) -> Real| (0..LEGS).map(f).fold(Real::NAN, Real::max);
         let ok = envelopes.iter().filter(|e| e.ok() > 0);
         let peak_power = ok

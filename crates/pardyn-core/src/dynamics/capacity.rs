@@ -196,7 +196,7 @@ impl CapacityModel {
             robot: RobotDynamics::new(robot),
             bare: RobotDynamics::new(&robot.with_payload(None)),
             payload_mass: robot.payload.map(|p| p.mass),
-            limits: std::array::from_fn(|i| robot.legs[i].force_limit),
+            limits: std::array::from_fn(|i| robot.legs.get(i).and_then(|l| l.force_limit)),
         }
     }
 

@@ -14,7 +14,7 @@ use super::inverse::actuator_efforts;
 use super::inverse::Workspace;
 use crate::kinematics::{robot_geometry_into, RobotGeometry};
 use crate::math::{Mat6, Real, Vec3, Vec6, LEGS};
-use crate::model::Robot;
+use crate::model::{Dof, Robot};
 use crate::state::{State, Status};
 
 /// One sample's direct dynamics.
@@ -101,9 +101,19 @@ pub fn direct_dynamics_with(
         return out;
     }
     let (inertia, bias) = actuator_space_model(robot, &ws.geometry, &s);
-    let dof = &robot.dof;
+    solve_in_subspace(&robot.dof, &inertia, &bias, tau)
+}
+
+/// `dV` from `A dV = Gamma - h` in the subspace `dof`: `dV = S dV_r` with
+/// `A S dV_r = Gamma - h` (the efforts beyond its `n` actuators ignored).
+pub fn solve_in_subspace(
+    dof: &Dof,
+    inertia: &Mat6,
+    bias: &Vec6,
+    tau: &[Real; LEGS],
+) -> DirectSample {
     if dof.is_full() {
-        return solve_for_acceleration(&inertia, &bias, tau);
+        return solve_for_acceleration(inertia, bias, tau);
     }
     // A S, padded with the identity so that it solves as a whole.
     let mut reduced = Mat6::identity();
@@ -112,7 +122,7 @@ pub fn direct_dynamics_with(
     }
     let mut tau = *tau;
     tau[dof.count()..].fill(0.0);
-    let mut sample = solve_for_acceleration(&reduced, &bias, &tau);
+    let mut sample = solve_for_acceleration(&reduced, bias, &tau);
     if sample.status == Status::Ok {
         sample.acceleration = dof.expand(&Vec6::from(sample.acceleration)).into();
     }

@@ -17,10 +17,10 @@ pub use acceleration_set::efforts_over_accelerations;
 pub use capacity::{Capacity, CapacityModel, CapacitySample};
 pub use direct::{
     actuator_space_model, direct_dynamics, direct_dynamics_with, solve_for_acceleration,
-    DirectSample,
+    solve_in_subspace, DirectSample,
 };
 pub use inverse::{
-    actuator_efforts, inverse_dynamics, inverse_dynamics_with, leg_contribution,
+    actuator_efforts, inverse_dynamics, inverse_dynamics_with, leg_contribution, moves_within_dof,
     project_onto_actuators, InverseSample, Workspace,
 };
 pub use leg::{leg_inverse_dynamics, LegContribution};

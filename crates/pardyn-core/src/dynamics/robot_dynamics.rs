@@ -6,8 +6,8 @@
 //! that no second copy of a leg's model exists.
 
 use super::acceleration_set::efforts_over_accelerations;
-use super::direct::{actuator_space_model, solve_for_acceleration, DirectSample};
-use super::inverse::{inverse_dynamics_with, InverseSample, Workspace};
+use super::direct::{actuator_space_model, solve_in_subspace, DirectSample};
+use super::inverse::{inverse_dynamics_with, moves_within_dof, InverseSample, Workspace};
 use crate::kernel::{Condition, UpsModel};
 use crate::kinematics::robot_geometry_into;
 use crate::lanes::Isa;
@@ -143,6 +143,12 @@ impl RobotDynamics {
                 s.angular_acceleration = Vec3::zeros();
                 robot_geometry_into(&self.robot, &s, &mut ws.geometry, &mut q)
                     .map_err(|status| Unsolved { status, q })?;
+                if !moves_within_dof(&self.robot, &s) {
+                    return Err(Unsolved {
+                        status: Status::Unreachable,
+                        q: [Real::NAN; LEGS],
+                    });
+                }
                 let (inertia, bias) = actuator_space_model(&self.robot, &ws.geometry, &s);
                 ActuatorSpace {
                     inertia,
@@ -181,7 +187,7 @@ impl RobotDynamics {
             };
         }
         match self.actuator_space(ws, state, Condition::Omitted) {
-            Ok(m) => solve_for_acceleration(&m.inertia, &m.bias, tau),
+            Ok(m) => solve_in_subspace(&self.robot.dof, &m.inertia, &m.bias, tau),
             Err(u) => DirectSample {
                 status: u.status,
                 acceleration: [Real::NAN; 6],

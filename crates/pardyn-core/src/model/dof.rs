@@ -156,9 +156,14 @@ impl Dof {
 
     /// `V_r = S^T V`, padded with zeros to six entries.
     pub fn reduce(&self, twist: &Vec6) -> Vec6 {
-        let mut r = self.basis.transpose() * twist;
-        for x in r.iter_mut().skip(self.count) {
-            *x = 0.0;
+        self.reduction() * twist
+    }
+
+    /// `S^T` padded with zero rows to 6 x 6: the map of [`Dof::reduce`].
+    pub fn reduction(&self) -> Mat6 {
+        let mut r = self.basis.transpose();
+        for k in self.count..6 {
+            r.row_mut(k).fill(0.0);
         }
         r
     }

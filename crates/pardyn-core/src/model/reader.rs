@@ -297,6 +297,55 @@ impl<'a> TableReader<'a> {
         }
     }
 
+    /// A finite array of `n <= 6` numbers (one per actuator), padded to
+    /// six with `fill`, optional.
+    pub(crate) fn optional_padded(
+        &mut self,
+        key: &'a str,
+        n: usize,
+        fill: f64,
+    ) -> Result<Option<[f64; 6]>, ModelError> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(value) => self.padded(key, value, n, fill).map(Some),
+        }
+    }
+
+    /// A finite array of `n <= 6` numbers, padded to six with zeros, required.
+    pub(crate) fn padded_array(&mut self, key: &'a str, n: usize) -> Result<[f64; 6], ModelError> {
+        let value = self.required(key, &format!("an array of {n} numbers"))?;
+        self.padded(key, value, n, 0.0)
+    }
+
+    fn padded(
+        &self,
+        key: &str,
+        value: &Value,
+        n: usize,
+        fill: f64,
+    ) -> Result<[f64; 6], ModelError> {
+        let items = match value {
+            Value::Array(items) if items.len() == n => items,
+            Value::Array(items) => {
+                return Err(self.error(
+                    key,
+                    format!("expected {n} numbers, found {} values", items.len()),
+                ))
+            }
+            other => {
+                return Err(self.error(
+                    key,
+                    format!("expected an array of {n} numbers, found {}", kind(other)),
+                ))
+            }
+        };
+        let mut out = [fill; 6];
+        for (i, item) in items.iter().enumerate() {
+            out[i] = self.as_number(&format!("{key}[{i}]"), item)?;
+        }
+        Ok(out)
+    }
+
     /// A finite array of `N` numbers, required.
     pub(crate) fn array<const N: usize>(&mut self, key: &'a str) -> Result<[f64; N], ModelError> {
         let value = self.required(key, &format!("an array of {N} numbers"))?;

@@ -90,12 +90,18 @@ pub struct ForceTable {
 
 impl ForceTable {
     /// Reads a table file (through `files`) with columns `t` and
-    /// `tau_1 .. tau_6` (other columns are ignored: the output of
-    /// `pardyn inverse` serves).
-    pub fn from_file(path: &Path, files: &dyn DataFiles) -> Result<Self, ForceFileError> {
-        let names: Vec<String> = (1..=LEGS).map(|i| format!("tau_{i}")).collect();
+    /// `tau_1 .. tau_n` for a robot of `actuators` actuators (other columns
+    /// are ignored: the output of `pardyn inverse` serves); efforts beyond
+    /// them are zero.
+    pub fn from_file(
+        path: &Path,
+        files: &dyn DataFiles,
+        actuators: usize,
+    ) -> Result<Self, ForceFileError> {
+        let names: Vec<String> = (1..=actuators).map(|i| format!("tau_{i}")).collect();
         let names: Vec<&str> = names.iter().map(String::as_str).collect();
-        let layout = NumericLayout::new(&names, &["N"; LEGS], LEGS, "a force file");
+        let layout =
+            NumericLayout::new(&names, &["N"; LEGS][..actuators], actuators, "a force file");
         let table = files
             .read_numeric(path, &layout)
             .map_err(ForceFileError::Read)?;
@@ -109,7 +115,8 @@ impl ForceTable {
         };
         let mut tau = Vec::with_capacity(table.rows);
         for row in 0..table.rows {
-            let values: [Real; LEGS] = std::array::from_fn(|i| table.columns[i][row]);
+            let values: [Real; LEGS] =
+                std::array::from_fn(|i| table.columns.get(i).map_or(0.0, |c| c[row]));
             if !time[row].is_finite() || values.iter().any(|x| !x.is_finite()) {
                 return Err(row_error(
                     row,

@@ -59,7 +59,7 @@ mod tests {
 
 use nalgebra::{Quaternion, UnitQuaternion};
 
-use crate::dynamics::{solve_for_acceleration, RobotDynamics, Workspace};
+use crate::dynamics::{solve_in_subspace, RobotDynamics, Workspace};
 use crate::kernel::Condition;
 use crate::kinematics::robot_geometry_into;
 use crate::math::{Real, Vec3, Vec6, LEGS};
@@ -300,7 +300,7 @@ impl Plant<'_> {
             .dynamics
             .actuator_space(&mut self.dynamics_workspace, &state, Condition::Omitted)
             .map_err(|u| fail(q, Outcome::Plant(u.status)))?;
-        let solved = solve_for_acceleration(&model.inertia, &model.bias, &tau);
+        let solved = solve_in_subspace(&self.robot.dof, &model.inertia, &model.bias, &tau);
         if solved.status != Status::Ok {
             return Err(fail(q, Outcome::Plant(solved.status)));
         }

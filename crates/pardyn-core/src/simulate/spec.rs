@@ -193,12 +193,12 @@ impl SimulationSpec {
             }
             "constant" => (
                 ProgramKind::Constant,
-                Program::Constant(f.array::<LEGS>("tau")?),
+                Program::Constant(f.padded_array("tau", robot.legs.len())?),
                 None,
             ),
             "file" => {
                 let path = dir.join(f.string("path")?);
-                let table = ForceTable::from_file(&path, dir.files)
+                let table = ForceTable::from_file(&path, dir.files, robot.legs.len())
                     .map_err(|e| f.error("path", e.to_string()))?;
                 (ProgramKind::File, Program::File(table), None)
             }
@@ -231,8 +231,9 @@ impl SimulationSpec {
                 ))
             }
         };
-        let scale = f.optional_numbers::<LEGS>("scale")?.unwrap_or([1.0; LEGS]);
-        let offset = f.optional_numbers::<LEGS>("offset")?.unwrap_or([0.0; LEGS]);
+        let n = robot.legs.len();
+        let scale = f.optional_padded("scale", n, 1.0)?.unwrap_or([1.0; LEGS]);
+        let offset = f.optional_padded("offset", n, 0.0)?.unwrap_or([0.0; LEGS]);
         f.finish()?;
 
         // The start: the given pose and twist, else the reference's at t = 0, else home at rest.

@@ -1,0 +1,216 @@
+//! The command line on the shipped robots with fewer than six degrees of
+//! freedom: one column per actuator, direct of inverse through files, a
+//! simulation driven by the inverse model's forces, and clear refusals.
+
+use arrow::array::{Array, Float64Array, StringArray};
+
+use pardyn::workload::Workload;
+
+use crate::support::{ok, read_parquet, root, run, s, stderr, tmp};
+
+fn robot(name: &str) -> String {
+    root()
+        .join("workloads/robots")
+        .join(name)
+        .display()
+        .to_string()
+}
+
+/// States translating the 3-UPU about its home, and one that turns.
+fn write_states(path: &std::path::Path) {
+    let mut text = String::from("x,y,z,roll,pitch,yaw,vx,vy,vz,wx,wy,wz,ax,ay,az,dwx,dwy,dwz\n");
+    for k in 0..8 {
+        let f = k as f64;
+        let row = [
+            0.01 * f - 0.04,
+            0.03 - 0.005 * f,
+            0.42 + 0.01 * f,
+            0.0,
+            0.0,
+            0.0,
+            0.1 * (f - 3.0),
+            -0.05 * f,
+            0.2,
+            0.0,
+            0.0,
+            0.0,
+            1.0 - 0.3 * f,
+            0.5,
+            -2.0 + 0.4 * f,
+            0.0,
+            0.0,
+            0.0,
+        ];
+        let cells: Vec<String> = row.iter().map(|x| format!("{x:?}")).collect();
+        text.push_str(&cells.join(","));
+        text.push('\n');
+    }
+    text.push_str("0,0,0.45,0.01,0,0,0,0,0,0,0,0,0,0,0,0,0,0\n");
+    std::fs::write(path, text).expect("write states");
+}
+
+fn column<'a>(batch: &'a arrow::record_batch::RecordBatch, name: &str) -> &'a Float64Array {
+    batch
+        .column_by_name(name)
+        .unwrap_or_else(|| panic!("column {name}"))
+        .as_any()
+        .downcast_ref::<Float64Array>()
+        .expect("float column")
+}
+
+#[test]
+fn inverse_and_direct_write_one_column_per_actuator_and_invert_each_other() {
+    let dir = tmp();
+    let states = dir.path().join("states.csv");
+    write_states(&states);
+    let inv = dir.path().join("inv.parquet");
+    let r = robot("tsai-3upu.toml");
+    // One of nine rows turns: not ok, so the exit code says some failed.
+    let out = run(&[
+        "inverse",
+        "--robot",
+        &r,
+        "--states",
+        s(&states),
+        "--out",
+        s(&inv),
+        "--quiet",
+    ]);
+    assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
+    let batch = read_parquet(&inv);
+    let names: Vec<String> = batch
+        .schema()
+        .fields()
+        .iter()
+        .map(|f| f.name().clone())
+        .collect();
+    assert_eq!(
+        names[18..],
+        ["q_1", "q_2", "q_3", "qd_1", "qd_2", "qd_3", "tau_1", "tau_2", "tau_3", "status"]
+    );
+    let status = batch
+        .column_by_name("status")
+        .expect("status")
+        .as_any()
+        .downcast_ref::<StringArray>()
+        .expect("strings");
+    assert_eq!(status.value(8), "unreachable");
+    assert!(column(&batch, "tau_1").is_null(8));
+    assert!((0..8).all(|k| status.value(k) == "ok"));
+
+    let acc = dir.path().join("acc.parquet");
+    let out = run(&[
+        "direct",
+        "--robot",
+        &r,
+        "--states",
+        s(&states),
+        "--tau",
+        s(&inv),
+        "--out",
+        s(&acc),
+        "--quiet",
+    ]);
+    assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
+    let back = read_parquet(&acc);
+    for k in 0..8 {
+        let (ax, az) = (column(&back, "ax").value(k), column(&back, "az").value(k));
+        let f = k as f64;
+        assert!((ax - (1.0 - 0.3 * f)).abs() < 1e-12, "row {k}: ax {ax}");
+        assert!((az - (-2.0 + 0.4 * f)).abs() < 1e-12, "row {k}: az {az}");
+        assert_eq!(column(&back, "dwx").value(k), 0.0);
+    }
+}
+
+#[test]
+fn a_reduced_robot_follows_its_inverse_forces_open_loop() {
+    let dir = tmp();
+    let workload = dir.path().join("tsai.toml");
+    let text = std::fs::read_to_string(root().join("workloads/tsai-3upu.toml"))
+        .expect("shipped workload")
+        .replace(
+            "robot = \"robots/tsai-3upu.toml\"",
+            &format!("robot = {:?}", robot("tsai-3upu.toml")),
+        );
+    let simulation = "\n[[simulations]]\nname = \"open\"\nduration = 1.0\nrate = 100.0\n\
+                      integrator = \"dopri5\"\ntolerance = 1e-11\n\n[simulations.forces]\n\
+                      kind = \"inverse\"\ntrajectory = \"helix\"\n";
+    std::fs::write(&workload, format!("{text}{simulation}")).expect("write workload");
+    let out_dir = dir.path().join("out");
+    ok(run(&[
+        "simulate",
+        s(&workload),
+        "--out",
+        s(&out_dir),
+        "--quiet",
+        "--no-plots",
+    ]));
+    let batch = read_parquet(&out_dir.join("simulation.parquet"));
+    assert!(batch.column_by_name("tau_4").is_none());
+    for name in ["roll", "pitch", "yaw", "wx", "wy", "wz"] {
+        let c = column(&batch, name);
+        assert!((0..c.len()).all(|k| c.value(k) == 0.0), "{name} moved");
+    }
+    // The plant, driven by the inverse model's forces, stays on the helix
+    // it was computed for (integrated to 1e-11).
+    let reference =
+        Workload::from_file(&workload, &pardyn::io::TableFiles).unwrap_or_else(|e| panic!("{e}"));
+    let helix = &reference.trajectories[0];
+    let t = column(&batch, "t");
+    assert_eq!(t.len(), 101);
+    for k in 0..t.len() {
+        let want = helix.state_at(t.value(k)).position;
+        for (j, name) in ["x", "y", "z"].iter().enumerate() {
+            let got = column(&batch, name).value(k);
+            assert!(
+                (got - want[j]).abs() < 1e-9,
+                "t = {}: {name} {got} vs {}",
+                t.value(k),
+                want[j]
+            );
+        }
+    }
+}
+
+#[test]
+fn mjcf_export_refuses_a_platform_u_joint() {
+    let dir = tmp();
+    let out = run(&[
+        "export-mjcf",
+        &robot("delta.toml"),
+        "--out",
+        s(&dir.path().join("d.xml")),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        stderr(&out).contains("U-joint at the platform"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(!dir.path().join("d.xml").exists());
+}
+
+#[test]
+fn sweeping_a_fixed_coordinate_is_refused() {
+    let dir = tmp();
+    let workload = dir.path().join("delta.toml");
+    let text = std::fs::read_to_string(root().join("workloads/delta-pick.toml"))
+        .expect("shipped workload")
+        .replace(
+            "robot = \"robots/delta.toml\"",
+            &format!("robot = {:?}", robot("delta.toml")),
+        )
+        .replace(
+            "z = [-0.42, -0.30, 7]",
+            "z = [-0.42, -0.30, 7]\nyaw = [-0.1, 0.1, 3]",
+        );
+    std::fs::write(&workload, text).expect("write workload");
+    let out = run(&["run", s(&workload), "--out", s(&dir.path().join("o"))]);
+    assert_eq!(out.status.code(), Some(1));
+    let message = stderr(&out);
+    assert!(
+        message.contains("workspaces[1].yaw")
+            && message.contains("not one of the robot's degrees of freedom"),
+        "{message}"
+    );
+}
