@@ -91,9 +91,11 @@ pub fn robot_geometry_into(
     if !(state.position.iter().chain(state.orientation.iter())).all(|x| x.is_finite()) {
         return Err(Status::NonFinite);
     }
-    let pose = state.to_array();
-    if !robot.dof.holds_pose(&std::array::from_fn(|k| pose[k])) {
-        return Err(Status::Unreachable);
+    if !robot.dof.is_full() {
+        let (p, o) = (state.position, state.orientation);
+        if !robot.dof.holds_pose(&[p.x, p.y, p.z, o.x, o.y, o.z]) {
+            return Err(Status::Unreachable);
+        }
     }
     g.rotation = state.rotation();
     let mut status = Status::Ok;
