@@ -195,12 +195,10 @@ fn reduced_direct_inverts_inverse() {
             assert_eq!(dir.status, Status::Ok);
             let a = &s[12..18];
             let scale = a.iter().map(|x| x * x).sum::<f64>().sqrt();
-            for k in 0..6 {
+            for (k, (got, want)) in dir.acceleration.iter().zip(a).enumerate() {
                 assert!(
-                    (dir.acceleration[k] - a[k]).abs() <= 1e-9 * scale,
-                    "{name}: acceleration {k}: {} vs {}",
-                    dir.acceleration[k],
-                    a[k]
+                    (got - want).abs() <= 1e-9 * scale,
+                    "{name}: acceleration {k}: {got} vs {want}"
                 );
             }
         }
@@ -290,5 +288,86 @@ fn inconsistent_degrees_of_freedom_are_refused() {
             .expect_err("refused")
             .to_string();
         assert!(error.contains(field), "{field}: {error}");
+    }
+}
+
+/// A Schoenflies robot (`dof = ["x", "y", "z", "yaw"]`) written here: four
+/// UPS legs whose base U-joints turn first about the vertical and whose
+/// platform U-joints turn about the vertical in the platform, so each
+/// cross's constraint is a horizontal couple; legs skewed by 30 deg, one
+/// way and the other in turn, so that they can turn the platform (skewed
+/// all alike, lifting and turning would move every leg alike). A free angle's axis is a fixed base
+/// axis (the oracle builds it from `home` itself).
+fn schoenflies(yaw0: f64) -> String {
+    let mut text = format!(
+        "name = \"schoenflies\"\nhome = [0.0, 0.0, 0.4, 0.0, 0.0, {yaw0:?}]\n\
+         dof = [\"x\", \"y\", \"z\", \"yaw\"]\n\n[platform]\nmass = 1.5\n\
+         com = [0.01, 0.0, 0.02]\n\
+         inertia = [[0.01, 0.0, 0.0], [0.0, 0.012, 0.0], [0.0, 0.0, 0.02]]\n"
+    );
+    for k in 0..4 {
+        let phi = std::f64::consts::FRAC_PI_2 * k as f64;
+        // The platform frame is turned by yaw0 at home: its points are
+        // placed so that at home they sit 30 deg ahead of the base's.
+        let skew = std::f64::consts::FRAC_PI_6 * if k % 2 == 0 { 1.0 } else { -1.0 };
+        let psi = phi + skew - yaw0;
+        text.push_str(&format!(
+            "\n[[legs]]\nkind = \"UPS\"\nbase = [{:?}, {:?}, 0.0]\nplatform = [{:?}, {:?}, 0.0]\n\
+             u_axis = [0.0, 0.0, 1.0]\nplatform_joint = \"U\"\nplatform_axis = [0.0, 0.0, 1.0]\n\
+             viscous = 3.0\n[legs.cylinder]\nmass = 0.8\ncom = 0.12\n\
+             inertia = [[0.004, 0.0, 0.0], [0.0, 0.004, 0.0], [0.0, 0.0, 0.0002]]\n\
+             [legs.rod]\nmass = 0.4\ncom = 0.1\n\
+             inertia = [[0.002, 0.0, 0.0], [0.0, 0.002, 0.0], [0.0, 0.0, 0.00005]]\n",
+            0.3 * phi.cos(),
+            0.3 * phi.sin(),
+            0.12 * psi.cos(),
+            0.12 * psi.sin(),
+        ));
+    }
+    text
+}
+
+/// The single free angle's path (a yaw column of `S`, a turning platform
+/// whose legs hold roll and pitch) against the oracle, with power balance
+/// and `direct(inverse)`, at two home yaws.
+#[test]
+fn a_schoenflies_robot_agrees_with_the_oracle() {
+    let mut rng = ChaCha8Rng::seed_from_u64(1505);
+    for yaw0 in [0.0, 0.4] {
+        let text = schoenflies(yaw0);
+        let oracle = OracleRobot::parse(&text).expect("oracle parses");
+        assert_eq!(oracle.free.len(), 4);
+        let engine = load_engine(&text, "schoenflies.toml");
+        validate_degrees_of_freedom(&engine, Path::new("schoenflies.toml")).expect("valid dof");
+        let home = home_of(&text);
+        for _ in 0..100 {
+            let mut s = translating_state(&mut rng, home, 0.05);
+            s[5] += rng.random_range(-0.3..0.3);
+            s[11] = rng.random_range(-1.0..1.0);
+            s[17] = rng.random_range(-10.0..10.0);
+            let orc = model::inverse_dynamics(&oracle, &s).expect("oracle evaluates");
+            let eng = engine_ok(&engine, &s).expect("engine computes");
+            if let Err(msg) = compare(&text, &eng, &orc, &s, false) {
+                panic!("{msg}");
+            }
+            let p = model::power(&oracle, &s).expect("oracle evaluates");
+            let rigid: f64 = (0..4).map(|i| eng.tau[i] * eng.qd[i]).sum::<f64>()
+                - viscous_power(&engine, &eng.qd);
+            assert!((rigid - (p.de_dt - p.p_ext)).abs() <= 1e-9 * p.scale);
+            let state = State::from_array(&s);
+            let dir = direct_dynamics(&engine, &state, &eng.tau);
+            assert_eq!(dir.status, Status::Ok);
+            for k in 0..6 {
+                assert!((dir.acceleration[k] - s[12 + k]).abs() <= 1e-9 * (1.0 + s[17].abs()));
+            }
+        }
+        // Roll and pitch are held: a turned pose takes a cross apart.
+        let mut s = [0.0; 18];
+        s[..6].copy_from_slice(&home);
+        s[3] = 1e-3;
+        assert_eq!(
+            inverse_dynamics(&engine, &State::from_array(&s)).status,
+            Status::Unreachable
+        );
     }
 }
