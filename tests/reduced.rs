@@ -214,3 +214,12 @@ fn sweeping_a_fixed_coordinate_is_refused() {
         "{message}"
     );
 }
+
+#[test]
+fn check_names_the_degrees_of_freedom_and_three_efforts() {
+    let out = ok(run(&["check", &robot("delta.toml")]));
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(text.contains("dof        x, y, z (3 actuators"), "{text}");
+    assert!(text.contains("tau_3 ="), "{text}");
+    assert!(!text.contains("tau_4"), "{text}");
+}

@@ -54,6 +54,13 @@ pub fn run(args: CheckArgs) -> anyhow::Result<ExitCode> {
         &pardyn::io::sha256_hex(loaded.text.as_bytes())[..16]
     );
     println!("  gravity    {} m/s^2", vector(&robot.gravity));
+    if !robot.dof.is_full() {
+        println!(
+            "  dof        {} ({} actuators; the other coordinates stay at home)",
+            robot.dof.names().join(", "),
+            robot.dof.count()
+        );
+    }
     println!(
         "  platform   {:.4} kg, centre of mass {} m",
         robot.platform.mass,
