@@ -60,27 +60,19 @@ pub(crate) fn check(robot: &Robot, g: &RobotGeometry) -> Result<(), Status> {
     let dof = &robot.dof;
     let n = dof.count();
     let rho = robot.platform_radius;
-    // Unit-free measures: a wrench with its moment per platform radius, a
-    // twist with its angular velocity times it; their pairing is the same
-    // power. Every column of the basis is a pure translation or rotation.
-    let wrench_size =
-        |z: &Vec6| Vec6::new(z[0], z[1], z[2], z[3] / rho, z[4] / rho, z[5] / rho).norm();
-    let twist_size = |k: usize| if dof.is_angular(k) { rho } else { 1.0 };
     let mut forbidden = [[0.0; 6]; LEGS];
     let mut count = 0;
     for i in 0..robot.legs.len() {
         let Some(zeta) = constraint_wrench(robot, g, i)? else {
             continue;
         };
-        let size = wrench_size(&zeta);
-        for k in 0..n {
-            if zeta.dot(&dof.column(k)).abs() > DOF_TOLERANCE * size * twist_size(k) {
-                return Err(Status::Unreachable);
-            }
+        if first_blocked(robot, &zeta).is_some() {
+            return Err(Status::Unreachable);
         }
+        let size = wrench_size(&zeta, rho);
         let mut row = [0.0; 6];
         for (k, slot) in row.iter_mut().enumerate().skip(n) {
-            *slot = zeta.dot(&dof.forbidden(k)) / (size * twist_size(k));
+            *slot = zeta.dot(&dof.forbidden(k)) / (size * twist_size(robot, k));
         }
         forbidden[count] = row;
         count += 1;
@@ -107,6 +99,38 @@ pub(crate) fn check(robot: &Robot, g: &RobotGeometry) -> Result<(), Status> {
         return Err(Status::SingularJacobian);
     }
     Ok(())
+}
+
+/// Unit-free sizes: a wrench with its moment per platform radius, a basis
+/// twist (a pure translation or rotation) with its angular velocity times
+/// it; their pairing is the same power.
+fn wrench_size(zeta: &Vec6, rho: Real) -> Real {
+    Vec6::new(
+        zeta[0],
+        zeta[1],
+        zeta[2],
+        zeta[3] / rho,
+        zeta[4] / rho,
+        zeta[5] / rho,
+    )
+    .norm()
+}
+
+fn twist_size(robot: &Robot, k: usize) -> Real {
+    if robot.dof.is_angular(k) {
+        robot.platform_radius
+    } else {
+        1.0
+    }
+}
+
+/// The first free coordinate whose twist the constraint wrench `zeta`
+/// works against (unit-free, beyond `DOF_TOLERANCE`).
+fn first_blocked(robot: &Robot, zeta: &Vec6) -> Option<usize> {
+    let size = wrench_size(zeta, robot.platform_radius);
+    (0..robot.dof.count()).find(|&k| {
+        zeta.dot(&robot.dof.column(k)).abs() > DOF_TOLERANCE * size * twist_size(robot, k)
+    })
 }
 
 /// A robot file's degrees of freedom checked at `home`: the legs must
@@ -153,8 +177,6 @@ pub fn validate_degrees_of_freedom(robot: &Robot, path: &Path) -> Result<(), Mod
         ));
     }
     let names = dof.names();
-    let rho = robot.platform_radius;
-    let twist_size = |k: usize| if dof.is_angular(k) { rho } else { 1.0 };
     for i in 0..robot.legs.len() {
         let field = format!("legs[{}].platform_axis", i + 1);
         let zeta = match constraint_wrench(robot, &g, i) {
@@ -169,25 +191,15 @@ pub fn validate_degrees_of_freedom(robot: &Robot, path: &Path) -> Result<(), Mod
                 ))
             }
         };
-        let size = Vec6::new(
-            zeta[0],
-            zeta[1],
-            zeta[2],
-            zeta[3] / rho,
-            zeta[4] / rho,
-            zeta[5] / rho,
-        )
-        .norm();
-        for (k, name) in names.iter().enumerate() {
-            if zeta.dot(&dof.column(k)).abs() > DOF_TOLERANCE * size * twist_size(k) {
-                return Err(error(
-                    field,
-                    format!(
-                        "this U-joint does not let the platform move along `{name}` (one of \
-                         `dof`) at home: its axes must leave that motion free"
-                    ),
-                ));
-            }
+        if let Some(k) = first_blocked(robot, &zeta) {
+            return Err(error(
+                field,
+                format!(
+                    "this U-joint does not let the platform move along `{}` (one of `dof`) at \
+                     home: its axes must leave that motion free",
+                    names[k]
+                ),
+            ));
         }
     }
     match check(robot, &g) {
