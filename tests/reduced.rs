@@ -16,6 +16,17 @@ fn robot(name: &str) -> String {
         .to_string()
 }
 
+/// A shipped workload's text with its robot named by absolute path, so
+/// that it runs from a scratch folder.
+fn shipped_workload(name: &str, robot_name: &str) -> String {
+    std::fs::read_to_string(root().join("workloads").join(name))
+        .expect("shipped workload")
+        .replace(
+            &format!("robot = \"robots/{robot_name}\""),
+            &format!("robot = {:?}", robot(robot_name)),
+        )
+}
+
 /// States translating the 3-UPU about its home, and one that turns.
 fn write_states(path: &std::path::Path) {
     let mut text = String::from("x,y,z,roll,pitch,yaw,vx,vy,vz,wx,wy,wz,ax,ay,az,dwx,dwy,dwz\n");
@@ -126,12 +137,7 @@ fn inverse_and_direct_write_one_column_per_actuator_and_invert_each_other() {
 fn a_reduced_robot_follows_its_inverse_forces_open_loop() {
     let dir = tmp();
     let workload = dir.path().join("tsai.toml");
-    let text = std::fs::read_to_string(root().join("workloads/tsai-3upu.toml"))
-        .expect("shipped workload")
-        .replace(
-            "robot = \"robots/tsai-3upu.toml\"",
-            &format!("robot = {:?}", robot("tsai-3upu.toml")),
-        );
+    let text = shipped_workload("tsai-3upu.toml", "tsai-3upu.toml");
     let simulation = "\n[[simulations]]\nname = \"open\"\nduration = 1.0\nrate = 100.0\n\
                       integrator = \"dopri5\"\ntolerance = 1e-11\n\n[simulations.forces]\n\
                       kind = \"inverse\"\ntrajectory = \"helix\"\n";
@@ -194,16 +200,10 @@ fn mjcf_export_refuses_a_platform_u_joint() {
 fn sweeping_a_fixed_coordinate_is_refused() {
     let dir = tmp();
     let workload = dir.path().join("delta.toml");
-    let text = std::fs::read_to_string(root().join("workloads/delta-pick.toml"))
-        .expect("shipped workload")
-        .replace(
-            "robot = \"robots/delta.toml\"",
-            &format!("robot = {:?}", robot("delta.toml")),
-        )
-        .replace(
-            "z = [-0.42, -0.30, 7]",
-            "z = [-0.42, -0.30, 7]\nyaw = [-0.1, 0.1, 3]",
-        );
+    let text = shipped_workload("delta-pick.toml", "delta.toml").replace(
+        "z = [-0.42, -0.30, 7]",
+        "z = [-0.42, -0.30, 7]\nyaw = [-0.1, 0.1, 3]",
+    );
     std::fs::write(&workload, text).expect("write workload");
     let out = run(&["run", s(&workload), "--out", s(&dir.path().join("o"))]);
     assert_eq!(out.status.code(), Some(1));

@@ -324,6 +324,14 @@ impl<'a> TableReader<'a> {
         n: usize,
         fill: f64,
     ) -> Result<[f64; 6], ModelError> {
+        let mut out = [fill; 6];
+        self.fill_numbers(key, value, &mut out[..n])?;
+        Ok(out)
+    }
+
+    /// Fills `out` from an array of exactly `out.len()` finite numbers.
+    fn fill_numbers(&self, key: &str, value: &Value, out: &mut [f64]) -> Result<(), ModelError> {
+        let n = out.len();
         let items = match value {
             Value::Array(items) if items.len() == n => items,
             Value::Array(items) => {
@@ -339,11 +347,10 @@ impl<'a> TableReader<'a> {
                 ))
             }
         };
-        let mut out = [fill; 6];
-        for (i, item) in items.iter().enumerate() {
-            out[i] = self.as_number(&format!("{key}[{i}]"), item)?;
+        for (i, (slot, item)) in out.iter_mut().zip(items).enumerate() {
+            *slot = self.as_number(&format!("{key}[{i}]"), item)?;
         }
-        Ok(out)
+        Ok(())
     }
 
     /// A finite array of `N` numbers, required.
@@ -358,25 +365,8 @@ impl<'a> TableReader<'a> {
         if let Some(x) = finite_numbers::<N>(value) {
             return Ok(x);
         }
-        let items = match value {
-            Value::Array(items) if items.len() == N => items,
-            Value::Array(items) => {
-                return Err(self.error(
-                    key,
-                    format!("expected {N} numbers, found {} values", items.len()),
-                ))
-            }
-            other => {
-                return Err(self.error(
-                    key,
-                    format!("expected an array of {N} numbers, found {}", kind(other)),
-                ))
-            }
-        };
         let mut out = [0.0; N];
-        for (n, (slot, item)) in out.iter_mut().zip(items).enumerate() {
-            *slot = self.as_number(&format!("{key}[{n}]"), item)?;
-        }
+        self.fill_numbers(key, value, &mut out)?;
         Ok(out)
     }
 
