@@ -38,6 +38,8 @@ use pardyn::dynamics::{inverse_dynamics_with, Workspace};
 use pardyn::exec::{self, StateColumns};
 use pardyn::kernel::{Condition, KernelOutput, UpsModel};
 use pardyn::lanes::Isa;
+use pardyn::math::Vec6;
+use pardyn::model::Dof;
 use pardyn::pipeline;
 use pardyn::state::Status;
 use pardyn::workload::Workload;
@@ -98,18 +100,31 @@ impl SplitMix64 {
 
 /// `n` random states around `home`, as the 18 state columns: pose within
 /// ±2 cm and ±2° of home, each velocity component up to 0.1 m/s or
-/// 0.2 rad/s, each acceleration component up to 1 m/s^2 or 2 rad/s^2.
-fn random_states(home: &[f64; 6], n: usize) -> [Vec<f64>; 18] {
+/// 0.2 rad/s, each acceleration component up to 1 m/s^2 or 2 rad/s^2; for
+/// a robot with fewer than six degrees of freedom, projected onto them.
+fn random_states(home: &[f64; 6], n: usize, dof: &Dof) -> [Vec<f64>; 18] {
     let mut rng = SplitMix64(1);
     let mut columns: [Vec<f64>; 18] = std::array::from_fn(|_| Vec::with_capacity(n));
     for _ in 0..n {
-        for (k, column) in columns.iter_mut().enumerate() {
+        let mut state = [0.0; 18];
+        for (k, value) in state.iter_mut().enumerate() {
             let angular = (k / 3) % 2;
-            let value = match k / 6 {
+            *value = match k / 6 {
                 0 => home[k] + rng.symmetric() * [POSITION, ANGLE][angular],
                 1 => rng.symmetric() * VELOCITY[angular],
                 _ => rng.symmetric() * ACCELERATION[angular],
             };
+        }
+        if !dof.is_full() {
+            for k in (0..6).filter(|&k| !dof.is_free(k)) {
+                state[k] = home[k];
+            }
+            for first in [6, 12] {
+                let v = Vec6::from_column_slice(&state[first..first + 6]);
+                state[first..first + 6].copy_from_slice(dof.expand(&dof.reduce(&v)).as_slice());
+            }
+        }
+        for (column, value) in columns.iter_mut().zip(state) {
             column.push(value);
         }
     }
@@ -264,9 +279,16 @@ fn grid_steps(n: u64) -> (u64, u64) {
 }
 
 /// The text of an envelope-only workload: one sweep of about `n` poses in
-/// x and y around home, one `motion` load.
-fn sweep_workload(robot_path: &Path, home: &[f64; 6], n: u64) -> String {
+/// x and y around home (those of them that are free), one `motion` load
+/// (within the robot's degrees of freedom).
+fn sweep_workload(robot_path: &Path, home: &[f64; 6], n: u64, dof: &Dof) -> String {
     let (nx, ny) = grid_steps(n);
+    let within = |v: [f64; 6]| -> Vec<f64> {
+        dof.expand(&dof.reduce(&Vec6::from(v)))
+            .iter()
+            .copied()
+            .collect()
+    };
     let axis = |centre: f64, steps: u64| {
         if steps == 1 {
             format!("{centre:?}")
@@ -290,11 +312,13 @@ fn sweep_workload(robot_path: &Path, home: &[f64; 6], n: u64) -> String {
          [[workspaces.loads]]\n\
          name = \"motion\"\n\
          kind = \"motion\"\n\
-         twist = [0.05, 0.05, 0.0, 0.0, 0.0, 0.1]\n\
-         acceleration = [0.5, 0.5, 0.0, 0.0, 0.0, 1.0]\n",
+         twist = {twist:?}\n\
+         acceleration = {acceleration:?}\n",
         robot = toml_string(&robot_path.display().to_string()),
-        x = axis(home[0], nx),
-        y = axis(home[1], ny),
+        x = axis(home[0], if dof.is_free(0) { nx } else { 1 }),
+        y = axis(home[1], if dof.is_free(1) { ny } else { 1 }),
+        twist = within([0.05, 0.05, 0.0, 0.0, 0.0, 0.1]),
+        acceleration = within([0.5, 0.5, 0.0, 0.0, 0.0, 1.0]),
     )
 }
 
@@ -304,12 +328,13 @@ fn time_sweep(
     robot_path: &Path,
     home: &[f64; 6],
     n: u64,
+    dof: &Dof,
 ) -> anyhow::Result<(Duration, u64)> {
     let absolute = std::fs::canonicalize(robot_path)
         .with_context(|| format!("cannot resolve the robot file {}", robot_path.display()))?;
     let dir = TempDir::new()?;
     let path = dir.0.join("bench.toml");
-    let text = sweep_workload(&absolute, home, n);
+    let text = sweep_workload(&absolute, home, n, dof);
     std::fs::write(&path, &text)
         .with_context(|| format!("cannot write the sweep's workload {}", path.display()))?;
     let workload = Workload::from_toml_str(&text, &path, &pardyn::io::TableFiles)
@@ -348,7 +373,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         );
     };
     let n = usize::try_from(args.samples).context("--samples is too large for this machine")?;
-    let columns = random_states(&home, n);
+    let columns = random_states(&home, n, &robot.dof);
     let states = StateColumns::new(columns.each_ref().map(Vec::as_slice))
         .context("state columns of unequal length")?;
     let pool = thread_pool(args.threads)?;
@@ -380,7 +405,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         }
     };
 
-    let (sweep, poses) = time_sweep(&pool, &args.robot, &home, args.samples)?;
+    let (sweep, poses) = time_sweep(&pool, &args.robot, &home, args.samples, &robot.dof)?;
     let variants = time_payload_variants(robot, states);
 
     let figures = [
