@@ -142,7 +142,9 @@ pub fn simulation_plots(
     };
     let rows = &record.rows;
     let effort = spec.plant.legs[0].kind.actuator().effort_unit();
-    let tau_names: Vec<String> = (1..=6).map(|i| format!("tau_{i}")).collect();
+    let tau_names: Vec<String> = (1..=spec.plant.legs.len())
+        .map(|i| format!("tau_{i}"))
+        .collect();
     let tau_names: Vec<&str> = tau_names.iter().map(String::as_str).collect();
     let t_label = "t (s)".to_string();
     let mut files = write_charts(
