@@ -1,6 +1,7 @@
 //! One integration-test binary; its modules mirror what they prove.
 
 mod alloc;
+mod axes;
 mod bench_cli;
 mod capacity;
 mod chains;

@@ -355,6 +355,7 @@ fn the_shipped_families_reproduce_the_shipped_robots() {
                         base: pa,
                         axis: xa,
                         crank_zero: za,
+                        u_axis: ua,
                         crank_length: ra,
                         rod_length: la,
                         branch: ba,
@@ -363,6 +364,7 @@ fn the_shipped_families_reproduce_the_shipped_robots() {
                         base: pb,
                         axis: xb,
                         crank_zero: zb,
+                        u_axis: ub,
                         crank_length: rb,
                         rod_length: lb,
                         branch: bb,
@@ -371,6 +373,7 @@ fn the_shipped_families_reproduce_the_shipped_robots() {
                     close(&pa, &pb, "base");
                     close(&xa, &xb, "axis");
                     close(&za, &zb, "crank_zero");
+                    close(&ua, &ub, "u_axis");
                     assert_eq!((ra, la, ba), (rb, lb, bb), "{name}");
                 }
                 (

@@ -693,10 +693,30 @@ fn directions_must_not_be_zero() {
         "perpendicular",
     );
     refused(
-        rus.set("legs[1]", "crank_zero", "[0.0, 0.0, 0.0]"),
+        rus.clone().set("legs[1]", "crank_zero", "[0.0, 0.0, 0.0]"),
         "legs[1].crank_zero",
         "perpendicular",
     );
+    refused(
+        rus.clone().set("legs[1]", "u_axis", "[0.0, 0.0, 0.0]"),
+        "legs[1].u_axis",
+        "zero vector",
+    );
+    refused(
+        rus.clone().set("legs[1]", "u_axis", "[0.0, 1.0]"),
+        "legs[1].u_axis",
+        "expected 3 numbers",
+    );
+    refused(
+        rus.clone().set("legs[1]", "u_axis", "[0.0, 1.0, nan]"),
+        "legs[1].u_axis[2]",
+        "finite",
+    );
+    // Any other direction is a mechanism, along the crank included.
+    for u_axis in ["[1.0, 0.0, 0.0]", "[0.0, 0.3, 2.0]", "[0.0, 0.0, -1.0]"] {
+        parse(&rus.clone().set("legs[1]", "u_axis", u_axis).text())
+            .unwrap_or_else(|e| panic!("u_axis = {u_axis}: {e}"));
+    }
 }
 
 #[test]

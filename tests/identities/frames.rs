@@ -36,6 +36,7 @@ fn move_base(spec: &Spec, q: &M3, t: V3, k: f64) -> Spec {
                 base,
                 axis,
                 crank_zero,
+                u_axis,
                 crank_length,
                 rod_length,
                 branch,
@@ -45,6 +46,8 @@ fn move_base(spec: &Spec, q: &M3, t: V3, k: f64) -> Spec {
                 base: q * base + t,
                 axis: q * axis * k,
                 crank_zero: q * crank_zero / k,
+                // Crank-frame components: the base frame does not turn them.
+                u_axis: u_axis.map(|u| u * k),
                 crank_length,
                 rod_length,
                 branch,

@@ -90,7 +90,7 @@ fn q_at(robot: &Robot, p: V3, r: &M3) -> [f64; 6] {
 /// `a - b`, angles (RUS) taken modulo 2 pi.
 fn dq(a: f64, b: f64, kind: Kind) -> f64 {
     let d = a - b;
-    if kind == Kind::Rus {
+    if kind.is_rus() {
         d.sin().atan2(d.cos())
     } else {
         d

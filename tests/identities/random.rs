@@ -30,10 +30,18 @@ pub enum Kind {
     Ups,
     Rus,
     Pus,
+    /// RUS legs whose U-joint's first axis is tilted in the crank frame
+    /// (`u_axis`).
+    RusTilted,
 }
 
 impl Kind {
-    pub const ALL: [Kind; 3] = [Kind::Ups, Kind::Rus, Kind::Pus];
+    pub const ALL: [Kind; 4] = [Kind::Ups, Kind::Rus, Kind::Pus, Kind::RusTilted];
+
+    /// Whether the actuated variable is a crank angle.
+    pub fn is_rus(self) -> bool {
+        matches!(self, Kind::Rus | Kind::RusTilted)
+    }
 }
 
 /// A leg body of the file: mass, `com` along the leg, inertia.
@@ -56,6 +64,8 @@ pub enum LegSpec {
         base: V3,
         axis: V3,
         crank_zero: V3,
+        /// Crank-frame components of the U-joint's first axis, if given.
+        u_axis: Option<V3>,
         crank_length: f64,
         rod_length: f64,
         branch: i32,
@@ -209,6 +219,7 @@ impl Spec {
                     base,
                     axis,
                     crank_zero,
+                    u_axis,
                     crank_length,
                     rod_length,
                     branch,
@@ -224,6 +235,9 @@ impl Spec {
                         crank_length,
                         rod_length,
                     ));
+                    if let Some(u_axis) = u_axis {
+                        s.push_str(&format!("u_axis = {}\n", v(*u_axis)));
+                    }
                     body_toml(&mut s, "crank", crank);
                     body_toml(&mut s, "rod", rod);
                 }
@@ -341,7 +355,7 @@ fn leg(rng: &mut ChaCha8Rng, kind: Kind, base: V3, theta: f64, bpt: V3) -> Optio
                 rod: leg_body(rng, 0.3),
             }
         }
-        Kind::Rus => {
+        Kind::Rus | Kind::RusTilted => {
             let tangent = V3::new(-theta.sin(), theta.cos(), 0.0);
             let sign = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
             let axis = (tangent + u3(rng, 0.3)) * (sign * u(rng, 0.5, 2.0));
@@ -351,9 +365,19 @@ fn leg(rng: &mut ChaCha8Rng, kind: Kind, base: V3, theta: f64, bpt: V3) -> Optio
             let a = axis.normalize();
             let e0 = (crank_zero - a * a.dot(&crank_zero)).normalize();
             let f0 = a.cross(&e0);
-            let c = base + (e0 * q0.cos() + f0 * q0.sin()) * r;
+            let crank_dir = e0 * q0.cos() + f0 * q0.sin();
+            let c = base + crank_dir * r;
             let l = (bpt - c).norm();
-            if unit_cross(a, bpt - c) < 0.3 {
+            // Tilted: up to some 50 degrees from the motor axis, either sign.
+            let u_axis = (kind == Kind::RusTilted).then(|| {
+                let sign = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+                (V3::z() * sign + u3(rng, 0.6)) * u(rng, 0.5, 2.0)
+            });
+            let s1 = u_axis.map_or(a, |t| {
+                let t = t.normalize();
+                crank_dir * t.x + a.cross(&crank_dir) * t.y + a * t.z
+            });
+            if unit_cross(s1, bpt - c) < 0.3 {
                 return None;
             }
             let d = bpt - base;
@@ -373,6 +397,7 @@ fn leg(rng: &mut ChaCha8Rng, kind: Kind, base: V3, theta: f64, bpt: V3) -> Optio
                 base,
                 axis,
                 crank_zero,
+                u_axis,
                 crank_length: r,
                 rod_length: l,
                 branch,

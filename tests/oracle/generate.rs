@@ -23,10 +23,39 @@ pub enum Kind {
     Ups,
     Rus,
     Pus,
+    /// RUS legs whose U-joint's first axis is tilted in the crank frame
+    /// (`u_axis`, see [`rand_tilt`]).
+    RusTilted,
 }
 
 impl Kind {
-    pub const ALL: [Kind; 3] = [Kind::Ups, Kind::Rus, Kind::Pus];
+    pub const ALL: [Kind; 4] = [Kind::Ups, Kind::Rus, Kind::Pus, Kind::RusTilted];
+
+    /// Whether the actuated variable is a crank angle.
+    pub fn is_rus(self) -> bool {
+        matches!(self, Kind::Rus | Kind::RusTilted)
+    }
+}
+
+/// A first U-joint axis in crank components (x along the crank, z the
+/// motor axis), of random non-unit length: one leg in five along the crank
+/// itself, one in five reversed, one in ten tilted by only 1e-7 rad towards
+/// the crank (where the common normal of the two axes, which MDH would
+/// use, is some 1e7 crank lengths away), the others tilted by up to about
+/// 50 degrees in any direction.
+fn rand_tilt(rng: &mut ChaCha8Rng) -> F3 {
+    let length = u(rng, 0.5, 2.0);
+    let x = u(rng, 0.0, 1.0);
+    let axis = if x < 0.2 {
+        [1.0, 0.0, 0.0]
+    } else if x < 0.3 {
+        [1e-7, 0.0, 1.0]
+    } else {
+        let tilt = u3(rng, 0.6);
+        let sign = if x < 0.5 { -1.0 } else { 1.0 };
+        [tilt[0], tilt[1], sign + tilt[2]]
+    };
+    f_scale(axis, length)
 }
 
 /// A generated robot: its TOML text, the nominal pose it was built around
@@ -133,7 +162,7 @@ fn rand_leg(rng: &mut ChaCha8Rng, kind: Kind, base_pt: F3, theta: f64, b: F3, bp
             cylinder: rand_leg_body(rng, 0.3),
             rod: rand_leg_body(rng, 0.3),
         },
-        Kind::Rus => {
+        Kind::Rus | Kind::RusTilted => {
             let tangent = [-theta.sin(), theta.cos(), 0.0];
             let mut axis = f_add(tangent, u3(rng, 0.3));
             if rng.random_bool(0.5) {
@@ -160,10 +189,12 @@ fn rand_leg(rng: &mut ChaCha8Rng, kind: Kind, base_pt: F3, theta: f64, b: F3, bp
             };
             let branch = if err(1.0) < err(-1.0) { 1.0 } else { -1.0 };
             let crank_mass = u(rng, 0.05, 1.0);
+            let u_axis = (kind == Kind::RusTilted).then(|| rand_tilt(rng));
             LegKind::Rus {
                 base: base_pt,
                 axis,
                 crank_zero,
+                u_axis,
                 crank_length: r,
                 rod_length: l,
                 branch,
@@ -346,7 +377,7 @@ pub fn random_robot(rng: &mut ChaCha8Rng, kind: Kind) -> Generated {
             let mut ex = LegExtra::default();
             if rng.random_bool(0.3) {
                 ex.stroke = Some(match kind {
-                    Kind::Rus => [-PI, PI],
+                    Kind::Rus | Kind::RusTilted => [-PI, PI],
                     _ => [q0[i] - u(rng, 0.1, 0.5), q0[i] + u(rng, 0.1, 0.5)],
                 });
                 leg.stroke = ex.stroke;
@@ -462,6 +493,7 @@ fn to_toml(
                 base,
                 axis,
                 crank_zero,
+                u_axis,
                 crank_length,
                 rod_length,
                 branch,
@@ -477,6 +509,9 @@ fn to_toml(
                     rod_length,
                     *branch as i64
                 ));
+                if let Some(u) = u_axis {
+                    s.push_str(&format!("u_axis = {}\n", fv(*u)));
+                }
                 leg_body_toml(&mut s, "crank", crank);
                 leg_body_toml(&mut s, "rod", rod);
             }

@@ -140,10 +140,10 @@ impl Motion {
     }
 }
 
-/// The leg frame on unit direction `z` with U-joint first axis `s1`:
-/// x = normalize(s1 x z), y = z x x. Also returns `|s1 x z|`.
-fn leg_frame(s1: F3, z: V3, i: usize) -> Result<(M3, f64), OracleFail> {
-    let s1 = v_cst(f_unit(s1));
+/// The leg frame on unit direction `z` with unit U-joint first axis `s1`
+/// (a jet: on a RUS crank it turns): x = normalize(s1 x z), y = z x x.
+/// Also returns `|s1 x z|`.
+fn leg_frame(s1: V3, z: V3, i: usize) -> Result<(M3, f64), OracleFail> {
     let x = v_cross(s1, z);
     let m = v_norm(x).c0;
     if m.is_nan() || m < 1e-6 {
@@ -199,7 +199,7 @@ pub fn evaluate(robot: &OracleRobot, p: V3, r: M3) -> Result<Eval, OracleFail> {
                 let l = v_sub(b, v_cst(*base));
                 let len = v_norm(l);
                 let u = v_scale(l, Jet::cst(1.0) / len);
-                let (rl, m) = leg_frame(*u_axis, u, i)?;
+                let (rl, m) = leg_frame(v_cst(f_unit(*u_axis)), u, i)?;
                 q[i] = len;
                 margin[i] = m;
                 bodies.push(BodyJet {
@@ -221,6 +221,7 @@ pub fn evaluate(robot: &OracleRobot, p: V3, r: M3) -> Result<Eval, OracleFail> {
                 base,
                 axis,
                 crank_zero,
+                u_axis,
                 crank_length,
                 rod_length,
                 branch,
@@ -247,7 +248,19 @@ pub fn evaluate(robot: &OracleRobot, p: V3, r: M3) -> Result<Eval, OracleFail> {
                 let av = v_cst(a);
                 let rc = m_from_cols(c, v_cross(av, c), av);
                 let w = v_scalef(v_sub(b, cpt), 1.0 / ll);
-                let (rl, m) = leg_frame(a, w, i)?;
+                // The U-joint's first axis is fixed in the crank frame
+                // (c, a x c, a) and turns with it.
+                let s1 = match u_axis {
+                    None => av,
+                    Some(u) => {
+                        let u = f_unit(*u);
+                        v_add(
+                            v_add(v_scalef(c, u[0]), v_scalef(v_cross(av, c), u[1])),
+                            v_scalef(av, u[2]),
+                        )
+                    }
+                };
+                let (rl, m) = leg_frame(s1, w, i)?;
                 q[i] = ang;
                 margin[i] = m.min(v_dot(w, v_cross(av, c)).c0.abs());
                 bodies.push(BodyJet {
@@ -285,7 +298,7 @@ pub fn evaluate(robot: &OracleRobot, p: V3, r: M3) -> Result<Eval, OracleFail> {
                 let s = de + rad.sqrt() * *branch;
                 let cpt = v_add(v_cst(*base), v_scale(e, s));
                 let w = v_scalef(v_sub(b, cpt), 1.0 / ll);
-                let (rl, m) = leg_frame(*u_axis, w, i)?;
+                let (rl, m) = leg_frame(v_cst(f_unit(*u_axis)), w, i)?;
                 q[i] = s;
                 margin[i] = m.min(v_dot(w, e).c0.abs());
                 bodies.push(BodyJet {

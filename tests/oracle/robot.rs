@@ -36,6 +36,9 @@ pub enum LegKind {
         base: F3,
         axis: F3,
         crank_zero: F3,
+        /// First U-joint axis in crank components (x along the crank, y =
+        /// axis x crank, z the motor axis); `None`: the motor axis.
+        u_axis: Option<F3>,
         crank_length: f64,
         rod_length: f64,
         branch: f64,
@@ -195,6 +198,7 @@ fn leg(t: &Table, i: usize) -> Res<Leg> {
             "base",
             "axis",
             "crank_zero",
+            "u_axis",
             "crank_length",
             "rod_length",
             "branch",
@@ -233,6 +237,10 @@ fn leg(t: &Table, i: usize) -> Res<Leg> {
             base: get_vec3(t, "base", what)?,
             axis: nonzero(get_vec3(t, "axis", what)?, "axis")?,
             crank_zero: get_vec3(t, "crank_zero", what)?,
+            u_axis: match t.get("u_axis") {
+                Some(v) => Some(nonzero(vec3(v, &format!("{what}.u_axis"))?, "u_axis")?),
+                None => None,
+            },
             crank_length: get_num(t, "crank_length", what)?,
             rod_length: get_num(t, "rod_length", what)?,
             branch: branch(t, what)?,

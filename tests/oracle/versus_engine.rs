@@ -130,7 +130,7 @@ fn run_kind(kind: Kind, seed: u64) {
                 continue;
             };
             ok += 1;
-            match compare(&g.toml, &eng, &orc, &s, kind == Kind::Rus) {
+            match compare(&g.toml, &eng, &orc, &s, kind.is_rus()) {
                 Ok(w) => worst = worst.max(w),
                 Err(msg) => failures.push(msg),
             }
@@ -166,6 +166,12 @@ fn oracle_vs_engine_rus() {
 #[test]
 fn oracle_vs_engine_pus() {
     run_kind(Kind::Pus, 1003);
+}
+
+/// RUS legs whose U-joint's first axis is tilted in the crank (`u_axis`).
+#[test]
+fn oracle_vs_engine_rus_tilted() {
+    run_kind(Kind::RusTilted, 1004);
 }
 
 /// The engine's own output satisfies the oracle's energy balance:
@@ -225,6 +231,11 @@ fn oracle_power_balance_of_engine_rus() {
 #[test]
 fn oracle_power_balance_of_engine_pus() {
     power_kind(Kind::Pus, 2003);
+}
+
+#[test]
+fn oracle_power_balance_of_engine_rus_tilted() {
+    power_kind(Kind::RusTilted, 2004);
 }
 
 /// Tsai's example (embedded TOML): the engine at rest and moving near the

@@ -4,7 +4,7 @@
 //! accelerations that a given motion of `B_i` implies.
 
 use crate::math::{Mat3, Real, Vec3};
-use crate::model::{Chain, JointType, Leg, LegKind};
+use crate::model::{Chain, Joint, JointType, Leg, LegKind};
 use crate::state::Status;
 
 /// A leg whose direction is closer than this (sine of the angle) to its
@@ -108,6 +108,7 @@ pub fn inverse_geometry(leg: &Leg, b_o: &Vec3) -> Result<(Real, JointPositions),
         LegKind::Rus {
             base,
             axis,
+            u_axis,
             crank_length: r,
             rod_length: l,
             branch,
@@ -128,12 +129,19 @@ pub fn inverse_geometry(leg: &Leg, b_o: &Vec3) -> Result<(Real, JointPositions),
             }
             let (s, c) = theta.sin_cos();
             let crank = x0 * c + y0 * s;
+            // Crank-frame vectors in the base frame: frame 1 is
+            // (crank, axis x crank, axis) at this angle.
+            let across = y0 * c - x0 * s;
+            let in_crank = |v: &Vec3| crank * v.x + across * v.y + axis * v.z;
+            let s1 = in_crank(&u_axis);
+            // Joint 2's angle is measured from its frame F_2's x axis.
+            let x_f2 = in_crank(&chain.joints[1].fixed_rotation.column(0).into_owned());
             let rod = b_o - (base + crank * r);
             let w = rod / rod.norm();
-            let s2 = second_axis(&axis, &w, theta)?;
-            let x2 = s2.cross(&axis);
+            let s2 = second_axis(&s1, &w, theta)?;
+            let x2 = s2.cross(&s1);
             (jp.cos_theta[0], jp.sin_theta[0]) = (c, s);
-            (jp.cos_theta[1], jp.sin_theta[1]) = angle(&crank, &x2, &axis);
+            (jp.cos_theta[1], jp.sin_theta[1]) = angle(&x_f2, &x2, &s1);
             (jp.cos_theta[2], jp.sin_theta[2]) = angle(&x2, &w, &s2);
             Ok((theta, jp))
         }
@@ -243,19 +251,21 @@ pub fn acceleration_recursion(
     m
 }
 
-/// `R_{j-1,j}` and `P_{j-1,j}` of the MDH transform
-/// `Rot(x, alpha) Trans(x, d) Rot(z, theta) Trans(z, r)`.
-fn mdh_transform(
-    cos_alpha: Real,
-    sin_alpha: Real,
-    d: Real,
-    cos_theta: Real,
-    sin_theta: Real,
-    r: Real,
-) -> (Mat3, Vec3) {
-    let (ca, sa, ct, st) = (cos_alpha, sin_alpha, cos_theta, sin_theta);
-    let rotation = Mat3::new(ct, -st, 0.0, ca * st, ca * ct, -sa, sa * st, sa * ct, ca);
-    (rotation, Vec3::new(d, -sa * r, ca * r))
+/// `R_{j-1,j}` and `P_{j-1,j}` of the joint's transform
+/// `F_j Rot(z, theta) Trans(z, r)`: `R = F_j Rot(z, theta)` column by
+/// column and `P = d_j + z_j r`. For an MDH joint (`F_j = Rot(x, alpha)`,
+/// `d_j = (d, 0, 0)`) every entry is the single product of the MDH matrix
+/// (`ca st`, `sa ct`, ...) plus exact zeros, so these are its values bit
+/// for bit.
+fn joint_transform(joint: &Joint, cos_theta: Real, sin_theta: Real, r: Real) -> (Mat3, Vec3) {
+    let f = &joint.fixed_rotation;
+    let (x, y, z) = (f.column(0), f.column(1), f.column(2));
+    let rotation = Mat3::from_columns(&[
+        x * cos_theta + y * sin_theta,
+        y * cos_theta - x * sin_theta,
+        z.into_owned(),
+    ]);
+    (rotation, joint.fixed_offset + z * r)
 }
 
 impl Default for LegGeometry {
@@ -284,14 +294,7 @@ pub fn leg_geometry(
     g.q = q;
     let (mut o_rot, mut o_org) = (chain.rotation, chain.origin);
     for (j, joint) in chain.joints.iter().enumerate() {
-        let (rot, off) = mdh_transform(
-            joint.cos_alpha,
-            joint.sin_alpha,
-            joint.d,
-            jp.cos_theta[j],
-            jp.sin_theta[j],
-            jp.r[j],
-        );
+        let (rot, off) = joint_transform(joint, jp.cos_theta[j], jp.sin_theta[j], jp.r[j]);
         o_org += o_rot * off;
         o_rot *= rot;
         g.rotation[j] = rot;

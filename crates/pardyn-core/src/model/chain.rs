@@ -3,7 +3,9 @@
 //! `Rot(x, alpha_j) Trans(x, d_j) Rot(z, theta_j) Trans(z, r_j)`,
 //! with `theta_j` the variable of a revolute joint and `r_j` that of a
 //! prismatic one (Khalil & Dombre, Modeling, Identification and Control of
-//! Robots, 2002, ch. 3). Every leg kind is three such joints from the base to
+//! Robots, 2002, ch. 3); the constant `Rot(x, alpha_j) Trans(x, d_j)` may
+//! be any rigid transform where a joint's axis is not in MDH form (see
+//! [`Joint`]). Every leg kind is three such joints from the base to
 //! the S-joint centre, which is free (it transmits no moment).
 
 use crate::math::{Mat3, Real, Vec3};
@@ -17,23 +19,35 @@ pub enum JointType {
     Prismatic,
 }
 
-/// One joint's constant MDH parameters (the joint's own variable is left out).
+/// One joint's constant part (the joint's own variable is left out): the
+/// frame `F_j` it starts from, then `Rot(z, theta_j) Trans(z, r_j)`. In
+/// Khalil's MDH, `F_j` is `Rot(x, alpha_j) Trans(x, d_j)`; a joint whose
+/// axis is tilted out of the MDH form (a 6-RUS U-joint's first axis fixed
+/// at any angle in the crank) gives `F_j` as a general rigid transform,
+/// because the MDH form would place it by the common normal of two nearly
+/// parallel axes, whose feet run off to infinity as the tilt vanishes.
 #[derive(Clone, Copy, Debug)]
 pub struct Joint {
     /// Revolute or prismatic.
     pub kind: JointType,
-    /// `cos(alpha_j)`, `sin(alpha_j)`: twist about the previous x axis.
-    pub cos_alpha: Real,
-    /// See `cos_alpha`.
-    pub sin_alpha: Real,
-    /// `d_j`: offset along the previous x axis, m.
-    pub d: Real,
+    /// Axes of `F_j` in frame j-1: `Rot(x, alpha_j)` in MDH; its third
+    /// column is the joint axis `z_j`.
+    pub fixed_rotation: Mat3,
+    /// Origin of `F_j` in frame j-1: `(d_j, 0, 0)` in MDH, m.
+    pub fixed_offset: Vec3,
     /// `cos(theta_j)`, `sin(theta_j)` for a prismatic joint (constant there).
     pub cos_theta: Real,
     /// See `cos_theta`.
     pub sin_theta: Real,
     /// `r_j` for a revolute joint (constant there), m.
     pub r: Real,
+}
+
+/// `Rot(x, alpha)` from `cos(alpha)`, `sin(alpha)`.
+fn rot_x(cos_alpha: Real, sin_alpha: Real) -> Mat3 {
+    Mat3::new(
+        1.0, 0.0, 0.0, 0.0, cos_alpha, -sin_alpha, 0.0, sin_alpha, cos_alpha,
+    )
 }
 
 impl Joint {
@@ -45,11 +59,16 @@ impl Joint {
 
     /// A revolute joint whose twist is given by its cosine and sine.
     pub fn revolute_cs(cos_alpha: Real, sin_alpha: Real, d: Real, r: Real) -> Self {
+        Self::revolute_from(rot_x(cos_alpha, sin_alpha), Vec3::new(d, 0.0, 0.0), r)
+    }
+
+    /// A revolute joint starting from the frame `(rotation, offset)` of
+    /// frame j-1 (its axis is `rotation`'s third column), `r` along it.
+    pub fn revolute_from(rotation: Mat3, offset: Vec3, r: Real) -> Self {
         Self {
             kind: JointType::Revolute,
-            cos_alpha,
-            sin_alpha,
-            d,
+            fixed_rotation: rotation,
+            fixed_offset: offset,
             cos_theta: 1.0,
             sin_theta: 0.0,
             r,
@@ -62,9 +81,8 @@ impl Joint {
         let (sin_theta, cos_theta) = theta.sin_cos();
         Self {
             kind: JointType::Prismatic,
-            cos_alpha,
-            sin_alpha,
-            d,
+            fixed_rotation: rot_x(cos_alpha, sin_alpha),
+            fixed_offset: Vec3::new(d, 0.0, 0.0),
             cos_theta,
             sin_theta,
             r: 0.0,

@@ -32,6 +32,9 @@ pub enum LegKind {
         axis: Vec3,
         /// Unit crank direction at angle 0, perpendicular to `axis`.
         crank_zero: Vec3,
+        /// Unit first U-joint axis `s1_i` in the crank frame (x along the
+        /// crank, z the motor axis): `(0, 0, 1)` unless the file tilts it.
+        u_axis: Vec3,
         /// `r_i`, m.
         crank_length: Real,
         /// `l_i`, m.
@@ -131,6 +134,21 @@ fn frame(x: Vec3, z: Vec3) -> Mat3 {
 /// A direction key: any non-zero length, returned unit.
 fn direction(t: &mut TableReader<'_>, key: &'static str) -> Result<Vec3, ModelError> {
     let v = t.vector(key)?;
+    unit(t, key, v)
+}
+
+/// An optional direction key, returned unit.
+fn optional_direction(
+    t: &mut TableReader<'_>,
+    key: &'static str,
+) -> Result<Option<Vec3>, ModelError> {
+    match t.optional_vector(key)? {
+        None => Ok(None),
+        Some(v) => unit(t, key, v).map(Some),
+    }
+}
+
+fn unit(t: &TableReader<'_>, key: &str, v: Vec3) -> Result<Vec3, ModelError> {
     let n = v.norm();
     if n < 1e-12 {
         return Err(t.error(key, "must not be the zero vector (it gives a direction)"));
@@ -269,9 +287,13 @@ fn ups(t: &mut TableReader<'_>, base: Vec3) -> Result<(LegKind, Chain, Real), Mo
 }
 
 /// RUS: frame 0 at `A_i`, z0 = motor axis, x0 = crank at angle 0. Joints:
-/// theta1 = crank angle (actuated); theta2 about the U-joint's first axis,
-/// parallel to the motor axis at `d2 = r_i`; theta3 about s2 (alpha3 =
-/// -pi/2) with x3 along the rod, which ends at `(l_i, 0, 0)` in frame 3.
+/// theta1 = crank angle (actuated), which makes frame 1 the crank frame;
+/// theta2 about the U-joint's first axis `s1` at the crank end, from the
+/// frame `F_2` = (x along the crank's component across `s1`, z = `s1`) at
+/// `(r_i, 0, 0)`; theta3 about s2 (alpha3 = -pi/2) with x3 along the rod,
+/// which ends at `(l_i, 0, 0)` in frame 3. With `s1` the motor axis (the
+/// default) `F_2` is the identity and joint 2 is MDH's `alpha2 = 0`,
+/// `d2 = r_i`.
 fn rus(t: &mut TableReader<'_>, base: Vec3) -> Result<(LegKind, Chain, Real), ModelError> {
     let axis = direction(t, "axis")?;
     let zero = t.vector("crank_zero")?;
@@ -283,6 +305,10 @@ fn rus(t: &mut TableReader<'_>, base: Vec3) -> Result<(LegKind, Chain, Real), Mo
         ));
     }
     let crank_zero = zero_perp.normalize();
+    // Crank-frame components; every direction is a mechanism (the leg's
+    // Jacobian has det = -r l^2 |s1 x w| (a x c).w whatever `s1` is), so
+    // only a zero vector is refused.
+    let u_axis = optional_direction(t, "u_axis")?.unwrap_or(Vec3::z());
     let crank_length = t.positive("crank_length")?;
     let rod_length = t.positive("rod_length")?;
     let branch = branch(t)?;
@@ -293,7 +319,11 @@ fn rus(t: &mut TableReader<'_>, base: Vec3) -> Result<(LegKind, Chain, Real), Mo
         rotation: frame(crank_zero, axis),
         joints: [
             Joint::revolute(0.0, 0.0, 0.0),
-            Joint::revolute(0.0, crank_length, 0.0),
+            Joint::revolute_from(
+                frame(across(&Vec3::x(), &u_axis), u_axis),
+                Vec3::new(crank_length, 0.0, 0.0),
+                0.0,
+            ),
             Joint::revolute(-FRAC_PI_2, 0.0, 0.0),
         ],
         links: [
@@ -318,11 +348,26 @@ fn rus(t: &mut TableReader<'_>, base: Vec3) -> Result<(LegKind, Chain, Real), Mo
         base,
         axis,
         crank_zero,
+        u_axis,
         crank_length,
         rod_length,
         branch,
     };
     Ok((kind, chain, crank.mass + rod.mass))
+}
+
+/// The unit component of `x` across the unit `z`, the origin of a joint's
+/// angle about `z`; `y` where `x` is within 30 degrees of `z`, so that the
+/// component is never a difference of nearly equal vectors. With `z` the
+/// default `(0, 0, 1)` it is `x` itself, exactly.
+fn across(x: &Vec3, z: &Vec3) -> Vec3 {
+    let v = x - z * z.dot(x);
+    if v.norm_squared() >= 0.25 {
+        v.normalize()
+    } else {
+        let y = Vec3::y();
+        (y - z * z.dot(&y)).normalize()
+    }
 }
 
 /// PUS: frame 0 at `A_i`, z0 = rail, x0 = normalize(rail x s1). Joints:
