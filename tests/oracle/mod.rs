@@ -29,9 +29,10 @@
 //! * [`self_checks`]: the oracle alone (jets vs finite differences, statics
 //!   vs two-force-member equilibrium, power balance, `D` vs finite
 //!   differences of `q`, Tsai's published static forces).
-//! * [`versus_engine`]: engine vs oracle on seeded random UPS, RUS and PUS
-//!   robots (tau, q, qd to 1e-9 relative), the engine's output against the
-//!   oracle's energy balance, and Tsai's robot.
+//! * [`versus_engine`]: engine vs oracle on seeded random UPS, RUS (also
+//!   with U-joint axes tilted in the cranks) and PUS robots (tau, q, qd to
+//!   1e-9 relative), the engine's output against the oracle's energy
+//!   balance, and Tsai's robot.
 //! * [`shipped`]: the robots in `workloads/robots/` against the oracle.
 //! * [`simulation_energy`]: energy of simulated motions (the oracle's
 //!   energies of every body) conserved without friction.

@@ -137,3 +137,10 @@ fn oracle_vs_engine_shipped_seed() {
 fn oracle_vs_engine_shipped_tsai2000() {
     check_shipped("tsai2000.toml", Some([-1.5, 0.0, 1.0, 0.0, 0.0, 0.0]));
 }
+
+// Reads workloads/robots/rus-tilted.toml (must exist): U-joint axes tilted in
+// the cranks (`u_axis`); also at rest at its home.
+#[test]
+fn oracle_vs_engine_shipped_rus_tilted() {
+    check_shipped("rus-tilted.toml", Some([0.0, 0.0, 0.34, 0.0, 0.0, 0.0]));
+}

@@ -81,6 +81,7 @@ CONVERGENCE_FLOOR = 1e-7
 CASES = [
     ("seed 6-UPS, paper trajectory", "robots/seed.toml", "seed-paper.toml", "paper"),
     ("6-RUS, helix", "robots/rus.toml", "rus.toml", "helix"),
+    ("6-RUS with tilted U-joints, helix", "robots/rus-tilted.toml", "rus.toml", "helix"),
     ("6-PUS, quintic moves", "robots/pus.toml", "pus.toml", "moves"),
     ("industrial 6-UPS, circle", "robots/industrial.toml", "sizing-industrial.toml", "circle"),
 ]
