@@ -32,7 +32,11 @@ fn samples(kind: Kind, seed: u64, robots: usize, states: usize) -> Vec<(OracleRo
 }
 
 /// First and second derivatives at 0 of a vector function by central
-/// differences with step `h` and `h/2`, Richardson-extrapolated.
+/// differences with steps `h`, `h/2` and `h/4`, Richardson-extrapolated
+/// twice (the `h^2` and `h^4` terms of their error removed, error
+/// `O(h^6)`): near a crank's dead point a leg's angle has large higher
+/// derivatives, and one extrapolation (`O(h^4)`) is then no more accurate
+/// than some 1e-6 relative.
 fn richardson(f: &dyn Fn(f64) -> Vec<f64>, h: f64) -> (Vec<f64>, Vec<f64>) {
     let f0 = f(0.0);
     let cd = |h: f64| {
@@ -43,11 +47,19 @@ fn richardson(f: &dyn Fn(f64) -> Vec<f64>, h: f64) -> (Vec<f64>, Vec<f64>) {
             .collect();
         (d1, d2)
     };
-    let ((a1, a2), (b1, b2)) = (cd(h), cd(0.5 * h));
-    let ex = |a: &[f64], b: &[f64]| -> Vec<f64> {
-        a.iter().zip(b).map(|(a, b)| (4.0 * b - a) / 3.0).collect()
+    // `(k a_fine - a_coarse) / (k - 1)` removes the term of order
+    // `log2(k)` of a step halved.
+    let ex = |k: f64, coarse: &[f64], fine: &[f64]| -> Vec<f64> {
+        coarse
+            .iter()
+            .zip(fine)
+            .map(|(a, b)| (k * b - a) / (k - 1.0))
+            .collect()
     };
-    (ex(&a1, &b1), ex(&a2, &b2))
+    let ((a1, a2), (b1, b2), (c1, c2)) = (cd(h), cd(0.5 * h), cd(0.25 * h));
+    let (ab1, bc1) = (ex(4.0, &a1, &b1), ex(4.0, &b1, &c1));
+    let (ab2, bc2) = (ex(4.0, &a2, &b2), ex(4.0, &b2, &c2));
+    (ex(16.0, &ab1, &bc1), ex(16.0, &ab2, &bc2))
 }
 
 /// A nontrivial composite of every jet operation, as a function of `t`.
@@ -144,16 +156,18 @@ fn oracle_motion_jets_match_finite_differences_along_the_exact_curve() {
                     let rd = f_mscale(f_madd(rp, f_mscale(rm, -1.0)), 0.5 / hi);
                     f_vee(f_mm(rd, f_mt(r0)))
                 };
-                // Richardson extrapolation of the outer central difference.
+                // Richardson extrapolation of the outer central difference,
+                // twice as in `richardson`.
                 let ho = 1e-3;
                 let w0 = omega_fd(0.0);
                 let cd = |h: f64| {
                     let (wp, wm) = (omega_fd(h), omega_fd(-h));
                     [0, 1, 2].map(|k| (wp[k] - wm[k]) / (2.0 * h))
                 };
-                let (c1, c2) = (cd(ho), cd(0.5 * ho));
+                let (c1, c2, c3) = (cd(ho), cd(0.5 * ho), cd(0.25 * ho));
                 for k in 0..3 {
-                    let dw = (4.0 * c2[k] - c1[k]) / 3.0;
+                    let (c12, c23) = ((4.0 * c2[k] - c1[k]) / 3.0, (4.0 * c3[k] - c2[k]) / 3.0);
+                    let dw = (16.0 * c23 - c12) / 15.0;
                     let tol = 1e-5 * (1.0 + max_abs(&[w0[k], dw]));
                     assert!(
                         (kin.omega[k] - w0[k]).abs() < tol,
