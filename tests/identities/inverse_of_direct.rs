@@ -65,6 +65,11 @@ fn direct_and_inverse_round_trip_pus() {
     round_trips(Kind::Pus, 403);
 }
 
+#[test]
+fn direct_and_inverse_round_trip_rus_tilted() {
+    round_trips(Kind::RusTilted, 404);
+}
+
 /// The direct model uses the pose and twist only: the state's own
 /// accelerations do not change its answer.
 #[test]

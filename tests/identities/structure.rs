@@ -174,6 +174,11 @@ fn mass_matrix_and_power_pus() {
     mass_matrix_and_power(Kind::Pus, 813);
 }
 
+#[test]
+fn mass_matrix_and_power_rus_tilted() {
+    mass_matrix_and_power(Kind::RusTilted, 814);
+}
+
 /// With zero gravity and no external wrench, a robot at rest (even with
 /// friction and a payload) needs no effort at all.
 #[test]
