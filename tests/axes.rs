@@ -247,3 +247,119 @@ fn the_mujoco_export_carries_the_tilted_axis() {
         );
     }
 }
+
+/// A RUS family's `u_axis` (`docs/design.md`): the shipped family with
+/// rus-tilted.toml's axis and flat rods has rus-tilted.toml as its nominal
+/// member; legs 2, 4, 6 mirror the axis of legs 1, 3, 5, so that a motion
+/// symmetric in the plane between legs 1 and 2 (the xz plane) loads them
+/// equally, to 1e-12 relative, with an axis tilted towards the crank too,
+/// where the naive mirror `[u_x, -u_y, u_z]` misses by far more; a PUS
+/// family refuses the key.
+#[test]
+fn a_rus_family_tilts_its_u_joints_with_mirrored_pairs() {
+    use pardyn::design::Family;
+    let text = std::fs::read_to_string(root().join("workloads/families/rus.toml")).expect("family");
+    let tilted =
+        std::fs::read_to_string(root().join("workloads/robots/rus-tilted.toml")).expect("robot");
+    let rod_line = |t: &str| -> String {
+        let from = t.find("[legs.rod]").expect("rod");
+        t[from..]
+            .lines()
+            .find(|l| l.starts_with("inertia"))
+            .expect("inertia")
+            .to_string()
+    };
+    let family_with = |u_axis: &str| -> Family {
+        let text = text
+            .replace(
+                "mass_rule = \"fixed\"\n",
+                &format!("mass_rule = \"fixed\"\nu_axis = {u_axis}\n"),
+            )
+            .replace(&rod_line(&text), &rod_line(&tilted));
+        Family::from_toml_str(&text, Path::new("rus-tilted-family.toml")).expect("family")
+    };
+    let f = family_with("[0.0, 0.34289780745545134, 0.9393727128473789]");
+    let member = f
+        .member(&f.nominal, "nominal", Path::new("nominal"))
+        .expect("member");
+    let shipped = load(&tilted);
+    let mut rng = ChaCha8Rng::seed_from_u64(1503);
+    let home = home(&shipped);
+    for _ in 0..100 {
+        let state = near(&mut rng, &home);
+        let (a, b) = (
+            inverse_dynamics(&member, &state),
+            inverse_dynamics(&shipped, &state),
+        );
+        assert_eq!(a.status, b.status);
+        let scale = b.tau.iter().fold(0.0f64, |m, t| m.max(t.abs()));
+        for (x, y) in a.tau.iter().zip(&b.tau) {
+            assert!(
+                (x - y).abs() <= 1e-12 * scale || a.status != Status::Ok,
+                "{x} vs {y}"
+            );
+        }
+    }
+
+    let f = family_with("[0.3, 0.2, 0.9]");
+    let mirrored = f
+        .member(&f.nominal, "nominal", Path::new("nominal"))
+        .expect("member");
+    let mut naive_table = f.robot_table(&f.nominal, "naive");
+    let legs = naive_table
+        .get_mut("legs")
+        .and_then(|l| l.as_array_mut())
+        .expect("legs");
+    for (i, leg) in legs.iter_mut().enumerate().filter(|(i, _)| i % 2 == 1) {
+        let leg = leg.as_table_mut().unwrap_or_else(|| panic!("leg {i}"));
+        leg.insert(
+            "u_axis".into(),
+            toml::Value::try_from([0.3, -0.2, 0.9]).expect("array"),
+        );
+    }
+    let naive = Robot::from_table(&naive_table, Path::new("naive")).expect("robot");
+    let symmetric = |rng: &mut ChaCha8Rng| {
+        let mut x = [0.0; 18];
+        x[2] = 0.34;
+        for k in [0, 2, 6, 8, 12, 14] {
+            x[k] += rng.random_range(-1.0..1.0) * if k < 3 { 0.03 } else { 1.0 };
+        }
+        for k in [4, 10, 16] {
+            x[k] = rng.random_range(-1.0..1.0) * if k == 4 { 0.05 } else { 3.0 };
+        }
+        State::from_array(&x)
+    };
+    let mut naive_worst: f64 = 0.0;
+    for _ in 0..50 {
+        let state = symmetric(&mut rng);
+        let (good, bad) = (
+            inverse_dynamics(&mirrored, &state),
+            inverse_dynamics(&naive, &state),
+        );
+        assert_eq!(good.status, Status::Ok, "{state:?}");
+        let scale = good.tau[0].abs().max(good.tau[1].abs());
+        assert!(
+            (good.tau[0] - good.tau[1]).abs() <= 1e-12 * scale,
+            "{:?}",
+            good.tau
+        );
+        naive_worst = naive_worst.max((bad.tau[0] - bad.tau[1]).abs() / scale);
+    }
+    eprintln!("tilted family: |tau_1 - tau_2| / |tau| of the naive mirror up to {naive_worst:.2e}");
+    assert!(
+        naive_worst > 1e-6,
+        "the naive mirror is as symmetric: {naive_worst:.2e}"
+    );
+
+    let pus = std::fs::read_to_string(root().join("workloads/families/pus.toml"))
+        .expect("family")
+        .replace(
+            "mass_rule = \"fixed\"\n",
+            "mass_rule = \"fixed\"\nu_axis = [0.0, 0.0, 1.0]\n",
+        );
+    let e = Family::from_toml_str(&pus, Path::new("pus-family.toml")).expect_err("refused");
+    assert!(
+        e.to_string().contains("legs.u_axis") && e.to_string().contains("unknown key"),
+        "{e}"
+    );
+}

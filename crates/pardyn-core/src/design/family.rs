@@ -16,7 +16,9 @@
 //!   circle; stroke `[stroke_min, stroke_max]`;
 //! - RUS: each motor axis horizontal and tangent to the base circle
 //!   (clockwise), the crank at angle 0 horizontal and radially outwards,
-//!   `crank_length` and `rod_length`;
+//!   `crank_length` and `rod_length`; the U-joints' first axes the motor
+//!   axes, or tilted in the cranks by the family's `u_axis` (legs 2, 4, 6
+//!   mirroring legs 1, 3, 5);
 //! - PUS: each rail in the vertical plane through the centre and its
 //!   origin, leaning `rail_tilt` deg from the vertical towards the centre,
 //!   the U-joint's first axis tangent to the base circle, `rod_length`;
@@ -193,6 +195,9 @@ pub struct Family {
     /// RUS and PUS: the stroke (rad or m) and the branch of every leg.
     stroke: Option<[Real; 2]>,
     branch: Real,
+    /// RUS: the U-joint's first axis of legs 1, 3, 5 in crank components,
+    /// if the family tilts it (legs 2, 4, 6 get its mirror image).
+    u_axis: Option<Vec3>,
 }
 
 impl Family {
@@ -244,6 +249,11 @@ impl Family {
             l.non_negative_or_zero("viscous")?,
             l.non_negative_or_zero("coulomb")?,
         );
+        // Validated (not zero) with the nominal member below.
+        let u_axis = match kind {
+            FamilyKind::Rus => l.optional_vector("u_axis")?,
+            FamilyKind::Ups | FamilyKind::Pus => None,
+        };
         let (stroke, branch) = match kind {
             FamilyKind::Ups => (None, -1.0),
             FamilyKind::Rus | FamilyKind::Pus => {
@@ -315,6 +325,7 @@ impl Family {
             friction,
             stroke,
             branch,
+            u_axis,
         };
         // What the robot reader checks of the legs (body tables, stroke),
         // checked once here and named as the family's fields.
@@ -419,6 +430,18 @@ impl Family {
                 leg.insert("crank_length".into(), a.into());
                 leg.insert("rod_length".into(), b.into());
                 leg.insert("branch".into(), (self.branch as i64).into());
+                if let Some(u) = self.u_axis {
+                    // Leg 2k+2 is leg 2k+1 mirrored in the plane between
+                    // them, which takes the crank frame (c, a x c, a) of one
+                    // to (c, a x c, -a) of the other: the mirrored axis, up
+                    // to its sign, is (-u_x, -u_y, u_z).
+                    let u = if i % 2 == 0 {
+                        u
+                    } else {
+                        Vec3::new(-u.x, -u.y, u.z)
+                    };
+                    leg.insert("u_axis".into(), vector(&u));
+                }
             }
             FamilyKind::Pus => {
                 let tilt = b.to_radians();
