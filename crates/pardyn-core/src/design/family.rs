@@ -435,7 +435,7 @@ impl Family {
                     // them, which takes the crank frame (c, a x c, a) of one
                     // to (c, a x c, -a) of the other: the mirrored axis, up
                     // to its sign, is (-u_x, -u_y, u_z).
-                    let u = if i % 2 == 0 {
+                    let u = if i.is_multiple_of(2) {
                         u
                     } else {
                         Vec3::new(-u.x, -u.y, u.z)
