@@ -223,3 +223,52 @@ fn check_names_the_degrees_of_freedom_and_three_efforts() {
     assert!(text.contains("tau_3 ="), "{text}");
     assert!(!text.contains("tau_4"), "{text}");
 }
+
+/// Malformed `dof` and platform joints: exit code 1 and the field named.
+#[test]
+fn malformed_degrees_of_freedom_name_the_field() {
+    let text = std::fs::read_to_string(robot("tsai-3upu.toml")).expect("shipped robot");
+    let dof = "dof = [\"x\", \"y\", \"z\"]";
+    let cases = [
+        (
+            text.replace(dof, "dof = \"x\""),
+            "`dof`: expected an array of strings",
+        ),
+        (
+            text.replace(dof, "dof = [\"x\", 3, \"z\"]"),
+            "`dof[1]`: expected a string",
+        ),
+        (
+            text.replace(dof, "dof = [\"x\", \"y\", \"w\"]"),
+            "unknown coordinate `w`",
+        ),
+        (
+            text.replace(dof, "dof = [\"x\", \"y\", \"y\"]"),
+            "`y` is named twice",
+        ),
+        (
+            text.replace(dof, "dof = [\"x\", \"roll\", \"yaw\"]"),
+            "two free angles",
+        ),
+        (
+            text.replacen("platform_joint = \"U\"", "platform_joint = \"X\"", 1),
+            "`legs[1].platform_joint`: unknown joint `X`",
+        ),
+        (
+            text.replacen("home = [0.0, 0.0, 0.45, 0.0, 0.0, 0.0]\n", "", 1),
+            "needs `home`",
+        ),
+    ];
+    let dir = tmp();
+    for (bad, expected) in cases {
+        let path = dir.path().join("bad.toml");
+        std::fs::write(&path, &bad).expect("write robot");
+        let out = run(&["check", s(&path)]);
+        assert_eq!(out.status.code(), Some(1), "{expected}");
+        assert!(
+            stderr(&out).contains(expected),
+            "{expected}: {}",
+            stderr(&out)
+        );
+    }
+}
