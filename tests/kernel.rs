@@ -4,6 +4,7 @@
 //! on random robots and states, with batches whose lanes mix statuses and
 //! tails shorter than a lane.
 
+use pardyn::envelope::{CaseEnvelope, Demand, Place};
 use pardyn::kernel::{Condition, KernelOutput, UpsModel};
 use pardyn::kinematics::{robot_geometry_into, RobotGeometry, JACOBIAN_CONDITION_LIMIT};
 use pardyn::lanes::Isa;
@@ -52,7 +53,89 @@ fn run(model: &UpsModel, isa: Isa, states: &[State]) -> KernelOutput {
     ] {
         assert_eq!(bits(a), bits(b), "{}", isa.name());
     }
+    assert_envelopes_match(model, isa, refs, &out);
     out
+}
+
+/// The kernel's envelopes from its lanes (`inverse_envelopes`) equal, bit
+/// for bit (`{:?}` prints the sign of a zero), the envelopes of `out`'s
+/// rows added one by one, in blocks of several sizes (lane groups split
+/// across blocks, blocks shorter than a lane, a shorter last block), with
+/// times and without.
+fn assert_envelopes_match(model: &UpsModel, isa: Isa, refs: [&[f64]; 18], out: &KernelOutput) {
+    let n = out.len();
+    let time: Vec<f64> = (0..n).map(|k| 0.5 * k as f64).collect();
+    for block in [1, 3, 8, 256] {
+        for times in [None, Some(time.as_slice())] {
+            let mut expected = Vec::new();
+            for start in (0..n).step_by(block) {
+                let mut e = CaseEnvelope::default();
+                for k in start..(start + block).min(n) {
+                    let demand = std::array::from_fn(|i| Demand {
+                        q: out.q[i][k],
+                        qd: out.qd[i][k],
+                        tau_lo: out.tau[i][k],
+                        tau_hi: out.tau[i][k],
+                    });
+                    let place = Place {
+                        t: times.map_or(f64::NAN, |t| t[k]),
+                        pose: std::array::from_fn(|c| refs[c][k]),
+                    };
+                    e.add(out.status[k], &demand, &place);
+                }
+                expected.push(e);
+            }
+            let mut got = Vec::new();
+            model.inverse_envelopes(isa, refs, times, block, &mut got);
+            assert_eq!(
+                format!("{got:?}"),
+                format!("{expected:?}"),
+                "{}, blocks of {block}",
+                isa.name()
+            );
+        }
+    }
+}
+
+/// Efforts of exactly zero of either sign (a massless robot without
+/// gravity, friction or wrench, at rest and moving): the envelopes from the
+/// lanes keep the sign of the first zero as adding sample by sample does.
+#[test]
+fn envelopes_from_the_lanes_keep_the_first_zero() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/workloads/robots/seed.toml");
+    let mut robot = Robot::from_file(std::path::Path::new(path)).expect("seed");
+    robot.gravity = [0.0; 3].into();
+    robot.carried.mass = 0.0;
+    robot.carried.first_moment = [0.0; 3].into();
+    robot.carried.inertia = pardyn::math::Mat3::zeros();
+    robot.wrench.force = [0.0; 3].into();
+    robot.wrench.moment = [0.0; 3].into();
+    for leg in robot.legs.iter_mut() {
+        leg.viscous = 0.0;
+        leg.coulomb = 0.0;
+        if let pardyn::model::LegKind::Ups { cylinder, rod, .. } = &mut leg.kind {
+            for body in [cylinder, rod] {
+                body.mass = 0.0;
+                body.inertia = pardyn::math::Mat3::zeros();
+            }
+        }
+    }
+    let model = UpsModel::new(&robot).expect("UPS");
+    let states: Vec<State> = (0..21)
+        .map(|k| {
+            let mut s = State::at_rest(
+                [0.001 * k as f64, 0.0, 0.533].into(),
+                [0.0, 0.0, 0.01 * (k % 5) as f64].into(),
+            );
+            s.velocity.x = if k % 3 == 0 { -0.1 } else { 0.1 };
+            s
+        })
+        .collect();
+    for isa in isas() {
+        let out = run(&model, isa, &states);
+        let zeros = out.tau[0].iter().filter(|t| **t == 0.0).count();
+        assert!(zeros > 0, "{:?}", out.tau[0]);
+    }
 }
 
 fn max_abs(v: &[f64]) -> f64 {

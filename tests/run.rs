@@ -97,6 +97,60 @@ fn outputs_are_identical_whatever_threads_and_chunk_size() {
     }
 }
 
+/// A run that writes only envelopes keeps no per-sample records: the
+/// kernel reduces each block from its lanes. Its `envelopes.parquet` is
+/// the one of the run that writes every table, byte for byte, whatever
+/// the threads and chunks: trajectories, sweeps whose loads the kernel
+/// computes (grids reaching out of the strokes, so that lanes of one
+/// batch differ in status), and a sweep with a worst-case load (records
+/// kept, the condition number skipped).
+#[test]
+fn envelope_only_runs_write_the_envelopes_of_full_runs() {
+    let mut batched = workload("workspace-map.toml");
+    batched.workspaces[0]
+        .loads
+        .retain(|l| !matches!(l.kind, pardyn::workload::LoadKind::WorstAcceleration { .. }));
+    batched.workspaces[0].axes[2].steps = 2;
+    let mut mixed = workload("workspace-map.toml");
+    mixed.workspaces[0].axes[2].steps = 1;
+    mixed.workspaces[0].axes[5].steps = 1;
+    for w in [
+        batched,
+        mixed,
+        workload("seed-paper.toml"),
+        workload("capacity-map.toml"),
+    ] {
+        let full = tempfile::tempdir().expect("tempdir");
+        run(&w, full.path(), 1, 4096);
+        let expected = std::fs::read(full.path().join("envelopes.parquet")).expect("read");
+        for (threads, chunk) in [(1, 4096), (2, 7)] {
+            let dir = tempfile::tempdir().expect("tempdir");
+            let options = RunOptions {
+                out_dir: dir.path().to_path_buf(),
+                chunk,
+                samples: false,
+                workspace: false,
+                simulations: false,
+                stop: None,
+            };
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool");
+            let summary = pool
+                .install(|| run_workload(&w, &options, &|_| {}))
+                .expect("run");
+            assert_eq!(summary.files.len(), 1, "{}", w.name);
+            let got = std::fs::read(dir.path().join("envelopes.parquet")).expect("read");
+            assert!(
+                got == expected,
+                "{}: envelopes differ with {threads} threads, chunk {chunk}",
+                w.name
+            );
+        }
+    }
+}
+
 #[test]
 fn an_interrupted_run_leaves_no_file_behind() {
     use std::sync::atomic::AtomicBool;

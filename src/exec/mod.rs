@@ -152,6 +152,13 @@ impl BatchScratch {
         self.columns[k].fill(value);
     }
 
+    /// Puts the pose `pose` (the first six state columns) at `row`.
+    pub fn set_pose(&mut self, row: usize, pose: &[Real; 6]) {
+        for (column, x) in self.columns.iter_mut().zip(pose) {
+            column[row] = *x;
+        }
+    }
+
     /// Puts `state` at `row`.
     pub fn set(&mut self, row: usize, state: &State) {
         for (column, x) in self.columns.iter_mut().zip(state.to_array()) {
@@ -166,6 +173,26 @@ impl BatchScratch {
             self.columns.each_ref().map(Vec::as_slice),
             condition,
             &mut self.out,
+        );
+    }
+}
+
+impl BatchScratch {
+    /// The envelopes of the gathered states in blocks of `block` samples,
+    /// appended to `out` ([`UpsModel::inverse_envelopes`]).
+    pub fn envelopes(
+        &self,
+        model: &UpsModel,
+        time: Option<&[Real]>,
+        block: usize,
+        out: &mut Vec<crate::envelope::CaseEnvelope>,
+    ) {
+        model.inverse_envelopes(
+            kernel_isa(),
+            self.columns.each_ref().map(Vec::as_slice),
+            time,
+            block,
+            out,
         );
     }
 }

@@ -18,11 +18,12 @@ use crate::exec::sink::{ChunkSink, RowBuilder, SinkError};
 use crate::exec::stripes::{StripeEnvelope, StripeReducer};
 use crate::kinematics::robot_geometry_into;
 
+use crate::kernel::UpsModel;
 use crate::math::{Real, Vec3, LEGS};
 use crate::model::Robot;
 use crate::plan::{Chunk, Plan, Source};
 use crate::state::{State, Status};
-use crate::workload::{LoadKind, Workload};
+use crate::workload::{LoadCase, LoadKind, Workload};
 use rayon::prelude::*;
 
 use super::{BatchScratch, Progress};
@@ -49,7 +50,10 @@ pub enum RunError {
     },
 }
 
-/// What a chunk of samples gave, before reduction.
+/// What a chunk of samples gave, before reduction. Its per-sample records
+/// (`time` to `demand`) are empty where the row builder wants none
+/// ([`RowBuilder::wants_records`]) and the kernel computed every case:
+/// the envelopes then come from the kernel's lanes.
 #[derive(Debug)]
 pub struct ChunkResult {
     /// Which samples.
@@ -58,7 +62,8 @@ pub struct ChunkResult {
     pub time: Vec<Real>,
     /// Each sample's state (for grid poses: the pose at rest).
     pub states: Vec<[Real; 18]>,
-    /// Jacobian condition number per sample, NaN where not computed.
+    /// Jacobian condition number per sample, NaN where not computed (and
+    /// for every sample unless the row builder wants them).
     pub condition: Vec<Real>,
     /// Status per sample and case of the job, sample-major.
     pub status: Vec<Status>,
@@ -169,19 +174,128 @@ fn batch_demand(batch: &BatchScratch, row: usize) -> [Demand; LEGS] {
     })
 }
 
+/// What the row builder reads of a chunk's results
+/// ([`RowBuilder::wants_records`], [`RowBuilder::wants_condition`]).
+#[derive(Clone, Copy, Debug)]
+struct Needs {
+    records: bool,
+    condition: bool,
+}
+
+/// Whether case `c` of a job with sweep loads `loads` (none for a
+/// trajectory) goes through the batched kernel: every load but worst-case
+/// accelerations, where the robot has a kernel.
+fn batched_case(kernel: Option<&UpsModel>, loads: Option<&[LoadCase]>, c: usize) -> bool {
+    kernel.is_some()
+        && !matches!(
+            loads.map(|l| &l[c].kind),
+            Some(LoadKind::WorstAcceleration { .. })
+        )
+}
+
 /// Computes one chunk: its samples (trajectory samples or grid poses) are
 /// made once, then each case is evaluated through the batched kernel
 /// where the robot has one (6-UPS) and the load allows it (every load but
-/// worst-case accelerations), through the scalar engine otherwise.
+/// worst-case accelerations), through the scalar engine otherwise; and
+/// reduced into the envelopes of its blocks.
 fn compute_chunk(
     workload: &Workload,
     dynamics: &[RobotDynamics],
     plan: &Plan,
     chunk: Chunk,
+    needs: Needs,
     scratch: &mut Scratch,
 ) -> ChunkResult {
     let job = &plan.jobs[chunk.job];
     let dynamics = &dynamics[job.payload];
+    let kernel = dynamics.kernel();
+    let loads = match job.source {
+        Source::Trajectory(_) => None,
+        Source::Workspace(i) => Some(workload.workspaces[i].loads.as_slice()),
+    };
+    if let Some(model) = kernel {
+        if !needs.records && (0..job.cases).all(|c| batched_case(kernel, loads, c)) {
+            return chunk_envelopes(workload, model, plan, chunk, &mut scratch.batch);
+        }
+    }
+    let mut r = chunk_records(workload, dynamics, plan, chunk, needs, scratch);
+    r.blocks = block_envelopes(plan, &r);
+    r
+}
+
+/// A chunk whose every case the kernel computes, without records: the
+/// samples go straight into the kernel's columns and each case's block
+/// envelopes come from its lanes ([`UpsModel::inverse_envelopes`]), equal
+/// to [`block_envelopes`] of the records bit for bit.
+fn chunk_envelopes(
+    workload: &Workload,
+    model: &UpsModel,
+    plan: &Plan,
+    chunk: Chunk,
+    batch: &mut BatchScratch,
+) -> ChunkResult {
+    let job = &plan.jobs[chunk.job];
+    let n = chunk.len;
+    batch.resize(n);
+    let mut time = Vec::new();
+    let loads = match job.source {
+        Source::Trajectory(i) => {
+            let trajectory = &workload.trajectories[i];
+            time.reserve(n);
+            for (row, k) in (chunk.start..chunk.start + n as u64).enumerate() {
+                let (t, state) = trajectory.sample(k as usize);
+                time.push(t);
+                batch.set(row, &state);
+            }
+            None
+        }
+        Source::Workspace(i) => {
+            let sweep = &workload.workspaces[i];
+            let mut cursor = sweep.cursor(chunk.start);
+            for row in 0..n {
+                batch.set_pose(row, cursor.pose());
+                cursor.advance();
+            }
+            Some(&sweep.loads)
+        }
+    };
+    let mut cases: Vec<Vec<CaseEnvelope>> = Vec::with_capacity(job.cases);
+    for c in 0..job.cases {
+        if let Some(loads) = loads {
+            for (j, &x) in load_motion(&loads[c].kind).iter().enumerate() {
+                batch.fill_column(6 + j, x);
+            }
+        }
+        let mut blocks = Vec::with_capacity(n.div_ceil(REDUCTION_BLOCK));
+        let times = loads.is_none().then_some(time.as_slice());
+        batch.envelopes(model, times, REDUCTION_BLOCK, &mut blocks);
+        cases.push(blocks);
+    }
+    let blocks = (0..n.div_ceil(REDUCTION_BLOCK))
+        .map(|b| cases.iter().map(|blocks| blocks[b].clone()).collect())
+        .collect();
+    ChunkResult {
+        chunk,
+        time: Vec::new(),
+        states: Vec::new(),
+        condition: Vec::new(),
+        status: Vec::new(),
+        demand: Vec::new(),
+        blocks,
+        capacity: None,
+    }
+}
+
+/// A chunk with every sample's records, for the row builder.
+fn chunk_records(
+    workload: &Workload,
+    dynamics: &RobotDynamics,
+    plan: &Plan,
+    chunk: Chunk,
+    needs: Needs,
+    scratch: &mut Scratch,
+) -> ChunkResult {
+    let job = &plan.jobs[chunk.job];
     let robot = dynamics.robot();
     let kernel = dynamics.kernel();
     let Scratch { ws, batch } = scratch;
@@ -221,9 +335,9 @@ fn compute_chunk(
         }
     };
     let kind = |c: usize| loads.map(|l| &l[c].kind);
-    let batched =
-        |c: usize| kernel.is_some() && !matches!(kind(c), Some(LoadKind::WorstAcceleration { .. }));
-    let mut condition_known = false;
+    let batched = |c: usize| batched_case(kernel, loads.map(Vec::as_slice), c);
+    // Not wanted counts as known: nothing computes it.
+    let mut condition_known = !needs.condition;
     if let Some(model) = kernel {
         batch.resize(n);
         // The poses are the same for every load; a load's twist and
@@ -438,6 +552,11 @@ pub fn run_ranges<B: RowBuilder, S: ChunkSink<Rows = B::Rows>>(
         .collect();
     let dynamics: Vec<RobotDynamics> = robots.iter().map(RobotDynamics::new).collect();
     let capacity_wanted = rows.wants_capacity();
+    let needs = Needs {
+        // Capacity rows read the chunk's poses.
+        records: rows.wants_records() || capacity_wanted,
+        condition: rows.wants_condition(),
+    };
     let capacity_models: Vec<CapacityModel> = if capacity_wanted {
         robots.iter().map(CapacityModel::new).collect()
     } else {
@@ -459,8 +578,7 @@ pub fn run_ranges<B: RowBuilder, S: ChunkSink<Rows = B::Rows>>(
         batch
             .into_par_iter()
             .map_init(Scratch::default, |scratch, chunk| {
-                let mut r = compute_chunk(workload, &dynamics, plan, chunk, scratch);
-                r.blocks = block_envelopes(plan, &r);
+                let mut r = compute_chunk(workload, &dynamics, plan, chunk, needs, scratch);
                 if capacity_wanted && matches!(plan.jobs[chunk.job].source, Source::Workspace(_)) {
                     r.capacity = Some(sweep_capacity(
                         workload,

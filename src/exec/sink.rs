@@ -19,6 +19,21 @@ pub trait RowBuilder: Sync {
     /// ([`ChunkResult::capacity`]).
     fn wants_capacity(&self) -> bool;
 
+    /// Whether the rows read each sample's records in [`ChunkResult`]
+    /// (times, states, statuses, demands, condition numbers). Without
+    /// them the engine takes the envelopes of kernel-computed chunks
+    /// straight from the kernel's lanes and leaves the records empty.
+    fn wants_records(&self) -> bool {
+        true
+    }
+
+    /// Whether the rows read the grid poses' condition numbers
+    /// ([`ChunkResult::condition`]); without them the kernel skips the
+    /// exact figure (statuses are the same).
+    fn wants_condition(&self) -> bool {
+        true
+    }
+
     /// The rows of one chunk; `None` when it has none to write.
     fn rows(&self, result: &ChunkResult) -> Result<Option<Self::Rows>, SinkError>;
 }
@@ -40,6 +55,14 @@ impl RowBuilder for NoRows {
     type Rows = ();
 
     fn wants_capacity(&self) -> bool {
+        false
+    }
+
+    fn wants_records(&self) -> bool {
+        false
+    }
+
+    fn wants_condition(&self) -> bool {
         false
     }
 

@@ -61,6 +61,16 @@ impl RowBuilder for TableRows<'_> {
         self.tables.capacity
     }
 
+    fn wants_records(&self) -> bool {
+        let t = self.tables;
+        t.samples || t.workspace || t.capacity
+    }
+
+    // Only `workspace.parquet` writes it.
+    fn wants_condition(&self) -> bool {
+        self.tables.workspace
+    }
+
     fn rows(&self, r: &ChunkResult) -> Result<Option<TableRowsOf>, SinkError> {
         let sweep = matches!(self.plan.jobs[r.chunk.job].source, Source::Workspace(_));
         let mut rows = TableRowsOf::default();

@@ -7,15 +7,18 @@
 //! says so and callers use `dynamics::inverse_dynamics_with`.
 
 mod lu;
+mod reduce;
 mod ups;
 mod vec3;
 
+use crate::envelope::{CaseEnvelope, Place};
 use crate::kinematics::{robot_geometry, JACOBIAN_CONDITION_LIMIT, UJOINT_THRESHOLD};
 use crate::lanes::counting::{count, Counted, OperationCount};
 use crate::lanes::{Isa, Lanes};
 use crate::math::{Real, Vec3, LEGS};
 use crate::model::{LegKind, Robot};
 use crate::state::{State, Status};
+use reduce::{LaneEnvelope, LaneStatus};
 use ups::{ups_inverse, LaneResults};
 
 /// One UPS leg's constants, flattened for broadcasting into lanes.
@@ -254,6 +257,37 @@ impl UpsModel {
 }
 
 impl UpsModel {
+    /// The envelopes of consecutive blocks of `block` samples of `states`
+    /// (the last block may be shorter), appended to `out` in order: for
+    /// each block, bit for bit what [`CaseEnvelope::add`] gives on its
+    /// samples one after the other, with the statuses, `q`, `qd` and `tau`
+    /// of [`UpsModel::inverse_with`] (either [`Condition`]), a sample's
+    /// place its pose and its time in `time` (NaN without); but without
+    /// storing any sample's results. For runs that keep only envelopes.
+    pub fn inverse_envelopes(
+        &self,
+        isa: Isa,
+        states: [&[Real]; 18],
+        time: Option<&[Real]>,
+        block: usize,
+        out: &mut Vec<CaseEnvelope>,
+    ) {
+        let n = states.iter().map(|c| c.len()).min().unwrap_or(0);
+        let block = block.max(1);
+        let isa = if isa.available() { isa } else { Isa::detect() };
+        match isa {
+            // SAFETY: `available` checked the instruction sets these
+            // functions are compiled for.
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => unsafe { envelopes_avx512(self, &states, n, time, block, out) },
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => unsafe { envelopes_avx2(self, &states, n, time, block, out) },
+            _ => envelopes_lanes::<f64>(self, &states, n, time, block, out),
+        }
+    }
+}
+
+impl UpsModel {
     /// `A` (row i: actuator i's effort per unit platform acceleration) and
     /// `h` of `Gamma = A dV + h` at the pose and twist of `state` (its
     /// acceleration is not used), from seven lanes of the kernel: `h` at
@@ -348,27 +382,122 @@ fn inverse_lanes<L: Lanes, const EXACT: bool>(
     n: usize,
     out: &mut KernelOutput,
 ) {
-    let width = L::WIDTH;
-    let mut padded = [[0.0; 8]; 18];
     let mut start = 0;
     while start < n {
-        let len = (n - start).min(width);
-        let mut x = [L::splat(0.0); 18];
-        for (c, (lane, column)) in x.iter_mut().zip(states).enumerate() {
-            let column = &column[start..start + len];
-            *lane = if len == width {
-                L::load(column)
-            } else {
-                for (k, slot) in padded[c].iter_mut().enumerate() {
-                    *slot = column[if k < len { k } else { 0 }];
-                }
-                L::load(&padded[c])
-            };
-        }
-        let r = ups_inverse::<L, EXACT>(m, &x);
+        let len = (n - start).min(L::WIDTH);
+        let r = ups_inverse::<L, EXACT>(m, &load_lanes(states, start, len));
         scatter(&r, &m.order, out, start, len);
         start += len;
     }
+}
+
+/// Rows `start..start + len` of the 18 state columns as lanes, `len` at
+/// most `L::WIDTH`; a short tail is padded with copies of its first row.
+/// (An array built whole: `map`, `from_fn` and closures are not inlined
+/// into the kernel's entry points, and an array filled in place is first
+/// zeroed.)
+#[inline(always)]
+fn load_lanes<L: Lanes>(states: &[&[Real]; 18], start: usize, len: usize) -> [L; 18] {
+    let s = states;
+    [
+        load_column(s[0], start, len),
+        load_column(s[1], start, len),
+        load_column(s[2], start, len),
+        load_column(s[3], start, len),
+        load_column(s[4], start, len),
+        load_column(s[5], start, len),
+        load_column(s[6], start, len),
+        load_column(s[7], start, len),
+        load_column(s[8], start, len),
+        load_column(s[9], start, len),
+        load_column(s[10], start, len),
+        load_column(s[11], start, len),
+        load_column(s[12], start, len),
+        load_column(s[13], start, len),
+        load_column(s[14], start, len),
+        load_column(s[15], start, len),
+        load_column(s[16], start, len),
+        load_column(s[17], start, len),
+    ]
+}
+
+/// One column of [`load_lanes`].
+#[inline(always)]
+fn load_column<L: Lanes>(column: &[Real], start: usize, len: usize) -> L {
+    let column = &column[start..start + len];
+    if len == L::WIDTH {
+        L::load(column)
+    } else {
+        let mut padded = [0.0; 8];
+        for (k, slot) in padded.iter_mut().enumerate() {
+            *slot = column[if k < len { k } else { 0 }];
+        }
+        L::load(&padded)
+    }
+}
+
+/// [`UpsModel::inverse_envelopes`] on lanes of `L`: each block's samples
+/// `L::WIDTH` at a time, reduced as they leave the kernel.
+#[inline(always)]
+fn envelopes_lanes<L: Lanes>(
+    m: &UpsModel,
+    states: &[&[Real]; 18],
+    n: usize,
+    time: Option<&[Real]>,
+    block: usize,
+    out: &mut Vec<CaseEnvelope>,
+) {
+    let offsets = L::from_fn(|k| k as Real);
+    let mut block_start = 0;
+    while block_start < n {
+        let end = (block_start + block).min(n);
+        let mut envelope = LaneEnvelope::<L>::new();
+        let mut start = block_start;
+        while start < end {
+            let len = (end - start).min(L::WIDTH);
+            let r = ups_inverse::<L, false>(m, &load_lanes(states, start, len));
+            envelope.add(&r, &m.order, L::splat(start as Real) + offsets, len);
+            start += len;
+        }
+        out.push(envelope.finish(|row| place(states, time, row)));
+        block_start = end;
+    }
+}
+
+/// Where sample `row` is: its pose (the first six state columns) and its
+/// time (NaN without `time`).
+#[inline(always)]
+fn place(states: &[&[Real]; 18], time: Option<&[Real]>, row: usize) -> Place {
+    Place {
+        t: time.map_or(Real::NAN, |t| t[row]),
+        pose: std::array::from_fn(|k| states[k][row]),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn envelopes_avx512(
+    m: &UpsModel,
+    states: &[&[Real]; 18],
+    n: usize,
+    time: Option<&[Real]>,
+    block: usize,
+    out: &mut Vec<CaseEnvelope>,
+) {
+    envelopes_lanes::<crate::lanes::F64x8>(m, states, n, time, block, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn envelopes_avx2(
+    m: &UpsModel,
+    states: &[&[Real]; 18],
+    n: usize,
+    time: Option<&[Real]>,
+    block: usize,
+    out: &mut Vec<CaseEnvelope>,
+) {
+    envelopes_lanes::<crate::lanes::F64x4>(m, states, n, time, block, out)
 }
 
 /// Writes lanes `0..len` of `r` into rows `start..start + len` of `out`,
@@ -382,43 +511,19 @@ fn scatter<L: Lanes>(
     start: usize,
     len: usize,
 ) {
-    let bits = [
-        L::bits(r.non_finite),
-        L::bits(r.out_of_stroke),
-        L::bits(r.singular_ujoint),
-        L::bits(r.singular_leg),
-        L::bits(r.singular_jacobian),
-    ];
-    const KINDS: [Status; 5] = [
-        Status::NonFinite,
-        Status::OutOfStroke,
-        Status::SingularUjoint,
-        Status::SingularLeg,
-        Status::SingularJacobian,
-    ];
-    let all = (1u32 << L::WIDTH) - 1;
-    if len == L::WIDTH && bits.iter().all(|b| *b == 0) {
-        // Every lane computed: stores of whole lanes, unless a value
-        // overflowed somewhere.
-        let mut finite = r.tau[0].is_finite();
+    let status = LaneStatus::new(r);
+    if len == L::WIDTH && status.all_ok(len) {
+        // Every lane computed: stores of whole lanes.
+        for (j, &i) in order.iter().enumerate() {
+            r.q[j].store(&mut out.q[i][start..]);
+            r.qd[j].store(&mut out.qd[i][start..]);
+            r.tau[j].store(&mut out.tau[i][start..]);
+        }
         if let Some(condition) = r.condition {
-            finite = L::and(finite, condition.is_finite());
+            condition.store(&mut out.condition[start..]);
         }
-        for i in 0..LEGS {
-            finite = L::and(finite, L::and(r.tau[i].is_finite(), r.qd[i].is_finite()));
-        }
-        if L::bits(finite) == all {
-            for (j, &i) in order.iter().enumerate() {
-                r.q[j].store(&mut out.q[i][start..]);
-                r.qd[j].store(&mut out.qd[i][start..]);
-                r.tau[j].store(&mut out.tau[i][start..]);
-            }
-            if let Some(condition) = r.condition {
-                condition.store(&mut out.condition[start..]);
-            }
-            out.status[start..start + len].fill(Status::Ok);
-            return;
-        }
+        out.status[start..start + len].fill(Status::Ok);
+        return;
     }
     let mut q = [[0.0; 8]; LEGS];
     let mut qd = [[0.0; 8]; LEGS];
@@ -434,19 +539,11 @@ fn scatter<L: Lanes>(
     }
     for k in 0..len {
         let row = start + k;
-        let failed = KINDS
-            .iter()
-            .zip(bits)
-            .find(|(_, b)| b & (1 << k) != 0)
-            .map(|(s, _)| *s);
-        let mut status = failed.unwrap_or(Status::Ok);
-        if status == Status::Ok && !(0..LEGS).all(|i| tau[i][k].is_finite() && qd[i][k].is_finite())
-        {
-            status = Status::NonFinite;
-        }
+        let (status, by_mask) = status.status(k);
         out.status[row] = status;
         let ok = status == Status::Ok;
-        let keep_q = status != Status::NonFinite || failed.is_none();
+        // An overflow of the efforts keeps the pose's leg lengths.
+        let keep_q = status != Status::NonFinite || !by_mask;
         for i in 0..LEGS {
             out.q[i][row] = if keep_q { q[i][k] } else { Real::NAN };
             out.qd[i][row] = if ok { qd[i][k] } else { Real::NAN };

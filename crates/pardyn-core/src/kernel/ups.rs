@@ -167,7 +167,6 @@ pub fn ups_inverse<L: Lanes, const EXACT: bool>(m: &UpsModel, x: &[L; 18]) -> La
     let mut q = [zero; 6];
     let mut qd = [zero; 6];
     let mut h_actuated = [zero; 6];
-    let mut jr_inv = [[zero; 6]; 6];
 
     // F_p of eq. (6) with the external wrench taken off; the legs add theirs.
     let ms = r.apply_const(&m.first_moment);
@@ -281,9 +280,17 @@ pub fn ups_inverse<L: Lanes, const EXACT: bool>(m: &UpsModel, x: &[L; 18]) -> La
         qd[i] = qdi;
         // The rod's force along `u`: `m_r ((a_B - g) . u + r |w x u|^2)`.
         h_actuated[i] = L::splat(leg.rod_mass).mul_add(a_bg.z, L::splat(leg.rod_first) * ww);
-        let angular = arm.cross(u);
-        jr_inv[i] = [u.x, u.y, u.z, angular.x, angular.y, angular.z];
     }
+
+    // J_r^{-1}'s rows `[u, R b_i x u]`, built whole after the legs' loop
+    // (rows stored by index inside the loop cost a zeroed matrix per
+    // batch).
+    let row = |i: usize| {
+        let LegGeometry { arm, u, .. } = geometry[i];
+        let angular = arm.cross(u);
+        [u.x, u.y, u.z, angular.x, angular.y, angular.z]
+    };
+    let mut jr_inv = [row(0), row(1), row(2), row(3), row(4), row(5)];
 
     // Condition number of the scaled J_r^{-1} (angular columns over rho):
     // its 1-norm here, its inverse's from the factors below.

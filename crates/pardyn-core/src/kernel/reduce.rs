@@ -1,0 +1,269 @@
+//! Envelopes taken from the kernel's lanes as they come out of it, for
+//! runs that need no per-sample records: no result is stored per sample.
+//!
+//! The result of a block is, bit for bit, what [`CaseEnvelope::add`] gives
+//! on the block's samples one after the other. Each lane keeps the running
+//! statistics of its own samples (every `WIDTH`-th), with strict
+//! comparisons as `add` makes them, so that a lane's extreme is the first
+//! of its samples to reach it; the lanes are combined at the end of the
+//! block, ties going to the earlier sample. That matters where equal
+//! values can differ: the place of a peak, and the sign of a zero effort
+//! (`-0.0 == 0.0`). Joint variables and the magnitudes need no sample
+//! index: `q > 0` on ok samples and `|x|` has no signed zero, so equal
+//! values are equal bits. The sums of squares are sequential, in sample
+//! order, as in `add`.
+
+use super::ups::LaneResults;
+use crate::envelope::{ActuatorEnvelope, CaseEnvelope, Place};
+use crate::lanes::Lanes;
+use crate::math::{Real, LEGS};
+use crate::state::Status;
+
+/// The failure masks of a lane group's results as bits, in reporting
+/// order, and the lanes whose efforts and rates are all finite.
+pub struct LaneStatus {
+    bits: [u32; 5],
+    finite: u32,
+}
+
+/// The statuses of [`LaneStatus::bits`], in the same order.
+const KINDS: [Status; 5] = [
+    Status::NonFinite,
+    Status::OutOfStroke,
+    Status::SingularUjoint,
+    Status::SingularLeg,
+    Status::SingularJacobian,
+];
+
+impl LaneStatus {
+    #[inline(always)]
+    pub fn new<L: Lanes>(r: &LaneResults<L>) -> Self {
+        let mut finite = r.tau[0].is_finite();
+        for i in 0..LEGS {
+            finite = L::and(finite, L::and(r.tau[i].is_finite(), r.qd[i].is_finite()));
+        }
+        Self {
+            bits: [
+                L::bits(r.non_finite),
+                L::bits(r.out_of_stroke),
+                L::bits(r.singular_ujoint),
+                L::bits(r.singular_leg),
+                L::bits(r.singular_jacobian),
+            ],
+            finite: L::bits(finite),
+        }
+    }
+
+    /// True if all `width` lanes are ok.
+    #[inline(always)]
+    pub fn all_ok(&self, width: usize) -> bool {
+        self.bits.iter().all(|b| *b == 0) && self.finite == (1u32 << width) - 1
+    }
+
+    /// Lane `k`'s status, and whether a failure mask (rather than an
+    /// overflow of its efforts or rates) gave it.
+    #[inline(always)]
+    pub fn status(&self, k: usize) -> (Status, bool) {
+        match KINDS.iter().zip(self.bits).find(|(_, b)| b & (1 << k) != 0) {
+            Some((s, _)) => (*s, true),
+            None if self.finite & (1 << k) == 0 => (Status::NonFinite, false),
+            None => (Status::Ok, false),
+        }
+    }
+}
+
+/// One actuator's statistics, lane by lane; `*_at` the sample (row) where
+/// the lane's extreme was first reached, infinite while there is none.
+#[derive(Clone, Copy)]
+struct LaneActuator<L> {
+    min_tau: L,
+    min_at: L,
+    max_tau: L,
+    max_at: L,
+    peak: L,
+    peak_at: L,
+    peak_qd: L,
+    power: L,
+    q_min: L,
+    q_max: L,
+    /// In sample order across the lanes.
+    sum_sq: Real,
+}
+
+/// One block's envelope being reduced from lane groups.
+pub struct LaneEnvelope<L> {
+    actuators: [LaneActuator<L>; LEGS],
+    counts: [u64; 7],
+}
+
+impl<L: Lanes> LaneEnvelope<L> {
+    /// No sample yet.
+    #[inline(always)]
+    pub fn new() -> Self {
+        let inf = L::splat(Real::INFINITY);
+        let neg = L::splat(Real::NEG_INFINITY);
+        let a = LaneActuator {
+            min_tau: inf,
+            min_at: inf,
+            max_tau: neg,
+            max_at: inf,
+            peak: neg,
+            peak_at: inf,
+            peak_qd: neg,
+            power: neg,
+            q_min: inf,
+            q_max: neg,
+            sum_sq: 0.0,
+        };
+        Self {
+            actuators: [a; LEGS],
+            counts: [0; 7],
+        }
+    }
+
+    /// Adds lanes `0..len` of `r`, the samples at rows `row` (one per
+    /// lane), legs in `order` (see `UpsModel::order`).
+    #[inline(always)]
+    pub fn add(&mut self, r: &LaneResults<L>, order: &[usize; LEGS], row: L, len: usize) {
+        let status = LaneStatus::new(r);
+        if len == L::WIDTH && status.all_ok(len) {
+            self.counts[Status::Ok as usize] += L::WIDTH as u64;
+            self.add_lanes::<true>(r, order, row, row.lt(row), (1 << L::WIDTH) - 1);
+            return;
+        }
+        let mut ok_bits = 0u32;
+        for k in 0..len {
+            let (s, _) = status.status(k);
+            self.counts[s as usize] += 1;
+            if s == Status::Ok {
+                ok_bits |= 1 << k;
+            }
+        }
+        if ok_bits != 0 {
+            let ok = L::from_fn(|k| if ok_bits & (1 << k) != 0 { 1.0 } else { 0.0 });
+            self.add_lanes::<false>(r, order, row, L::splat(0.0).lt(ok), ok_bits);
+        }
+    }
+
+    /// The statistics of the lanes in `ok` (every lane if `ALL`; `ok_bits`
+    /// the same lanes as bits).
+    #[inline(always)]
+    fn add_lanes<const ALL: bool>(
+        &mut self,
+        r: &LaneResults<L>,
+        order: &[usize; LEGS],
+        row: L,
+        ok: L::Mask,
+        ok_bits: u32,
+    ) {
+        // (No closure: it would not be inlined into the entry point.)
+        macro_rules! only_ok {
+            ($m:expr) => {
+                if ALL {
+                    $m
+                } else {
+                    L::and(ok, $m)
+                }
+            };
+        }
+        for (j, &i) in order.iter().enumerate() {
+            let a = &mut self.actuators[i];
+            let tau = r.tau[j];
+            let peak = tau.abs();
+            let lower = only_ok!(tau.lt(a.min_tau));
+            a.min_tau = L::select(lower, tau, a.min_tau);
+            a.min_at = L::select(lower, row, a.min_at);
+            let higher = only_ok!(tau.gt(a.max_tau));
+            a.max_tau = L::select(higher, tau, a.max_tau);
+            a.max_at = L::select(higher, row, a.max_at);
+            let peaked = only_ok!(peak.gt(a.peak));
+            a.peak = L::select(peaked, peak, a.peak);
+            a.peak_at = L::select(peaked, row, a.peak_at);
+            let qd = r.qd[j].abs();
+            a.peak_qd = L::select(only_ok!(qd.gt(a.peak_qd)), qd, a.peak_qd);
+            let power = peak * qd;
+            a.power = L::select(only_ok!(power.gt(a.power)), power, a.power);
+            let q = r.q[j];
+            a.q_min = L::select(only_ok!(q.lt(a.q_min)), q, a.q_min);
+            a.q_max = L::select(only_ok!(q.gt(a.q_max)), q, a.q_max);
+            let mut squares = [0.0; 8];
+            (peak * peak).store(&mut squares);
+            for (k, s) in squares.iter().enumerate().take(L::WIDTH) {
+                if ALL || ok_bits & (1 << k) != 0 {
+                    a.sum_sq += s;
+                }
+            }
+        }
+    }
+
+    /// The block's envelope; `place(row)` is where sample `row` is.
+    #[inline(always)]
+    pub fn finish(&self, place: impl Fn(usize) -> Place) -> CaseEnvelope {
+        let mut e = CaseEnvelope {
+            counts: self.counts,
+            ..CaseEnvelope::default()
+        };
+        let w = L::WIDTH;
+        for (out, a) in e.actuators.iter_mut().zip(&self.actuators) {
+            let (min_tau, min_at) = (lanes(a.min_tau), lanes(a.min_at));
+            let (max_tau, max_at) = (lanes(a.max_tau), lanes(a.max_at));
+            let (peak, peak_at) = (lanes(a.peak), lanes(a.peak_at));
+            let (peak_qd, power) = (lanes(a.peak_qd), lanes(a.power));
+            let (q_min, q_max) = (lanes(a.q_min), lanes(a.q_max));
+            let (peak, at) = first(&peak[..w], &peak_at, greater);
+            *out = ActuatorEnvelope {
+                min_tau: first(&min_tau[..w], &min_at, less).0,
+                max_tau: first(&max_tau[..w], &max_at, greater).0,
+                peak_abs_tau: peak,
+                // No ok sample: the default's place.
+                peak_place: if at.is_finite() {
+                    place(at as usize)
+                } else {
+                    out.peak_place
+                },
+                sum_sq_tau: a.sum_sq,
+                peak_abs_qd: fold(&peak_qd[..w], greater),
+                peak_power: fold(&power[..w], greater),
+                q_min: fold(&q_min[..w], less),
+                q_max: fold(&q_max[..w], greater),
+            };
+        }
+        e
+    }
+}
+
+/// The lanes of `x` in an array (a function, not a closure, so that it is
+/// inlined into the entry point with its instruction set).
+#[inline(always)]
+fn lanes<L: Lanes>(x: L) -> [Real; 8] {
+    let mut v = [0.0; 8];
+    x.store(&mut v);
+    v
+}
+
+fn less(a: Real, b: Real) -> bool {
+    a < b
+}
+
+fn greater(a: Real, b: Real) -> bool {
+    a > b
+}
+
+/// The first sample (smallest row `at`) of the lanes' extremes `values`.
+fn first(values: &[Real], at: &[Real; 8], better: fn(Real, Real) -> bool) -> (Real, Real) {
+    let mut best = (values[0], at[0]);
+    for (k, &v) in values.iter().enumerate().skip(1) {
+        if better(v, best.0) || (v == best.0 && at[k] < best.1) {
+            best = (v, at[k]);
+        }
+    }
+    best
+}
+
+/// The extreme of the lanes' `values`, for those whose equal values are
+/// equal bits.
+fn fold(values: &[Real], better: fn(Real, Real) -> bool) -> Real {
+    values[1..]
+        .iter()
+        .fold(values[0], |m, &x| if better(x, m) { x } else { m })
+}
