@@ -60,6 +60,11 @@ impl GridCursor<'_> {
     pub fn advance(&mut self) {
         let axes = &self.sweep.axes;
         for k in (0..6).rev() {
+            // An axis of one value never turns (most sweeps vary two or
+            // three of the six): its digit stays 0, its value `lo`.
+            if axes[k].steps == 1 {
+                continue;
+            }
             self.digits[k] += 1;
             if self.digits[k] < axes[k].steps {
                 self.pose[k] = axes[k].value(self.digits[k]);
