@@ -110,10 +110,16 @@ fn envelope_only_runs_write_the_envelopes_of_full_runs() {
     batched.workspaces[0]
         .loads
         .retain(|l| !matches!(l.kind, pardyn::workload::LoadKind::WorstAcceleration { .. }));
-    batched.workspaces[0].axes[2].steps = 2;
+    // z up to 1.5 m: the top layer is out of the strokes.
+    batched.workspaces[0].axes[2] = pardyn::workload::Axis {
+        lo: 0.45,
+        hi: 1.5,
+        steps: 3,
+    };
     let mut mixed = workload("workspace-map.toml");
     mixed.workspaces[0].axes[2].steps = 1;
     mixed.workspaces[0].axes[5].steps = 1;
+    let mut failed = false;
     for w in [
         batched,
         mixed,
@@ -141,6 +147,7 @@ fn envelope_only_runs_write_the_envelopes_of_full_runs() {
                 .install(|| run_workload(&w, &options, &|_| {}))
                 .expect("run");
             assert_eq!(summary.files.len(), 1, "{}", w.name);
+            failed |= summary.envelopes.iter().any(|e| e.ok() < e.samples());
             let got = std::fs::read(dir.path().join("envelopes.parquet")).expect("read");
             assert!(
                 got == expected,
@@ -149,6 +156,10 @@ fn envelope_only_runs_write_the_envelopes_of_full_runs() {
             );
         }
     }
+    assert!(
+        failed,
+        "no sample failed: the lanes' statuses were not mixed"
+    );
 }
 
 #[test]
