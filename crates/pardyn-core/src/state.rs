@@ -1,7 +1,7 @@
 //! A sample's platform state (the contract's 18 state columns) and what
 //! can become of it (its status).
 
-use crate::math::{rotation_rpy, Mat3, Real, Vec3};
+use crate::math::{rotation_rpy, Mat3, Real, Vec3, Vec6};
 
 /// The platform's pose, twist and acceleration at one instant.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -76,6 +76,24 @@ impl State {
             orientation,
             ..Self::default()
         }
+    }
+
+    /// The twist `[v; w]`.
+    pub fn twist(&self) -> Vec6 {
+        let (v, w) = (&self.velocity, &self.angular_velocity);
+        Vec6::new(v.x, v.y, v.z, w.x, w.y, w.z)
+    }
+
+    /// The acceleration `[a; dw]`.
+    pub fn acceleration_twist(&self) -> Vec6 {
+        let (a, dw) = (&self.acceleration, &self.angular_acceleration);
+        Vec6::new(a.x, a.y, a.z, dw.x, dw.y, dw.z)
+    }
+
+    /// Sets the acceleration to `[a; dw]`.
+    pub fn set_acceleration(&mut self, acceleration: &Vec6) {
+        self.acceleration = acceleration.fixed_rows::<3>(0).into_owned();
+        self.angular_acceleration = acceleration.fixed_rows::<3>(3).into_owned();
     }
 
     /// `R`, the platform's orientation matrix.

@@ -25,7 +25,7 @@
 use super::inverse::Workspace;
 use super::robot_dynamics::RobotDynamics;
 use crate::kernel::Condition;
-use crate::math::{Real, Vec3, Vec6, ACTUATOR_TIE, LEGS};
+use crate::math::{Real, Vec3, ACTUATOR_TIE, LEGS};
 use crate::model::{RigidBody, Robot};
 use crate::state::{State, Status};
 
@@ -253,15 +253,7 @@ impl CapacityModel {
         };
         let (inertia, bias) = (model.inertia, <[Real; LEGS]>::from(model.bias));
         // `tau - h` as `A a`, not as a difference: exactly zero at rest.
-        let a = Vec6::new(
-            state.acceleration.x,
-            state.acceleration.y,
-            state.acceleration.z,
-            state.angular_acceleration.x,
-            state.angular_acceleration.y,
-            state.angular_acceleration.z,
-        );
-        let along: [Real; LEGS] = (inertia * a).into();
+        let along: [Real; LEGS] = (inertia * state.acceleration_twist()).into();
         let payload = self.payload_mass.map(|mass| {
             let bare = self.bare.inverse(ws, state).tau;
             let per_kg: [Real; LEGS] = std::array::from_fn(|i| (tau[i] - bare[i]) / mass);

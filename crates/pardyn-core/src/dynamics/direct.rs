@@ -41,19 +41,11 @@ pub fn actuator_space_model(
     let bias = Vec6::from(actuator_efforts(robot, geometry, &s).0);
     let mut inertia = Mat6::zeros();
     let dof = &robot.dof;
+    // The unit accelerations along S's columns (the six unit twists for
+    // six degrees of freedom).
     for k in 0..dof.count() {
         let mut unit = s;
-        if dof.is_full() {
-            if k < 3 {
-                unit.acceleration[k] = 1.0;
-            } else {
-                unit.angular_acceleration[k - 3] = 1.0;
-            }
-        } else {
-            let c = dof.column(k);
-            unit.acceleration = c.fixed_rows::<3>(0).into_owned();
-            unit.angular_acceleration = c.fixed_rows::<3>(3).into_owned();
-        }
+        unit.set_acceleration(&dof.column(k));
         let column = Vec6::from(actuator_efforts(robot, geometry, &unit).0) - bias;
         inertia.set_column(k, &column);
     }

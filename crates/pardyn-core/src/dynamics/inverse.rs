@@ -85,10 +85,8 @@ pub fn inverse_dynamics_with(robot: &Robot, ws: &mut Workspace, state: &State) -
 /// subspace of twists (always, for six degrees of freedom).
 pub fn moves_within_dof(robot: &Robot, state: &State) -> bool {
     let dof = &robot.dof;
-    let twist = |v: &Vec3, w: &Vec3| Vec6::new(v.x, v.y, v.z, w.x, w.y, w.z);
     dof.is_full()
-        || (dof.holds_twist(&twist(&state.velocity, &state.angular_velocity))
-            && dof.holds_twist(&twist(&state.acceleration, &state.angular_acceleration)))
+        || (dof.holds_twist(&state.twist()) && dof.holds_twist(&state.acceleration_twist()))
 }
 
 /// Leg `i`'s contribution at the motion of `state`.

@@ -14,8 +14,7 @@
 
 use std::path::Path;
 
-use super::leg::{inverse_geometry, leg_geometry};
-use super::{RobotGeometry, JACOBIAN_CONDITION_LIMIT};
+use super::{place_legs, RobotGeometry, JACOBIAN_CONDITION_LIMIT};
 use crate::math::{invert6, Mat3, Mat6, Real, Vec3, Vec6, LEGS};
 use crate::model::{JointType, ModelError, PlatformJoint, Robot, DOF_TOLERANCE};
 use crate::state::{State, Status};
@@ -153,20 +152,8 @@ pub fn validate_degrees_of_freedom(robot: &Robot, path: &Path) -> Result<(), Mod
     );
     let mut g = RobotGeometry::default();
     let mut q = [Real::NAN; LEGS];
-    let mut status = Status::Ok;
-    g.rotation = state.rotation();
-    for (i, leg) in robot.legs.iter().enumerate() {
-        g.arm[i] = g.rotation * leg.platform_point;
-        let reached = inverse_geometry(leg, &(state.position + g.arm[i]))
-            .map_err(|(s, _)| s)
-            .and_then(|(qa, jp)| {
-                q[i] = qa;
-                leg_geometry(&leg.chain, qa, &jp, &mut g.legs[i])
-            });
-        if let Err(s) = reached {
-            status = status.worst(s);
-        }
-    }
+    // The strokes do not matter to the constraints.
+    let (status, _) = place_legs(robot, &state, &mut g, &mut q);
     if status != Status::Ok {
         return Err(error(
             "home".to_string(),

@@ -97,26 +97,8 @@ pub fn robot_geometry_into(
             return Err(Status::Unreachable);
         }
     }
-    g.rotation = state.rotation();
-    let mut status = Status::Ok;
-    for (i, leg) in robot.legs.iter().enumerate() {
-        g.arm[i] = g.rotation * leg.platform_point;
-        let b_o = state.position + g.arm[i];
-        let (qa, jp) = match inverse_geometry(leg, &b_o) {
-            Ok(x) => x,
-            Err((s, qa)) => {
-                q[i] = qa;
-                status = status.worst(s).worst(stroke_status(leg, qa));
-                continue;
-            }
-        };
-        q[i] = qa;
-        status = status.worst(stroke_status(leg, qa));
-        if let Err(s) = leg_geometry(&leg.chain, qa, &jp, &mut g.legs[i]) {
-            status = status.worst(s);
-        }
-    }
-    q[robot.legs.len()..].fill(0.0);
+    let (placed, stroke) = place_legs(robot, state, g, q);
+    let status = placed.worst(stroke);
     if status != Status::Ok {
         return Err(status);
     }
@@ -124,6 +106,40 @@ pub fn robot_geometry_into(
         constraints::check(robot, g)?;
     }
     robot_jacobian(robot, g)
+}
+
+/// Every leg's inverse geometric model and geometry at the pose of `state`
+/// into `g` and `q` (`q` as [`robot_geometry_into`] says). Returns the
+/// worst reason a leg's geometry could not be computed (`ok` if `g` is
+/// complete) and, apart, the worst of the strokes.
+pub(crate) fn place_legs(
+    robot: &Robot,
+    state: &State,
+    g: &mut RobotGeometry,
+    q: &mut [Real; LEGS],
+) -> (Status, Status) {
+    g.rotation = state.rotation();
+    let (mut placed, mut stroke) = (Status::Ok, Status::Ok);
+    for (i, leg) in robot.legs.iter().enumerate() {
+        g.arm[i] = g.rotation * leg.platform_point;
+        let b_o = state.position + g.arm[i];
+        let (qa, jp) = match inverse_geometry(leg, &b_o) {
+            Ok(x) => x,
+            Err((s, qa)) => {
+                q[i] = qa;
+                placed = placed.worst(s);
+                stroke = stroke.worst(stroke_status(leg, qa));
+                continue;
+            }
+        };
+        q[i] = qa;
+        stroke = stroke.worst(stroke_status(leg, qa));
+        if let Err(s) = leg_geometry(&leg.chain, qa, &jp, &mut g.legs[i]) {
+            placed = placed.worst(s);
+        }
+    }
+    q[robot.legs.len()..].fill(0.0);
+    (placed, stroke)
 }
 
 /// `out_of_stroke` if `q` is outside the leg's stroke, else `ok`.
@@ -188,9 +204,7 @@ impl RobotGeometry {
     /// Actuated joint rates `qd_a = J_r^{-1} S^T V_p` (eq. 2-5, 26) at the
     /// twist of `state` (zero beyond the robot's `n` actuators).
     pub fn joint_rates(&self, robot: &Robot, state: &State) -> [Real; LEGS] {
-        let v = &state.velocity;
-        let w = &state.angular_velocity;
-        let twist = Vec6::new(v.x, v.y, v.z, w.x, w.y, w.z);
+        let twist = state.twist();
         let mut qd: [Real; LEGS] = if robot.dof.is_full() {
             (self.jacobian_inv * twist).into()
         } else {

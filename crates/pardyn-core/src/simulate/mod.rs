@@ -305,8 +305,7 @@ impl Plant<'_> {
             return Err(fail(q, Outcome::Plant(solved.status)));
         }
         let dv = Vec6::from(solved.acceleration);
-        state.acceleration = dv.fixed_rows::<3>(0).into_owned();
-        state.angular_acceleration = dv.fixed_rows::<3>(3).into_owned();
+        state.set_acceleration(&dv);
         let quaternion = Quaternion::from(y.fixed_rows::<4>(3).into_owned());
         let rate = Quaternion::from_imag(state.angular_velocity) * quaternion * 0.5;
         let mut dy = SimVector::zeros();
