@@ -94,13 +94,10 @@ pub fn choose(
 ) -> anyhow::Result<PathBuf> {
     let robot = &workload.robot;
     let needs = requirements(&summary.plan, &summary.envelopes, robot.legs.len());
-    // Slots beyond the robot's actuators share no part number with anyone.
-    let groups = std::array::from_fn(|i| {
-        robot
-            .legs
-            .get(i)
-            .map_or(usize::MAX - i, |l| l.kind.actuator() as usize)
-    });
+    // Slots beyond the robot's actuators have no requirement, so whichever
+    // group they join takes no part in its choice.
+    let groups =
+        std::array::from_fn(|i| robot.legs.get(i).map_or(0, |l| l.kind.actuator() as usize));
     let choices = select_all(
         &drives.catalogue,
         &needs,
