@@ -7,6 +7,7 @@ use arrow::array::{Array, Float64Array, StringArray, UInt32Array};
 use arrow::record_batch::RecordBatch;
 
 use pardyn::exec::RunOptions;
+use pardyn::exec::RunSummary;
 use pardyn::pipeline::run_workload;
 use pardyn::workload::Workload;
 use pardyn::{inverse_dynamics, State, Status};
@@ -21,11 +22,16 @@ fn workload(name: &str) -> Workload {
 }
 
 fn run(w: &Workload, dir: &Path, threads: usize, chunk: usize) -> Vec<PathBuf> {
+    run_with(w, dir, threads, chunk, true).files
+}
+
+/// A plain run, writing the per-sample tables too if `records`.
+fn run_with(w: &Workload, dir: &Path, threads: usize, chunk: usize, records: bool) -> RunSummary {
     let options = RunOptions {
         out_dir: dir.to_path_buf(),
         chunk,
-        samples: true,
-        workspace: true,
+        samples: records,
+        workspace: records,
         simulations: false,
         stop: None,
     };
@@ -35,7 +41,6 @@ fn run(w: &Workload, dir: &Path, threads: usize, chunk: usize) -> Vec<PathBuf> {
         .expect("pool");
     pool.install(|| run_workload(w, &options, &|_| {}))
         .expect("run")
-        .files
 }
 
 fn f64s<'a>(b: &'a RecordBatch, name: &str) -> &'a Float64Array {
@@ -131,21 +136,7 @@ fn envelope_only_runs_write_the_envelopes_of_full_runs() {
         let expected = std::fs::read(full.path().join("envelopes.parquet")).expect("read");
         for (threads, chunk) in [(1, 4096), (2, 7)] {
             let dir = tempfile::tempdir().expect("tempdir");
-            let options = RunOptions {
-                out_dir: dir.path().to_path_buf(),
-                chunk,
-                samples: false,
-                workspace: false,
-                simulations: false,
-                stop: None,
-            };
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .expect("pool");
-            let summary = pool
-                .install(|| run_workload(&w, &options, &|_| {}))
-                .expect("run");
+            let summary = run_with(&w, dir.path(), threads, chunk, false);
             assert_eq!(summary.files.len(), 1, "{}", w.name);
             failed |= summary.envelopes.iter().any(|e| e.ok() < e.samples());
             let got = std::fs::read(dir.path().join("envelopes.parquet")).expect("read");
