@@ -179,21 +179,25 @@ fn a_reduced_robot_follows_its_inverse_forces_open_loop() {
 }
 
 #[test]
-fn mjcf_export_refuses_a_platform_u_joint() {
+fn mjcf_export_gives_each_platform_u_joint_a_cross_and_a_second_connect() {
     let dir = tmp();
-    let out = run(&[
-        "export-mjcf",
-        &robot("delta.toml"),
-        "--out",
-        s(&dir.path().join("d.xml")),
-    ]);
-    assert_eq!(out.status.code(), Some(1));
-    assert!(
-        stderr(&out).contains("U-joint at the platform"),
-        "{}",
-        stderr(&out)
-    );
-    assert!(!dir.path().join("d.xml").exists());
+    let path = dir.path().join("d.xml");
+    let out = run(&["export-mjcf", &robot("delta.toml"), "--out", s(&path)]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let xml = std::fs::read_to_string(&path).expect("read the model");
+    for n in 1..=3 {
+        for needle in [
+            format!("<body name=\"leg{n}_cross\""),
+            format!("<joint name=\"leg{n}_u\" type=\"hinge\""),
+            format!("<connect name=\"leg{n}_s\""),
+            format!("<connect name=\"leg{n}_u\" body1=\"platform\" body2=\"leg{n}_cross\""),
+            format!("<motor name=\"tau_{n}\""),
+        ] {
+            assert!(xml.contains(&needle), "no `{needle}` in\n{xml}");
+        }
+    }
+    assert!(!xml.contains("leg4"), "{xml}");
+    assert_eq!(xml.matches("<connect ").count(), 6, "{xml}");
 }
 
 #[test]

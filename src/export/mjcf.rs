@@ -2,8 +2,10 @@
 //! the hinge and slide joints of its MDH chain, placed at a pose (the
 //! robot's `home`) so that MuJoCo's `qpos0` is that pose; the platform a
 //! free body; each loop closed by a `connect` equality at the leg's
-//! S-joint centre; a `motor` on every actuated joint. `docs/mjcf.md` says
-//! what is exported, what is not, and why the solver settings are these.
+//! joint centre on the platform, and where that joint is a U-joint, by a
+//! cross body turning on the rod and a second `connect` on the cross's
+//! platform-side axis; a `motor` on every actuated joint. `docs/mjcf.md` says what is exported, what is
+//! not, and why the solver settings are these.
 
 use std::fmt::Write;
 
@@ -20,6 +22,11 @@ use crate::state::{State, Status};
 /// follow pardyn's forces open loop within 2.5e-6 m over a second
 /// (`docs/mjcf.md`).
 pub const DEFAULT_TIMESTEP: Real = 2.5e-4;
+
+/// Mass (kg) and principal moments (kg m^2) of a platform U-joint's cross,
+/// massless in pardyn: MuJoCo needs a moving body to have both, and this
+/// changes the static forces by about 1e-12 relative (docs/mjcf.md).
+const CROSS_MASS: Real = 1e-12;
 
 /// Why a robot cannot be written as MJCF.
 #[derive(Debug, thiserror::Error)]
@@ -40,14 +47,6 @@ pub enum MjcfError {
     /// The time step is not a positive finite number.
     #[error("the time step must be positive and finite, found {0} s")]
     Timestep(Real),
-    /// A leg ends in a U-joint at the platform (a robot with fewer than
-    /// six degrees of freedom), which a ball-joint `connect` does not model.
-    #[error(
-        "leg {0} has a U-joint at the platform: the MJCF export closes every loop with a \
-         ball-joint `connect` equality, which would let the platform turn (robots with fewer \
-         than six degrees of freedom are not exported yet, docs/mjcf.md)"
-    )]
-    PlatformJoint(usize),
 }
 
 /// How the model is written.
@@ -65,13 +64,6 @@ pub fn to_mjcf(robot: &Robot, options: &MjcfOptions) -> Result<String, MjcfError
     let pose = options.pose;
     if !(options.timestep.is_finite() && options.timestep > 0.0) {
         return Err(MjcfError::Timestep(options.timestep));
-    }
-    if let Some(i) = robot
-        .legs
-        .iter()
-        .position(|l| l.platform_joint != PlatformJoint::Spherical)
-    {
-        return Err(MjcfError::PlatformJoint(i + 1));
     }
     let state = State::at_rest(
         Vec3::new(pose[0], pose[1], pose[2]),
@@ -131,6 +123,11 @@ pub fn to_mjcf(robot: &Robot, options: &MjcfOptions) -> Result<String, MjcfError
     );
     x.push_str("  <worldbody>\n");
 
+    // Each platform U-joint's cross is a body on the rod turning about s2;
+    // its platform-side hinge is closed by a second `connect` one platform
+    // radius out along its axis: (leg, that point in the platform frame).
+    let arm = robot.platform_radius;
+    let mut crosses = Vec::new();
     for (i, leg) in robot.legs.iter().enumerate() {
         let b_o = state.position + rotation * leg.platform_point;
         let (_, joints) =
@@ -148,10 +145,23 @@ pub fn to_mjcf(robot: &Robot, options: &MjcfOptions) -> Result<String, MjcfError
             r *= g.rotation[j];
             *frame = r;
         }
-        write_leg(&mut x, i + 1, leg, &values, &frames, &g.o_origin);
+        let cross = match leg.platform_joint {
+            PlatformJoint::Spherical => None,
+            PlatformJoint::Universal { axis } => {
+                let last_hinge = (0..3)
+                    .rev()
+                    .find(|&j| leg.chain.joints[j].kind == JointType::Revolute)
+                    .unwrap_or(2);
+                let s2 = frames[2].transpose() * frames[last_hinge].column(2);
+                let a = frames[2].transpose() * (rotation * axis);
+                crosses.push((i + 1, leg.platform_point + axis * arm));
+                Some((s2, a * arm))
+            }
+        };
+        write_leg(&mut x, i + 1, leg, &values, &frames, &g.o_origin, cross);
     }
 
-    write_platform(&mut x, robot, &state.position, &rotation);
+    write_platform(&mut x, robot, &state.position, &rotation, &crosses);
     x.push_str("  </worldbody>\n  <equality>\n");
     for (i, leg) in robot.legs.iter().enumerate() {
         let n = i + 1;
@@ -160,6 +170,13 @@ pub fn to_mjcf(robot: &Robot, options: &MjcfOptions) -> Result<String, MjcfError
             "    <connect name=\"leg{n}_s\" body1=\"{}\" body2=\"platform\" anchor=\"{}\"/>",
             last_body_name(n),
             vec3(&leg.chain.end)
+        );
+    }
+    for (n, point) in &crosses {
+        let _ = writeln!(
+            x,
+            "    <connect name=\"leg{n}_u\" body1=\"platform\" body2=\"leg{n}_cross\" anchor=\"{}\"/>",
+            vec3(point)
         );
     }
     x.push_str("  </equality>\n  <actuator>\n");
@@ -186,7 +203,9 @@ fn last_body_name(leg: usize) -> String {
 /// bodies without mass, and a body may carry several joints applied in
 /// order, so its joint moves the next body instead, with its axis and
 /// centre written in that body's frame. That is exact: rotating about
-/// joint j and then joint j+1 is what the MDH chain does.
+/// joint j and then joint j+1 is what the MDH chain does. `cross` is a
+/// platform U-joint's: its leg-side axis `s2` in the last body's frame and
+/// the point of its second `connect` in the cross's.
 fn write_leg(
     x: &mut String,
     n: usize,
@@ -194,6 +213,7 @@ fn write_leg(
     values: &[Real; 3],
     frames: &[Mat3; 3],
     origins: &[Vec3; 3],
+    cross: Option<(Vec3, Vec3)>,
 ) {
     let chain = &leg.chain;
     let mut parent_rotation = Mat3::identity();
@@ -237,6 +257,20 @@ fn write_leg(
                 "{indent}  <site name=\"leg{n}_s\" pos=\"{}\" size=\"0.005\"/>",
                 vec3(&chain.end)
             );
+            if let Some((s2, site)) = cross {
+                let _ = writeln!(
+                    x,
+                    "{indent}  <body name=\"leg{n}_cross\" pos=\"{}\">\n{indent}    \
+                     <inertial pos=\"0 0 0\" mass=\"{}\" diaginertia=\"{i} {i} {i}\"/>\n{indent}    \
+                     <joint name=\"leg{n}_u\" type=\"hinge\" pos=\"0 0 0\" axis=\"{}\"/>\n{indent}    \
+                     <site name=\"leg{n}_u\" pos=\"{}\" size=\"0.005\"/>\n{indent}  </body>",
+                    vec3(&chain.end),
+                    num(CROSS_MASS),
+                    vec3(&s2),
+                    vec3(&site),
+                    i = num(CROSS_MASS),
+                );
+            }
         }
         pending.clear();
         parent_rotation = rotation;
@@ -293,9 +327,16 @@ fn write_joint(
     );
 }
 
-/// The platform as a free body in the platform frame at the pose, and the
-/// payload, if any, as a body welded to it (no joint).
-fn write_platform(x: &mut String, robot: &Robot, position: &Vec3, rotation: &Mat3) {
+/// The platform as a free body in the platform frame at the pose, with the
+/// second-`connect` sites of its U-joints (`crosses`: leg, site in the platform
+/// frame), and the payload, if any, as a body welded to it (no joint).
+fn write_platform(
+    x: &mut String,
+    robot: &Robot,
+    position: &Vec3,
+    rotation: &Mat3,
+    crosses: &[(usize, Vec3)],
+) {
     let p = &robot.platform;
     let _ = writeln!(
         x,
@@ -313,6 +354,13 @@ fn write_platform(x: &mut String, robot: &Robot, position: &Vec3, rotation: &Mat
             "      <site name=\"platform_s{}\" pos=\"{}\" size=\"0.005\"/>",
             i + 1,
             vec3(&leg.platform_point)
+        );
+    }
+    for (n, site) in crosses {
+        let _ = writeln!(
+            x,
+            "      <site name=\"platform_u{n}\" pos=\"{}\" size=\"0.005\"/>",
+            vec3(site)
         );
     }
     if let Some(payload) = &robot.payload {

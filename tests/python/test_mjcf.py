@@ -8,13 +8,16 @@ an empty folder for the files written. For each case below (robot file,
 workload and trajectory shipped in workloads/), three checks (docs/mjcf.md):
 
 1. loads: MuJoCo compiles the exported model; at qpos0 every loop closure
-   (leg S-joint site against platform site) holds to 1e-12 m and the
-   actuated joints' qpos equal pardyn's q_i at home.
-2. static: at rest at home, the actuator forces tau and the 18 constraint
-   forces lambda that balance gravity in the open tree,
-   qfrc_bias = A tau + J_c^T lambda (A: the actuators' generalised forces
-   for unit controls, J_c: the loop closures' Jacobian), equal
-   `pardyn inverse` at home at rest to 1e-9 relative.
+   (leg joint-centre site against platform site, and a platform U-joint's
+   cross site against its platform site) holds to 1e-12 m and the actuated
+   joints' qpos equal pardyn's q_i at home.
+2. static: at rest at home, the actuator forces tau and the constraint
+   forces lambda (three per leg, three more per platform U-joint) that
+   balance gravity in the open tree, qfrc_bias = A tau + J_c^T lambda
+   (A: the actuators' generalised forces for unit controls, J_c: the loop
+   closures' Jacobian; least squares, since a U-joint's second point
+   repeats one row), equal `pardyn inverse` at home at rest to 1e-9
+   relative.
 3. tracking: pardyn's inverse-dynamics forces along the trajectory (taken
    at the middle of every MuJoCo step, `pardyn run` sampling the shipped
    trajectory at twice MuJoCo's rate), applied open loop from the
@@ -84,6 +87,8 @@ CASES = [
     ("6-RUS with tilted U-joints, helix", "robots/rus-tilted.toml", "rus.toml", "helix"),
     ("6-PUS, quintic moves", "robots/pus.toml", "pus.toml", "moves"),
     ("industrial 6-UPS, circle", "robots/industrial.toml", "sizing-industrial.toml", "circle"),
+    ("translational 3-UPU, helix", "robots/tsai-3upu.toml", "tsai-3upu.toml", "helix"),
+    ("rotary Delta, pick-and-place", "robots/delta.toml", "delta-pick.toml", "pick-and-place"),
 ]
 
 CHECKS = Checks()
@@ -120,26 +125,48 @@ def angle_between(a: np.ndarray, b) -> float:
     return math.atan2(sine, (np.trace(r) - 1.0) / 2.0)
 
 
+def legs(m: mujoco.MjModel) -> range:
+    """The legs' numbers, 1 to n, one actuator each."""
+    return range(1, m.nu + 1)
+
+
 def closure_jacobian(m: mujoco.MjModel, d: mujoco.MjData) -> np.ndarray:
-    """J_c (18 x nv): velocity of each leg's S-joint point minus the
-    platform's velocity at the same point."""
+    """J_c (3 n + 3 u rows, nv columns): velocity of each leg's joint centre
+    minus the platform's velocity at the same point, then the same for the
+    point on each platform U-joint's platform-side axis (u of them), on its
+    cross body."""
     rows = []
     platform = m.body("platform").id
-    for i in range(1, 7):
+    for i in legs(m):
         point = d.site(f"leg{i}_s").xpos.copy()
         leg = np.zeros((3, m.nv))
         plat = np.zeros((3, m.nv))
         mujoco.mj_jac(m, d, leg, None, point, m.body(f"leg{i}_link3").id)
         mujoco.mj_jac(m, d, plat, None, point, platform)
         rows.append(leg - plat)
+    for i in crossed_legs(m):
+        point = d.site(f"leg{i}_u").xpos.copy()
+        leg = np.zeros((3, m.nv))
+        plat = np.zeros((3, m.nv))
+        mujoco.mj_jac(m, d, leg, None, point, m.body(f"leg{i}_cross").id)
+        mujoco.mj_jac(m, d, plat, None, point, platform)
+        rows.append(leg - plat)
     return np.vstack(rows)
 
 
+def crossed_legs(m: mujoco.MjModel) -> list:
+    """The legs with a U-joint at the platform: those with a cross site."""
+    return [i for i in legs(m) if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"leg{i}_u") >= 0]
+
+
 def closure_gap(m: mujoco.MjModel, d: mujoco.MjData) -> float:
-    return max(
-        float(np.linalg.norm(d.site(f"leg{i}_s").xpos - d.site(f"platform_s{i}").xpos))
-        for i in range(1, 7)
-    )
+    """The largest loop-closure error, m: joint centres apart, or a U-joint's
+    cross's point off the platform's."""
+    points = [float(np.linalg.norm(d.site(f"leg{i}_s").xpos - d.site(f"platform_s{i}").xpos))
+              for i in legs(m)]
+    axes = [float(np.linalg.norm(d.site(f"leg{i}_u").xpos - d.site(f"platform_u{i}").xpos))
+            for i in crossed_legs(m)]
+    return max(points + axes)
 
 
 def pardyn_at_rest(pardyn: Path, robot: Path, pose, scratch: Path) -> dict:
@@ -198,10 +225,12 @@ def case(pardyn: Path, root: Path, scratch: Path, spec) -> None:
     if "wrench" in robot_file:
         raise SystemExit(f"{robot}: the test applies no external wrench; pick a robot without one")
     home = robot_file["home"]
+    n = len(robot_file["legs"])
+    crosses = sum(1 for leg in robot_file["legs"] if leg.get("platform_joint", "S") == "U")
     scratch.mkdir(parents=True, exist_ok=True)
     home_row = pardyn_at_rest(pardyn, robot, home, scratch)
-    tau_pardyn = np.array([float(home_row[f"tau_{i}"]) for i in range(1, 7)])
-    q_pardyn = np.array([float(home_row[f"q_{i}"]) for i in range(1, 7)])
+    tau_pardyn = np.array([float(home_row[f"tau_{i}"]) for i in range(1, n + 1)])
+    q_pardyn = np.array([float(home_row[f"q_{i}"]) for i in range(1, n + 1)])
     home_model = {}
 
     def loads():
@@ -210,9 +239,9 @@ def case(pardyn: Path, root: Path, scratch: Path, spec) -> None:
         mujoco.mj_forward(m, d)
         gap = closure_gap(m, d)
         assert gap <= CLOSURE_TOLERANCE, f"loop closure at qpos0: {gap:.3e} m"
-        q = np.array([d.qpos[m.jnt_qposadr[m.actuator_trnid[a, 0]]] for a in range(6)])
+        assert m.nu == n and m.neq == n + crosses, (m.nu, m.neq)
+        q = np.array([d.qpos[m.jnt_qposadr[m.actuator_trnid[a, 0]]] for a in range(n)])
         assert np.allclose(q, q_pardyn, rtol=0, atol=1e-12), f"qpos {q} vs pardyn q {q_pardyn}"
-        assert m.nu == 6 and m.neq == 6, (m.nu, m.neq)
         home_model["m"] = m
         print(f"     {name}: nq {m.nq}, nv {m.nv}, closure gap {gap:.2e} m")
 
@@ -229,8 +258,7 @@ def case(pardyn: Path, root: Path, scratch: Path, spec) -> None:
             mujoco.mj_forward(m, d)
             actuation[:, a] = d.qfrc_actuator
         system = np.hstack([actuation, jc.T])
-        assert system.shape[0] == system.shape[1], system.shape
-        solution = np.linalg.solve(system, bias)
+        solution = np.linalg.lstsq(system, bias, rcond=None)[0]
         residual = np.abs(system @ solution - bias).max()
         tau = solution[: m.nu]
         error = np.abs(tau - tau_pardyn).max() / np.abs(tau_pardyn).max()
@@ -266,7 +294,7 @@ def case(pardyn: Path, root: Path, scratch: Path, spec) -> None:
               platform_mass_factor: float = 1.0):
         """Largest position and angle errors and loop-closure gap over `steps`."""
         pose = np.stack([col[k] for k in ["x", "y", "z", "roll", "pitch", "yaw"]], axis=1)
-        tau = np.stack([col[f"tau_{i}"] for i in range(1, 7)], axis=1)
+        tau = np.stack([col[f"tau_{i}"] for i in range(1, n + 1)], axis=1)
         m = export(pardyn, frictionless, scratch / "start.xml", pose[0], timestep)
         assert abs(m.opt.timestep - timestep) < 1e-18, m.opt.timestep
         platform = m.body("platform").id
@@ -274,7 +302,9 @@ def case(pardyn: Path, root: Path, scratch: Path, spec) -> None:
         d = mujoco.MjData(m)
         mujoco.mj_forward(m, d)
         # Initial velocity: the platform's twist from the trajectory, the
-        # legs' joint rates from the loop closures (J_c qvel = 0).
+        # legs' joint rates from the loop closures (J_c qvel = 0; more rows
+        # than leg joints where a platform U-joint repeats a row, all
+        # consistent, so least squares solves them exactly).
         free = m.joint("platform")
         v0 = np.array([col[k][0] for k in ["vx", "vy", "vz"]])
         w0 = np.array([col[k][0] for k in ["wx", "wy", "wz"]])
@@ -284,7 +314,10 @@ def case(pardyn: Path, root: Path, scratch: Path, spec) -> None:
         qvel = np.zeros(m.nv)
         qvel[platform_dofs] = np.concatenate([v0, r0.T @ w0])  # free joint: angular in body axes
         jc = closure_jacobian(m, d)
-        qvel[leg_dofs] = np.linalg.solve(jc[:, leg_dofs], -jc[:, platform_dofs] @ qvel[platform_dofs])
+        qvel[leg_dofs] = np.linalg.lstsq(jc[:, leg_dofs], -jc[:, platform_dofs] @ qvel[platform_dofs],
+                                         rcond=None)[0]
+        start = np.abs(jc @ qvel).max()
+        assert start <= 1e-12 * max(1.0, np.abs(qvel).max()), f"J_c qvel = {start:.3e} at the start"
         d.qvel[:] = qvel
         mujoco.mj_forward(m, d)
         position_error = angle_error = gap = 0.0
