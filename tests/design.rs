@@ -320,8 +320,8 @@ fn bad_studies_and_settings_name_the_field() {
 #[test]
 fn the_shipped_families_reproduce_the_shipped_robots() {
     use pardyn::design::Family;
-    use pardyn::model::LegKind;
-    for name in ["seed", "industrial", "rus", "pus"] {
+    use pardyn::model::{LegKind, PlatformJoint};
+    for name in ["seed", "industrial", "rus", "pus", "delta", "tsai-3upu"] {
         let f = Family::from_file(&root().join(format!("workloads/families/{name}.toml")))
             .expect("family");
         let member = f
@@ -400,12 +400,21 @@ fn the_shipped_families_reproduce_the_shipped_robots() {
                 _ => panic!("{name}: leg kinds differ"),
             }
             close(&a.platform_point, &b.platform_point, "platform");
+            match (a.platform_joint, b.platform_joint) {
+                (PlatformJoint::Spherical, PlatformJoint::Spherical) => {}
+                (PlatformJoint::Universal { axis: xa }, PlatformJoint::Universal { axis: xb }) => {
+                    close(&xa, &xb, "platform_axis")
+                }
+                _ => panic!("{name}: platform joints differ"),
+            }
             assert_eq!(
                 (a.stroke, a.force_limit, a.viscous, a.coulomb, a.mass),
                 (b.stroke, b.force_limit, b.viscous, b.coulomb, b.mass),
                 "{name}"
             );
         }
+        assert_eq!(member.legs.len(), shipped.legs.len(), "{name}");
+        assert_eq!(member.dof, shipped.dof, "{name}");
         let home = shipped.home.expect("home");
         assert_eq!(member.home, Some(home));
         let state =
@@ -471,4 +480,74 @@ kind = "static"
     assert!(d.column_by_name("stroke_min").is_none());
     let rank = column::<UInt32Array>(&d, "rank");
     assert!((0..d.num_rows()).any(|r| rank.is_valid(r) && rank.value(r) == 1));
+}
+
+/// The shipped Delta study: three motors, the family's five parameters,
+/// and its best variant's row is a plain run of the robot file it writes.
+#[test]
+fn the_delta_study_ranks_arm_layouts_and_its_best_row_is_a_plain_run() {
+    let dir = tmp();
+    let out = dir.path().join("study");
+    ok(run(&[
+        "design",
+        "workloads/design-delta.toml",
+        "--out",
+        s(&out),
+        "--write-robots",
+        "best:1",
+        "--no-plots",
+        "-q",
+    ]));
+    let d = read_parquet(&out.join("designs.parquet"));
+    for name in pardyn::design::FamilyKind::Delta.parameters() {
+        assert!(d.column_by_name(name).is_some(), "{name}");
+    }
+    assert!(d.column_by_name("base_spacing").is_none());
+    let unit = d
+        .schema()
+        .field_with_name("peak_force")
+        .expect("field")
+        .metadata()
+        .get("unit")
+        .cloned();
+    assert_eq!(unit.as_deref(), Some("N m"));
+    let rank = column::<UInt32Array>(&d, "rank");
+    let best = (0..d.num_rows())
+        .find(|&r| rank.is_valid(r) && rank.value(r) == 1)
+        .expect("a best variant");
+    let variant = column::<UInt32Array>(&d, "variant").value(best);
+    let robot = out.join(format!("robots/delta-family-{variant:06}.toml"));
+    let member = pardyn::Robot::from_file(&robot).expect("written robot");
+    assert_eq!(member.legs.len(), 3);
+    assert_eq!(member.dof.count(), 3);
+
+    let text = std::fs::read_to_string(root().join("workloads/design-delta.toml")).expect("study");
+    let mut table: toml::Table = text.parse().expect("toml");
+    table.remove("design");
+    table.insert("robot".into(), toml::Value::String(s(&robot).to_string()));
+    let workload = dir.path().join("plain.toml");
+    std::fs::write(&workload, toml::to_string(&table).expect("toml")).expect("write");
+    let plain = dir.path().join("plain");
+    ok(run(&[
+        "run",
+        s(&workload),
+        "--out",
+        s(&plain),
+        "--no-plots",
+        "-q",
+    ]));
+    let env = read_parquet(&plain.join("envelopes.parquet"));
+    let actuator = column::<arrow::array::UInt8Array>(&env, "actuator");
+    assert!((0..env.num_rows()).all(|r| (1..=3).contains(&actuator.value(r))));
+    let max = |name: &str| {
+        f64s(&env, name)
+            .into_iter()
+            .flatten()
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let row = |name: &str| f64s(&d, name)[best].expect(name);
+    assert_eq!(row("peak_force"), max("peak_abs_tau"));
+    assert_eq!(row("peak_speed"), max("peak_abs_qd"));
+    assert_eq!(row("peak_power"), max("peak_power"));
+    assert_eq!(row("coverage"), 1.0);
 }

@@ -15,9 +15,7 @@ use arrow::datatypes::{DataType, Schema, SchemaRef};
 use arrow::record_batch::RecordBatch;
 
 use super::tables::{nullable_column, OutputError};
-use crate::design::{
-    pareto_optimal, DriveFit, FamilyKind, Figures, Study, Verdict, PARAMETER_COUNT,
-};
+use crate::design::{pareto_optimal, DriveFit, FamilyKind, Figures, Study, Verdict};
 use crate::exec::design::VariantResult;
 use crate::io::{field_with_unit, sha256_hex, Provenance};
 use crate::math::Real;
@@ -75,7 +73,7 @@ pub fn designs_batch(
     let mut columns: Vec<ArrayRef> = vec![Arc::new(UInt32Array::from_iter_values(
         results.iter().map(|r| r.variant as u32),
     ))];
-    for k in 0..PARAMETER_COUNT {
+    for k in 0..kind.parameters().len() {
         columns.push(Arc::new(Float64Array::from_iter_values(
             results.iter().map(|r| r.values[k]),
         )));

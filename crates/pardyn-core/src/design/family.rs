@@ -1,7 +1,8 @@
 //! A robot family: a hexapod (6-UPS, 6-RUS or 6-PUS) described by seven
-//! numbers, from which each member's robot is built. The geometry is the
-//! usual "semi-regular" hexapod (the seed, industrial, rus and pus robots
-//! are members):
+//! numbers, or a translational robot (a rotary Delta or Tsai's 3-UPU)
+//! described by five, from which each member's robot is built. The
+//! hexapods' geometry is the usual "semi-regular" one (the seed,
+//! industrial, rus and pus robots are members):
 //!
 //! - base joints on a circle of radius `base_radius`, in three pairs
 //!   centred at 0, 120 and 240 deg, the two joints of a pair
@@ -24,6 +25,19 @@
 //!   the U-joint's first axis tangent to the base circle, `rod_length`;
 //! - home `[0, 0, home_height, 0, 0, 0]`.
 //!
+//! The translational robots (the delta and tsai-3upu robots are members)
+//! have three legs, leg `k+1` at `90 + 120 k` deg on the base circle
+//! (`base_radius`) and the platform circle (`platform_radius`), each ending
+//! in a U-joint at the platform whose platform-side axis is parallel to
+//! the leg's base axis, and `dof = ["x", "y", "z"]`:
+//!
+//! - Delta (RUS legs): each motor axis horizontal and tangent to the base
+//!   circle (clockwise), the crank at angle 0 horizontal and outwards,
+//!   `crank_length` and `rod_length` (the parallelogram's centre line);
+//! - 3-UPU (UPS legs): each base U-joint's first axis horizontal and
+//!   tangent to the base circle, stroke `[stroke_min, stroke_max]`;
+//! - home `[0, 0, home_height, 0, 0, 0]` (a Delta hangs: negative).
+//!
 //! The legs' bodies are either the same for every member (`mass_rule =
 //! "fixed"`, every kind) or, for UPS legs, follow from the stroke
 //! (`"per_length"`): the cylinder is a
@@ -39,7 +53,7 @@ use crate::math::{Mat3, Real, Vec3, LEGS};
 use crate::model::reader::{parse_toml, read_text, TableReader};
 use crate::model::{ModelError, Robot};
 
-/// The leg kind of a family, which fixes its seven parameters.
+/// The kind of robot a family builds, which fixes its parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum FamilyKind {
     /// 6-UPS: prismatic legs.
@@ -48,59 +62,113 @@ pub enum FamilyKind {
     Rus,
     /// 6-PUS: sliders on inclined rails.
     Pus,
+    /// Rotary Delta: three RUS legs with U-joints at the platform.
+    Delta,
+    /// Tsai's 3-UPU: three UPS legs with U-joints at the platform.
+    Upu,
 }
-
-/// The parameters every kind shares, first in its list.
-const SHARED: [&str; 5] = [
-    "base_radius",
-    "platform_radius",
-    "base_spacing",
-    "platform_spacing",
-    "home_height",
-];
 
 impl FamilyKind {
     /// The parameters, in this order everywhere (`designs.parquet`
     /// columns, `--set`).
-    pub fn parameters(self) -> [&'static str; PARAMETER_COUNT] {
-        let own = match self {
-            FamilyKind::Ups => ["stroke_min", "stroke_max"],
-            FamilyKind::Rus => ["crank_length", "rod_length"],
-            FamilyKind::Pus => ["rod_length", "rail_tilt"],
-        };
-        [
-            SHARED[0], SHARED[1], SHARED[2], SHARED[3], SHARED[4], own[0], own[1],
-        ]
+    pub fn parameters(self) -> &'static [&'static str] {
+        match self {
+            FamilyKind::Ups => &[
+                "base_radius",
+                "platform_radius",
+                "base_spacing",
+                "platform_spacing",
+                "home_height",
+                "stroke_min",
+                "stroke_max",
+            ],
+            FamilyKind::Rus => &[
+                "base_radius",
+                "platform_radius",
+                "base_spacing",
+                "platform_spacing",
+                "home_height",
+                "crank_length",
+                "rod_length",
+            ],
+            FamilyKind::Pus => &[
+                "base_radius",
+                "platform_radius",
+                "base_spacing",
+                "platform_spacing",
+                "home_height",
+                "rod_length",
+                "rail_tilt",
+            ],
+            FamilyKind::Delta => &[
+                "base_radius",
+                "platform_radius",
+                "home_height",
+                "crank_length",
+                "rod_length",
+            ],
+            FamilyKind::Upu => &[
+                "base_radius",
+                "platform_radius",
+                "home_height",
+                "stroke_min",
+                "stroke_max",
+            ],
+        }
     }
 
     /// The unit of each parameter.
-    pub fn units(self) -> [&'static str; PARAMETER_COUNT] {
-        let own = match self {
-            FamilyKind::Ups | FamilyKind::Rus => ["m", "m"],
-            FamilyKind::Pus => ["m", "deg"],
-        };
-        ["m", "m", "deg", "deg", "m", own[0], own[1]]
+    pub fn units(self) -> &'static [&'static str] {
+        match self {
+            FamilyKind::Ups | FamilyKind::Rus => &["m", "m", "deg", "deg", "m", "m", "m"],
+            FamilyKind::Pus => &["m", "m", "deg", "deg", "m", "m", "deg"],
+            FamilyKind::Delta | FamilyKind::Upu => &["m"; 5],
+        }
     }
 
     /// The drives' kind.
     pub fn actuator(self) -> crate::model::Actuator {
         match self {
-            FamilyKind::Rus => crate::model::Actuator::Rotary,
-            FamilyKind::Ups | FamilyKind::Pus => crate::model::Actuator::Linear,
+            FamilyKind::Rus | FamilyKind::Delta => crate::model::Actuator::Rotary,
+            FamilyKind::Ups | FamilyKind::Pus | FamilyKind::Upu => crate::model::Actuator::Linear,
         }
     }
 
     /// The robot file's name of the legs' kind.
     pub fn name(self) -> &'static str {
         match self {
-            FamilyKind::Ups => "UPS",
-            FamilyKind::Rus => "RUS",
+            FamilyKind::Ups | FamilyKind::Upu => "UPS",
+            FamilyKind::Rus | FamilyKind::Delta => "RUS",
             FamilyKind::Pus => "PUS",
         }
     }
 
+    /// The family file's `kind`.
+    pub fn family_name(self) -> &'static str {
+        match self {
+            FamilyKind::Delta => "Delta",
+            FamilyKind::Upu => "3-UPU",
+            other => other.name(),
+        }
+    }
+
+    /// Whether members are hexapods (six legs, six degrees of freedom)
+    /// rather than three-legged translational robots.
+    fn is_hexapod(self) -> bool {
+        matches!(self, FamilyKind::Ups | FamilyKind::Rus | FamilyKind::Pus)
+    }
+
+    /// Index of `home_height` among the parameters.
+    fn home_height(self) -> usize {
+        if self.is_hexapod() {
+            4
+        } else {
+            2
+        }
+    }
+
     /// Checks a member's parameters: `Err((index, problem))` for the first
-    /// value no hexapod of this kind can have.
+    /// value no robot of this kind can have.
     pub fn check(self, values: &Parameters) -> Result<(), (usize, String)> {
         let positive = |k: usize| -> Result<(), (usize, String)> {
             let x = values[k];
@@ -110,6 +178,26 @@ impl FamilyKind {
                 Err((k, format!("must be positive, found {x}")))
             }
         };
+        match self {
+            FamilyKind::Delta | FamilyKind::Upu => {
+                for k in [0, 1, 3] {
+                    positive(k)?;
+                }
+                let h = values[2];
+                if !(h.is_finite() && h != 0.0) {
+                    return Err((2, format!("must be finite and not zero, found {h}")));
+                }
+                if self == FamilyKind::Delta {
+                    return positive(4);
+                }
+                let (lo, hi) = (values[3], values[4]);
+                if !(hi.is_finite() && hi > lo) {
+                    return Err((4, format!("must be above stroke_min ({lo}), found {hi}")));
+                }
+                return Ok(());
+            }
+            FamilyKind::Ups | FamilyKind::Rus | FamilyKind::Pus => {}
+        }
         for k in [0, 1, 4, 5] {
             positive(k)?;
         }
@@ -138,15 +226,17 @@ impl FamilyKind {
                     return Err((6, format!("a tilt from 0 to 90 deg (exclusive), found {x}")));
                 }
             }
+            FamilyKind::Delta | FamilyKind::Upu => {}
         }
         Ok(())
     }
 }
 
-/// Number of parameters of every family.
+/// The most parameters a family has (a hexapod's seven).
 pub const PARAMETER_COUNT: usize = 7;
 
-/// Values of every parameter, in the kind's [`FamilyKind::parameters`] order.
+/// Values of every parameter, in the kind's [`FamilyKind::parameters`]
+/// order; slots beyond the kind's count are zero.
 pub type Parameters = [Real; PARAMETER_COUNT];
 
 /// How a member's leg bodies are made.
@@ -215,10 +305,15 @@ impl Family {
             "UPS" => FamilyKind::Ups,
             "RUS" => FamilyKind::Rus,
             "PUS" => FamilyKind::Pus,
+            "Delta" => FamilyKind::Delta,
+            "3-UPU" => FamilyKind::Upu,
             other => {
                 return Err(root.error(
                     "kind",
-                    format!("`{other}`: expected \"UPS\", \"RUS\" or \"PUS\""),
+                    format!(
+                        "`{other}`: expected \"UPS\", \"RUS\" or \"PUS\" (hexapods), \"Delta\" or \
+                         \"3-UPU\""
+                    ),
                 ))
             }
         };
@@ -252,11 +347,11 @@ impl Family {
         // Validated (not zero) with the nominal member below.
         let u_axis = match kind {
             FamilyKind::Rus => l.optional_vector("u_axis")?,
-            FamilyKind::Ups | FamilyKind::Pus => None,
+            FamilyKind::Ups | FamilyKind::Pus | FamilyKind::Delta | FamilyKind::Upu => None,
         };
         let (stroke, branch) = match kind {
-            FamilyKind::Ups => (None, -1.0),
-            FamilyKind::Rus | FamilyKind::Pus => {
+            FamilyKind::Ups | FamilyKind::Upu => (None, -1.0),
+            FamilyKind::Rus | FamilyKind::Pus | FamilyKind::Delta => {
                 let stroke = l.optional_numbers::<2>("stroke")?;
                 let branch = l.optional_number("branch")?.unwrap_or(-1.0);
                 if branch != 1.0 && branch != -1.0 {
@@ -267,20 +362,20 @@ impl Family {
         };
         let rule = l.string("mass_rule")?;
         let legs = match (kind, rule) {
-            (FamilyKind::Ups, "fixed") => LegBodies::Fixed {
+            (FamilyKind::Ups | FamilyKind::Upu, "fixed") => LegBodies::Fixed {
                 cylinder: leg_body(l.table("cylinder")?)?,
                 rod: leg_body(l.table("rod")?)?,
             },
-            (FamilyKind::Ups, "per_length") => LegBodies::PerLength {
+            (FamilyKind::Ups | FamilyKind::Upu, "per_length") => LegBodies::PerLength {
                 cylinder_density: l.positive("cylinder_density")?,
                 rod_density: l.positive("rod_density")?,
                 radius: l.positive("radius")?,
             },
-            (FamilyKind::Rus | FamilyKind::Pus, "fixed") => {
-                let first = if kind == FamilyKind::Rus {
-                    "crank"
-                } else {
+            (FamilyKind::Rus | FamilyKind::Pus | FamilyKind::Delta, "fixed") => {
+                let first = if kind == FamilyKind::Pus {
                     "slider"
+                } else {
+                    "crank"
                 };
                 let mut tables = Vec::new();
                 for key in [first, "rod"] {
@@ -301,7 +396,7 @@ impl Family {
                     "mass_rule",
                     format!(
                         "`{other}`: expected \"fixed\"{}",
-                        if kind == FamilyKind::Ups {
+                        if matches!(kind, FamilyKind::Ups | FamilyKind::Upu) {
                             " or \"per_length\""
                         } else {
                             " (for RUS and PUS legs)"
@@ -350,18 +445,27 @@ impl Family {
 
     /// The robot-file table of the member with `values`, named `name`.
     pub fn robot_table(&self, values: &Parameters, name: &str) -> toml::Table {
-        let height = values[4];
+        let height = values[self.kind.home_height()];
         let mut root = toml::Table::new();
         root.insert("name".into(), name.into());
         root.insert("gravity".into(), vector(&self.gravity));
         root.insert("home".into(), numbers(&[0.0, 0.0, height, 0.0, 0.0, 0.0]));
+        let legs = if self.kind.is_hexapod() {
+            LEGS
+        } else {
+            root.insert(
+                "dof".into(),
+                vec![toml::Value::from("x"), "y".into(), "z".into()].into(),
+            );
+            3
+        };
         let (mass, com, inertia) = &self.platform;
         let mut platform = toml::Table::new();
         platform.insert("mass".into(), (*mass).into());
         platform.insert("com".into(), vector(com));
         platform.insert("inertia".into(), matrix(inertia));
         root.insert("platform".into(), platform.into());
-        let legs: Vec<toml::Value> = (0..LEGS)
+        let legs: Vec<toml::Value> = (0..legs)
             .map(|i| self.leg_table(i, values).into())
             .collect();
         root.insert("legs".into(), legs.into());
@@ -407,8 +511,15 @@ impl Family {
 
     /// Leg `i`'s `[[legs]]` table.
     fn leg_table(&self, i: usize, values: &Parameters) -> toml::Table {
-        let [rb, rp, sb, sp, _, a, b] = *values;
-        let (base, platform) = joint_angles(i, sb, sp);
+        let (rb, rp, base, platform, a, b) = if self.kind.is_hexapod() {
+            let [rb, rp, sb, sp, _, a, b] = *values;
+            let (base, platform) = joint_angles(i, sb, sp);
+            (rb, rp, base, platform, a, b)
+        } else {
+            let [rb, rp, _, a, b, ..] = *values;
+            let angle = (90.0 + 120.0 * i as Real).to_radians();
+            (rb, rp, angle, angle, a, b)
+        };
         let (cos, sin) = (base.cos(), base.sin());
         let mut leg = toml::Table::new();
         leg.insert("kind".into(), self.kind.name().into());
@@ -450,6 +561,23 @@ impl Family {
                 leg.insert("u_axis".into(), vector(&tangent));
                 leg.insert("rod_length".into(), a.into());
                 leg.insert("branch".into(), (self.branch as i64).into());
+            }
+            // The platform-side axis parallel to the base axis keeps the
+            // platform's orientation (Tsai; a Delta's parallelogram).
+            FamilyKind::Delta => {
+                leg.insert("axis".into(), vector(&-tangent));
+                leg.insert("crank_zero".into(), vector(&outwards));
+                leg.insert("crank_length".into(), a.into());
+                leg.insert("rod_length".into(), b.into());
+                leg.insert("branch".into(), (self.branch as i64).into());
+                leg.insert("platform_joint".into(), "U".into());
+                leg.insert("platform_axis".into(), vector(&-tangent));
+            }
+            FamilyKind::Upu => {
+                leg.insert("u_axis".into(), vector(&tangent));
+                leg.insert("stroke".into(), numbers(&[a, b]));
+                leg.insert("platform_joint".into(), "U".into());
+                leg.insert("platform_axis".into(), vector(&tangent));
             }
         }
         if let Some(stroke) = self.stroke {
@@ -570,6 +698,7 @@ fn matrix(m: &Mat3) -> toml::Value {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::PlatformJoint;
 
     pub(crate) const SEED_FAMILY: &str = r#"
 name = "seed-family"
@@ -712,5 +841,94 @@ inertia = [[5.0e-5, 0.0, 0.0], [0.0, 5.0e-5, 0.0], [0.0, 0.0, 1.0e-6]]
         )
         .expect_err("spacing");
         assert!(e.to_string().contains("`parameters.base_spacing`"), "{e}");
+    }
+
+    const DELTA_FAMILY: &str = r#"
+name = "delta-family"
+kind = "Delta"
+
+[parameters]
+base_radius = 0.20
+platform_radius = 0.05
+home_height = -0.35
+crank_length = 0.20
+rod_length = 0.45
+
+[platform]
+mass = 0.3
+com = [0.0, 0.0, 0.0]
+inertia = [[0.00027, 0.0, 0.0], [0.0, 0.00027, 0.0], [0.0, 0.0, 0.00054]]
+
+[legs]
+branch = 1
+mass_rule = "fixed"
+
+[legs.crank]
+mass = 0.25
+com = 0.1
+inertia = [[2.7e-05, 0.0, 0.0], [0.0, 0.00084, 0.0], [0.0, 0.0, 0.00085]]
+
+[legs.rod]
+mass = 0.08
+com = 0.225
+inertia = [[0.00135, 0.0, 0.0], [0.0, 0.00135, 0.0], [0.0, 0.0, 0.0]]
+"#;
+
+    /// A Delta member: three legs at 90, 210 and 330 deg, each with a
+    /// U-joint at the platform whose axis is the motor axis, translations
+    /// only, hanging at home.
+    #[test]
+    fn a_delta_member_has_three_legs_whose_platform_axes_are_the_motor_axes() {
+        let f = family(DELTA_FAMILY);
+        assert_eq!(f.kind.parameters().len(), 5);
+        let robot = f
+            .member(&f.nominal, "m", Path::new("m.toml"))
+            .expect("member");
+        assert_eq!(robot.legs.len(), 3);
+        assert_eq!(robot.dof.names(), vec!["x", "y", "z"]);
+        assert_eq!(robot.home, Some([0.0, 0.0, -0.35, 0.0, 0.0, 0.0]));
+        for (k, leg) in robot.legs.iter().enumerate() {
+            let angle = (90.0 + 120.0 * k as Real).to_radians();
+            let crate::model::LegKind::Rus { base, axis, .. } = leg.kind else {
+                panic!("RUS expected");
+            };
+            let outwards = Vec3::new(angle.cos(), angle.sin(), 0.0);
+            assert!((base - outwards * 0.2).amax() < 1e-15);
+            assert!((leg.platform_point - outwards * 0.05).amax() < 1e-15);
+            assert!(axis.dot(&outwards).abs() < 1e-15 && axis.z == 0.0);
+            let PlatformJoint::Universal { axis: a } = leg.platform_joint else {
+                panic!("a U-joint at the platform expected");
+            };
+            assert!((a - axis).amax() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn bad_translational_families_name_the_field() {
+        let e = Family::from_toml_str(
+            &DELTA_FAMILY.replace("home_height = -0.35", "home_height = 0.0"),
+            Path::new("f.toml"),
+        )
+        .expect_err("height");
+        assert_eq!(
+            e.to_string(),
+            "f.toml: `parameters.home_height`: must be finite and not zero, found 0"
+        );
+        let e = Family::from_toml_str(
+            &DELTA_FAMILY.replace("rod_length = 0.45", "rod_length = -0.45"),
+            Path::new("f.toml"),
+        )
+        .expect_err("rod");
+        assert!(
+            e.to_string()
+                .contains("`parameters.rod_length`: must be positive"),
+            "{e}"
+        );
+        let e = Family::from_toml_str(
+            &DELTA_FAMILY.replace("base_radius = 0.20\n", ""),
+            Path::new("f.toml"),
+        )
+        .expect_err("missing");
+        assert!(e.to_string().contains("`parameters.base_radius`"), "{e}");
     }
 }

@@ -73,11 +73,12 @@ impl Figures {
         totals: DutyTotals,
         drives: Option<(&Catalogue, Real)>,
     ) -> Self {
-        let needs = requirements(plan, envelopes, robot.legs.len());
+        let n = robot.legs.len();
+        let needs = requirements(plan, envelopes, n);
         let fold = |f: &dyn Fn(usize) -> Real| (0..LEGS).map(f).fold(Real::NAN, Real::max);
         let ok = envelopes.iter().filter(|e| e.ok() > 0);
         let peak_power = ok
-            .flat_map(|e| e.actuators.iter().map(|a| a.peak_power))
+            .flat_map(|e| e.actuators[..n].iter().map(|a| a.peak_power))
             .fold(Real::NAN, Real::max);
         let mut stroke_margin: Option<Real> = None;
         let mut force_margin: Option<Real> = None;
