@@ -327,16 +327,16 @@ fn python_mujoco_runs_the_exported_model_as_pardyn_computes_it() {
 }
 
 /// State files as users' tools write them (pyarrow under every codec and
-/// page layout, float32 and integer columns, tiny row groups; polars; DuckDB,
-/// a file and a Hive-partitioned folder), read by `pardyn inverse` with the
-/// efforts of the same values read from CSV, bit for bit
-/// (`tests/python/test_state_files.py`).
+/// page layout, float32 and integer columns, tiny row groups; pandas;
+/// polars; DuckDB, a file and a Hive-partitioned folder; Spark, a folder of
+/// part files), read by `pardyn inverse` with the efforts of the same
+/// values read from CSV, bit for bit (`tests/python/test_state_files.py`).
 #[test]
 fn python_tools_write_state_files_pardyn_inverse_reads() {
-    if let Err(why) = python_has("numpy, pyarrow, polars, duckdb") {
+    if let Err(why) = python_has("numpy, pyarrow, pandas, polars, duckdb, pyspark") {
         skip(
             "tests/python/test_state_files.py",
-            &format!("{why} (needs numpy, pyarrow, polars, duckdb)"),
+            &format!("{why} (needs numpy, pyarrow, pandas, polars, duckdb, pyspark and Java)"),
         );
         return;
     }
@@ -357,7 +357,7 @@ fn python_tools_write_state_files_pardyn_inverse_reads() {
     assert!(checks.status.success(), "{report}");
     let stdout = String::from_utf8_lossy(&checks.stdout);
     assert!(
-        stdout.lines().last() == Some("19 passed, 0 failed"),
+        stdout.lines().last() == Some("23 passed, 0 failed"),
         "{report}"
     );
 }

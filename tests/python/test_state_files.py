@@ -5,9 +5,11 @@
 
 Writes the same states with pyarrow (every codec, v1 and v2 data pages,
 dictionary on and off, byte-stream-split, row groups of 7 rows, float32
-and integer state columns), polars (its default and lz4) and DuckDB
-(`COPY ... TO` a file, and a Hive-partitioned `PARTITION_BY` folder) into
-DIR, runs `PARDYN inverse --robot ROBOT` on each and checks that every
+and integer state columns), pandas (`to_parquet`, with and without its
+index as a column), polars (its default and lz4), DuckDB (`COPY ... TO` a
+file, and a Hive-partitioned `PARTITION_BY` folder) and Spark
+(`DataFrame.write.parquet`: a folder of part files with `_SUCCESS` and
+`.crc` files beside them, snappy and Hadoop-framed lz4) into DIR, runs `PARDYN inverse --robot ROBOT` on each and checks that every
 row's efforts and status equal, bit for bit, those of the same values
 written as CSV (for float32 and integer columns: the CSV of the values
 widened to f64, which is exact). The states carry an `id` column, passed
@@ -26,12 +28,14 @@ from pathlib import Path
 try:
     import duckdb
     import numpy as np
+    import pandas as pd
     import polars as pl
     import pyarrow as pa
     import pyarrow.parquet as pq
+    from pyspark.sql import SparkSession
 except ImportError as error:
-    print(f"test_state_files.py: error: {error}; pip install pyarrow polars duckdb",
-          file=sys.stderr)
+    print(f"test_state_files.py: error: {error}; pip install pyarrow pandas polars duckdb "
+          "pyspark (Spark needs a Java runtime)", file=sys.stderr)
     sys.exit(2)
 
 STATE_COLUMNS = ["x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz",
@@ -161,6 +165,43 @@ def main() -> int:
             pl.from_arrow(tables["f64"]).write_parquet(path, **options)
         return write
 
+    def pandas_case(index: bool, **options):
+        # pyarrow-backed columns keep the null cell a null; numpy-backed
+        # ones would turn it into NaN, which is another status.
+        def write(path: Path):
+            frame = tables["f64"].to_pandas(types_mapper=pd.ArrowDtype)
+            if index:
+                frame = frame.set_index("id")
+            frame.to_parquet(path, **options)
+            names = pq.read_schema(path).names
+            assert names[-1] == "id" and b"pandas" in pq.read_schema(path).metadata, names
+        return write
+
+    spark = {}
+
+    def spark_case(**options):
+        # Spark reads the pyarrow file and writes three parts, each a range
+        # of ids; the output is compared by id, whatever the parts' order.
+        def write(path: Path):
+            if "session" not in spark:
+                spark["session"] = (SparkSession.builder.master("local[1]")
+                                    .config("spark.ui.enabled", "false")
+                                    .config("spark.sql.shuffle.partitions", "3")
+                                    .getOrCreate())
+                spark["session"].sparkContext.setLogLevel("ERROR")
+            source = folder / "spark-source.parquet"
+            pq.write_table(tables["f64"], source)
+            frame = spark["session"].read.parquet(str(source))
+            writer = frame.repartitionByRange(3, "id").sortWithinPartitions("id").write
+            for key, value in options.items():
+                writer = writer.option(key, value)
+            writer.parquet(str(path))
+            names = sorted(p.name for p in path.iterdir())
+            assert "_SUCCESS" in names and any(n.endswith(".crc") for n in names), names
+            suffix = {"lz4": ".lz4hadoop.parquet"}.get(options.get("compression"), ".snappy.parquet")
+            assert len(list(path.glob(f"part-*{suffix}"))) == 3, names
+        return write
+
     def duckdb_file(path: Path):
         con = duckdb.connect()
         con.register("states", tables["f64"])
@@ -179,7 +220,8 @@ def main() -> int:
 
     # Each case: a name, which states, how they are written, and the codec
     # and rows per row group the writer must have used (so that a tool's
-    # changed default cannot turn a case into another one unnoticed).
+    # changed default cannot turn a case into another one unnoticed; None
+    # where the tool splits the rows as it likes).
     cases = [
         ("pyarrow default (snappy)", "f64", pyarrow_case("f64"), "SNAPPY", 1000),
         ("pyarrow gzip", "f64", pyarrow_case("f64", compression="gzip"), "GZIP", 1000),
@@ -207,20 +249,36 @@ def main() -> int:
         ("polars snappy, row groups of 7", "f64", polars_case(compression="snappy", row_group_size=7), "SNAPPY", 7),
         ("duckdb COPY TO a file (default)", "f64", duckdb_file, "SNAPPY", 1000),
         ("duckdb COPY PARTITION_BY, a Hive-partitioned folder", "f64", duckdb_hive, "SNAPPY", 250),
+        ("pandas to_parquet (default), pyarrow-backed columns", "f64",
+         pandas_case(False), "SNAPPY", 1000),
+        ("pandas to_parquet, its index a column, gzip", "f64",
+         pandas_case(True, compression="gzip"), "GZIP", 1000),
+        ("Spark write.parquet (default), three parts, _SUCCESS and .crc files", "f64",
+         spark_case(), "SNAPPY", None),
+        # pyarrow names the codec of parquet-mr's Hadoop-framed LZ4 (the
+        # format's deprecated LZ4 id) "UNKNOWN"; Spark names the parts
+        # `*.lz4hadoop.parquet`, which spark_case checks.
+        ("Spark write.parquet, lz4 (Hadoop framing)", "f64",
+         spark_case(compression="lz4"), "UNKNOWN", None),
     ]
+    # The cases that write a folder (a dataset) rather than a file.
+    folders = {duckdb_hive} | {write for name, _, write, _, _ in cases if name.startswith("Spark")}
     for n, (name, kind, write, codec, group_rows) in enumerate(cases):
         def body(n=n, kind=kind, write=write, codec=codec, group_rows=group_rows):
-            path = folder / (f"case-{n}" if write is duckdb_hive else f"case-{n}.parquet")
+            path = folder / (f"case-{n}" if write in folders else f"case-{n}.parquet")
             write(path)
-            for part in sorted(path.rglob("*.parquet")) if path.is_dir() else [path]:
+            for part in sorted(path.rglob("[!.]*.parquet")) if path.is_dir() else [path]:
                 meta = pq.ParquetFile(part).metadata
                 assert meta.row_group(0).column(0).compression == codec, (
                     part, meta.row_group(0).column(0).compression)
-                assert meta.row_group(0).num_rows == group_rows, (part, meta.row_group(0).num_rows)
+                assert group_rows is None or meta.row_group(0).num_rows == group_rows, (
+                    part, meta.row_group(0).num_rows)
             got = inverse(pardyn, robot, path, folder / f"out-{n}.parquet")
             assert_same_efforts(got, references[kind])
         check(name, body)
 
+    if "session" in spark:
+        spark["session"].stop()
     return CHECKS.summary()
 
 
