@@ -18,7 +18,7 @@ use parquet::arrow::ArrowWriter;
 use parquet::basic::{Compression, ZstdLevel};
 use parquet::errors::ParquetError;
 use parquet::file::metadata::KeyValue;
-use parquet::file::properties::WriterProperties;
+use parquet::file::properties::{EnabledStatistics, WriterProperties};
 use parquet::file::writer::SerializedFileWriter;
 use parquet::schema::types::ColumnPath;
 use rayon::prelude::*;
@@ -470,8 +470,13 @@ impl TableWriter {
                         );
                     }
                 }
+                // Statistics per column chunk (what readers prune row
+                // groups with), not per page: the writer holds every page's
+                // index entry until the footer, which made a 10^8-row
+                // output's peak memory grow with its length.
                 let props = builder
                     .set_compression(compression)
+                    .set_statistics_enabled(EnabledStatistics::Chunk)
                     .set_created_by(created_by)
                     .set_key_value_metadata((!key_values.is_empty()).then_some(key_values))
                     .build();
