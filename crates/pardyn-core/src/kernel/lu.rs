@@ -26,6 +26,13 @@ pub type Mat6<L> = [[L; 6]; 6];
 /// larger.
 pub const PIVOT_THRESHOLD: f64 = 2.0;
 
+/// `(1 + PIVOT_THRESHOLD)^5`: the 1-norm of `L^{-1}` is at most this (see
+/// [`Lu::inverse_norm_bound`]).
+const LOWER_INVERSE_BOUND: f64 = {
+    let t = 1.0 + PIVOT_THRESHOLD;
+    t * t * t * t * t
+};
+
 /// `P A = L U` per lane: `U` on and above the diagonal of `a`, the
 /// multipliers of the unit lower `L` below it. Factorises in place, so
 /// that the matrix is not copied.
@@ -37,8 +44,8 @@ pub struct Lu<'a, L: Lanes> {
     /// `k`, per lane; meaningful where `swapped[k]`.
     row: [L; 6],
     swapped: [bool; 6],
-    /// Lanes where a pivot was zero or not finite (their factors are
-    /// meaningless).
+    /// Lanes where a pivot was zero or not finite, or its reciprocal
+    /// overflowed (their factors are meaningless).
     pub singular: L::Mask,
 }
 
@@ -61,6 +68,15 @@ impl<'a, L: Lanes> Lu<'a, L> {
         lu.step::<3>();
         lu.step::<4>();
         lu.step::<5>();
+        // `p (1 / p)` is 1 within rounding where the pivot `p` is finite
+        // and not zero, NaN where it is zero, infinite or NaN, infinite
+        // where `1 / p` overflows (a subnormal pivot, whose condition number
+        // fails the limit anyway): one test for the six.
+        let mut unit = zero;
+        for k in 0..6 {
+            unit = lu.a[k][k].mul_add(lu.inv_pivot[k], unit);
+        }
+        lu.singular = L::not(unit.le(L::splat(7.0)));
         lu
     }
 
@@ -84,12 +100,7 @@ impl<'a, L: Lanes> Lu<'a, L> {
             self.row[K] = row;
             self.swapped[K] = true;
         }
-        let p = a[K][K];
-        self.singular = L::or(
-            self.singular,
-            L::not(L::and(L::not(p.eq(zero)), p.is_finite())),
-        );
-        let inv_p = L::splat(1.0) / p;
+        let inv_p = L::splat(1.0) / a[K][K];
         self.inv_pivot[K] = inv_p;
         let pivot_row = a[K];
         for r in K + 1..6 {
@@ -180,8 +191,15 @@ impl<'a, L: Lanes> Lu<'a, L> {
     /// `M(T)` its comparison matrix (`|t_ii|` on the diagonal, `-|t_ij|`
     /// off it), whose inverse is non-negative; hence `||T^{-1}||_1 <=
     /// ||M(T)^{-T} e||_inf` with `e` all ones (Higham, *Accuracy and
-    /// Stability of Numerical Algorithms*, 2nd ed., 8.3). Not finite where
-    /// a pivot is zero or a factor is not finite.
+    /// Stability of Numerical Algorithms*, 2nd ed., 8.3). For `L` that
+    /// bound is a constant: its multipliers are at most [`PIVOT_THRESHOLD`]
+    /// `= t` in magnitude, so `M(L)^{-1}` is at most, entry by entry, the
+    /// inverse of the unit lower matrix with `-t` below its diagonal (both
+    /// are M-matrices), whose 1-norm is `(1 + t)^5`; a larger bound, but one
+    /// that costs nothing, and the condition numbers met are orders of
+    /// magnitude below what it needs to clear. Not finite where a pivot is
+    /// zero or its reciprocal overflows (the first non-finite entry of the
+    /// factors, for finite rows).
     #[inline(always)]
     pub fn inverse_norm_bound(&self, rho: L) -> L {
         let a = &*self.a;
@@ -198,25 +216,14 @@ impl<'a, L: Lanes> Lu<'a, L> {
             y[c] = s * self.inv_pivot[c].abs();
             upper = max(upper, y[c]);
         }
-        // M(L)^T y = e, unit upper triangular: y_c = 1 + sum_{r>c} |l_rc| y_r.
-        let mut z = [one; 6];
-        let mut lower = one;
-        for c in (0..5).rev() {
-            let mut s = one;
-            for r in c + 1..6 {
-                s = a[r][c].abs().mul_add(z[r], s);
-            }
-            z[c] = s;
-            lower = max(lower, s);
-        }
-        upper * lower
+        upper * L::splat(LOWER_INVERSE_BOUND)
     }
 }
 
 /// The larger of `a` and `b`, `a` if `b` is NaN.
 #[inline(always)]
 pub fn max<L: Lanes>(a: L, b: L) -> L {
-    L::select(b.gt(a), b, a)
+    a.larger(b)
 }
 
 /// Partial pivoting on column `K` in the lanes of `swap`: the first row

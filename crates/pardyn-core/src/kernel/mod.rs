@@ -60,6 +60,10 @@ pub struct UpsModel {
     wrench_at: [Real; 3],
     wrench_moment: [Real; 3],
     platform_radius: Real,
+    /// An upper bound on the 1-norm of the scaled `J_r^{-1}` at any pose:
+    /// its rows are `[u, R b_i x u]` with `|u| = 1`, so a column sums to
+    /// at most 6 over the legs, an angular one to `sum |b_i| / rho`.
+    norm_bound: Real,
     ujoint_threshold_sq: Real,
     condition_limit: Real,
     /// `order[j]`: the robot's leg that is row `j` of the kernel's
@@ -147,6 +151,11 @@ impl UpsModel {
             wrench_at: array3(&w.at),
             wrench_moment: array3(&w.moment),
             platform_radius: robot.platform_radius,
+            norm_bound: legs
+                .iter()
+                .map(|l| Vec3::from(l.platform_point).norm() / robot.platform_radius)
+                .sum::<Real>()
+                .max(LEGS as Real),
             ujoint_threshold_sq: UJOINT_THRESHOLD * UJOINT_THRESHOLD,
             condition_limit: JACOBIAN_CONDITION_LIMIT,
             order,
@@ -387,13 +396,70 @@ fn inverse_lanes<L: Lanes, const EXACT: bool>(
     n: usize,
     out: &mut KernelOutput,
 ) {
+    let states: [&[Real]; 18] = std::array::from_fn(|c| &states[c][..n]);
+    let mut columns = OutputColumns::new(out, &m.order, n);
     let mut start = 0;
     while start < n {
         let len = (n - start).min(L::WIDTH);
-        let r = ups_inverse::<L, EXACT>(m, &load_lanes(states, start, len));
-        scatter(&r, &m.order, out, start, len);
+        let r = ups_inverse::<L, EXACT>(m, &load_lanes(&states, start, len));
+        scatter(&r, &mut columns, start, len);
         start += len;
     }
+}
+
+/// A batch's output columns as slices of its `n` samples, `q`, `qd` and
+/// `tau` in the kernel's row order (see `UpsModel::order`): the batch loop
+/// then indexes only with constants, and stores whole lanes without a
+/// vector's header to read and bounds to check per column and lane group.
+/// Every column holds `n` rows (`condition` too, unless it is empty).
+struct OutputColumns<'a> {
+    n: usize,
+    status: &'a mut [Status],
+    q: [&'a mut [Real]; LEGS],
+    qd: [&'a mut [Real]; LEGS],
+    tau: [&'a mut [Real]; LEGS],
+    /// Empty without the condition number.
+    condition: &'a mut [Real],
+}
+
+impl<'a> OutputColumns<'a> {
+    /// `out`'s columns, resized to `n` samples beforehand.
+    ///
+    /// Panics if a column is shorter (`in_row_order` and the slices
+    /// below check it), so that [`store_rows`] may rely on it.
+    fn new(out: &'a mut KernelOutput, order: &[usize; LEGS], n: usize) -> Self {
+        let KernelOutput {
+            status,
+            q,
+            qd,
+            tau,
+            condition,
+        } = out;
+        let condition_len = condition.len().min(n);
+        Self {
+            n,
+            status: &mut status[..n],
+            q: in_row_order(q, order, n),
+            qd: in_row_order(qd, order, n),
+            tau: in_row_order(tau, order, n),
+            condition: &mut condition[..condition_len],
+        }
+    }
+}
+
+/// `columns[order[j]]` as the `j`-th, cut to `n` (panics if one is
+/// shorter). `order` is a permutation (`pivot_order`).
+fn in_row_order<'a>(
+    columns: &'a mut [Vec<Real>; LEGS],
+    order: &[usize; LEGS],
+    n: usize,
+) -> [&'a mut [Real]; LEGS] {
+    let mut by_leg = columns.each_mut().map(|c| Some(&mut c[..n]));
+    std::array::from_fn(|j| {
+        by_leg[order[j]]
+            .take()
+            .expect("the kernel's row order is a permutation of the legs")
+    })
 }
 
 /// Rows `start..start + len` of the 18 state columns as lanes, `len` at
@@ -505,24 +571,30 @@ fn envelopes_avx2(
     envelopes_lanes::<crate::lanes::F64x4>(m, states, n, time, block, out)
 }
 
-/// Writes lanes `0..len` of `r` into rows `start..start + len` of `out`,
-/// its legs in `order` (see `UpsModel::order`): statuses from the masks in
-/// reporting order, and NaN in place of the values a status withholds.
+/// `x` into rows `start..start + L::WIDTH` of `column`, one of an
+/// [`OutputColumns`]' `q`, `qd` and `tau`, where `start + L::WIDTH` is at
+/// most its `n`. (The checked slice cost six instructions per column and
+/// lane group, some 28 a sample.)
 #[inline(always)]
-fn scatter<L: Lanes>(
-    r: &LaneResults<L>,
-    order: &[usize; LEGS],
-    out: &mut KernelOutput,
-    start: usize,
-    len: usize,
-) {
+fn store_rows<L: Lanes>(x: L, column: &mut [Real], start: usize) {
+    debug_assert!(start + L::WIDTH <= column.len());
+    // SAFETY: the column holds `n` rows (`OutputColumns::new`) and the
+    // caller checked `start + L::WIDTH <= n`.
+    x.store(unsafe { column.get_unchecked_mut(start..start + L::WIDTH) });
+}
+
+/// Writes lanes `0..len` of `r` into rows `start..start + len` of `out`:
+/// statuses from the masks in reporting order, and NaN in place of the
+/// values a status withholds.
+#[inline(always)]
+fn scatter<L: Lanes>(r: &LaneResults<L>, out: &mut OutputColumns<'_>, start: usize, len: usize) {
     let status = LaneStatus::new(r);
-    if len == L::WIDTH && status.all_ok(len) {
+    if len == L::WIDTH && start + L::WIDTH <= out.n && status.all_ok(len) {
         // Every lane computed: stores of whole lanes.
-        for (j, &i) in order.iter().enumerate() {
-            r.q[j].store(&mut out.q[i][start..]);
-            r.qd[j].store(&mut out.qd[i][start..]);
-            r.tau[j].store(&mut out.tau[i][start..]);
+        for j in 0..LEGS {
+            store_rows(r.q[j], out.q[j], start);
+            store_rows(r.qd[j], out.qd[j], start);
+            store_rows(r.tau[j], out.tau[j], start);
         }
         if let Some(condition) = r.condition {
             condition.store(&mut out.condition[start..]);
@@ -533,10 +605,10 @@ fn scatter<L: Lanes>(
     let mut q = [[0.0; 8]; LEGS];
     let mut qd = [[0.0; 8]; LEGS];
     let mut tau = [[0.0; 8]; LEGS];
-    for (j, &i) in order.iter().enumerate() {
-        r.q[j].store(&mut q[i]);
-        r.qd[j].store(&mut qd[i]);
-        r.tau[j].store(&mut tau[i]);
+    for j in 0..LEGS {
+        r.q[j].store(&mut q[j]);
+        r.qd[j].store(&mut qd[j]);
+        r.tau[j].store(&mut tau[j]);
     }
     let mut condition = [0.0; 8];
     if let Some(c) = r.condition {

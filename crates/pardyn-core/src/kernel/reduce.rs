@@ -13,7 +13,7 @@
 //! values are equal bits. The sums of squares are sequential, in sample
 //! order, as in `add`.
 
-use super::ups::LaneResults;
+use super::ups::{all_finite, LaneResults};
 use crate::envelope::{ActuatorEnvelope, CaseEnvelope, Place};
 use crate::lanes::Lanes;
 use crate::math::{Real, LEGS};
@@ -38,10 +38,11 @@ const KINDS: [Status; 5] = [
 impl LaneStatus {
     #[inline(always)]
     pub fn new<L: Lanes>(r: &LaneResults<L>) -> Self {
-        let mut finite = r.tau[0].is_finite();
-        for i in 0..LEGS {
-            finite = L::and(finite, L::and(r.tau[i].is_finite(), r.qd[i].is_finite()));
-        }
+        let values = [
+            r.tau[0], r.tau[1], r.tau[2], r.tau[3], r.tau[4], r.tau[5], r.qd[0], r.qd[1], r.qd[2],
+            r.qd[3], r.qd[4], r.qd[5],
+        ];
+        let finite = all_finite(&values);
         Self {
             bits: [
                 L::bits(r.non_finite),

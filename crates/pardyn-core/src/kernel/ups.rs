@@ -58,61 +58,164 @@ pub struct LaneResults<L: Lanes> {
     pub singular_jacobian: L::Mask,
 }
 
-/// A leg's geometry at the pose (see the module's header).
-#[derive(Clone, Copy)]
-struct LegGeometry<L> {
-    /// `R b_i`.
-    arm: V3<L>,
-    u: V3<L>,
-    s2: V3<L>,
-    q: L,
-    inv_q: L,
-    /// `1 / |s1 x l|`.
-    inv_c: L,
-    /// `|s1 x l|`.
-    cn: L,
-    s1_l: L,
+/// The platform's pose and motion, as every leg reads them.
+struct PlatformMotion<'a, L> {
+    r: &'a Rot<L>,
+    p: V3<L>,
+    v: V3<L>,
+    w: V3<L>,
+    /// `a - g`.
+    a_g: V3<L>,
+    /// `x -> dw x x + w x (w x x)`: the acceleration, beyond the origin's,
+    /// of a point of the platform at `x` from it.
+    turning: Rot<L>,
+    gravity: V3<L>,
 }
 
-/// Leg `i`'s geometry at the pose of `r` and `p`; or-s into `failed` the
-/// lanes where the leg is out of its stroke, along its U-joint's first
-/// axis, or of zero length.
+/// What a leg gives beyond its efforts on the platform.
+#[derive(Clone, Copy)]
+struct LegResult<L> {
+    q: L,
+    qd: L,
+    /// The rod's force along the leg, the actuated row of `H^a` (eq. 16).
+    h_actuated: L,
+    /// Its row of `J_r^{-1}`, `[u, R b_i x u]`.
+    row: [L; 6],
+}
+
+/// Leg `i` at the platform's `motion` (see the module's header): its
+/// geometry, or-ing into `failed` the lanes where it is out of its stroke,
+/// along its U-joint's first axis, or of zero length; then its dynamics,
+/// its passive efforts added to the platform's `force` and `moment`.
 #[inline(always)]
-fn leg_geometry<L: Lanes>(
+fn leg_dynamics<L: Lanes>(
     m: &UpsModel,
     i: usize,
-    r: &Rot<L>,
-    p: V3<L>,
+    motion: &PlatformMotion<'_, L>,
     failed: &mut [L::Mask; 3],
-) -> LegGeometry<L> {
+    force: &mut V3<L>,
+    moment: &mut V3<L>,
+) -> LegResult<L> {
+    let PlatformMotion {
+        r,
+        p,
+        v,
+        w,
+        a_g,
+        turning,
+        gravity,
+    } = *motion;
     let zero = L::splat(0.0);
     let leg = &m.legs[i];
     let arm = r.apply_const(&leg.platform_point);
     let l = p.sub(V3::splat(&leg.base)).add(arm);
     let s1 = V3::splat(&leg.s1);
     let q2 = l.dot(l);
-    let q = q2.sqrt();
+    let qi = q2.sqrt();
     let c = s1.cross(l);
     let c2 = c.dot(c);
-    let in_stroke = L::and(L::splat(leg.stroke[0]).le(q), q.le(L::splat(leg.stroke[1])));
+    let in_stroke = L::and(
+        L::splat(leg.stroke[0]).le(qi),
+        qi.le(L::splat(leg.stroke[1])),
+    );
     failed[0] = L::or(failed[0], L::not(in_stroke));
     // |s1 x u| < threshold, squared and times q^2.
     failed[1] = L::or(failed[1], c2.lt(L::splat(m.ujoint_threshold_sq) * q2));
     failed[2] = L::or(failed[2], L::not(zero.lt(q2)));
     let cn = c2.sqrt();
-    let reciprocal = L::splat(1.0) / (q * cn);
+    let reciprocal = L::splat(1.0) / (qi * cn);
     let inv_q = cn * reciprocal;
-    let inv_c = q * reciprocal;
-    LegGeometry {
-        arm,
-        u: l.scale(inv_q),
-        s2: c.scale(inv_c),
-        q,
-        inv_q,
-        inv_c,
-        cn,
-        s1_l: s1.dot(l),
+    let inv_c = qi * reciprocal;
+    let u = l.scale(inv_q);
+    let s2 = c.scale(inv_c);
+    let s1_l = s1.dot(l);
+    let t = s2.cross(u);
+    let s1_u = s1_l * inv_q;
+    let n = cn * inv_q;
+    let k = s1_l * inv_c;
+    // From here on in the leg frame `(t, s2, u)`: a base vector's
+    // components along its axes, and every product with `u` a swap.
+    let frame = Rot { c: [t, s2, u] };
+
+    // Velocities (eq. 14): v_B = v + w x R b_i; `qd` is its `u` part
+    // and `w x u = (v_B - qd u) / q = (a, b, 0)`, `(a, b)` = `(wu_t,
+    // wu_s)`.
+    let w_arm = w.cross(arm);
+    let v_b = frame.apply_transpose(v.add(w_arm));
+    let qdi = v_b.z;
+    let (wu_t, wu_s) = (v_b.x * inv_q, v_b.y * inv_q);
+    // |w x u|^2, and `u x (w x u) = (-b, a, 0)`, whose part along `t`
+    // gives `lambda = k b`: `w = (-b, a, k b)`.
+    let ww = wu_t.mul_add(wu_t, wu_s * wu_s);
+    let kb = k * wu_s;
+    // Accelerations, `a_bg` less gravity: `a_B - g = a - g + dw x R b_i +
+    // w x (w x R b_i)`, the platform's turning applied to the arm. `turning = dw x u + w x (w x u)` is what a point
+    // of the leg at distance d from A_i gains beyond its sliding,
+    // `a_B = q turning + qdd u + 2 qd (w x u)`: across `u` that is
+    // `(a_B - 2 qd (w x u)) / q`, along `u` it is `-|w x u|^2`.
+    let a_bg = frame.apply_transpose(turning.apply_add(arm, a_g));
+    let (g_t, g_s) = (gravity.dot(t), gravity.dot(s2));
+    let two_qd = qdi + qdi;
+    let turning_t = (-two_qd).mul_add(wu_t, a_bg.x + g_t) * inv_q;
+    let turning_s = (-two_qd).mul_add(wu_s, a_bg.y + g_s) * inv_q;
+    // dw x u = turning - w x (w x u), with `w x (w x u) = (-k b^2,
+    // k a b, -|w x u|^2)`: no part along `u`.
+    let dwu_t = kb.mul_add(wu_s, turning_t);
+    let dwu_s = (-kb).mul_add(wu_t, turning_s);
+    // dw = u x (dw x u) + mu u = (-dwu_s, dwu_t, mu), `mu` from the
+    // derivative of the constraint: `-(w . s1)(w . s2) q / |c| - k (u x
+    // (dw x u)) . t`, with `w . s1 = b (n + k s1.u)` (`s1 = -n t +
+    // (s1.u) u`) and `w . s2 = a`.
+    let mu = k.mul_add(dwu_s, -(k.mul_add(s1_u, n) * (qi * inv_c) * wu_t * wu_s));
+
+    // Newton-Euler of cylinder and rod, one inertia in the frame
+    // `[s2, -t, u]`, where `w = (a, b, k b)` and `dw = (dwu_t, dwu_s,
+    // mu)`.
+    let wl = V3::new(wu_t, wu_s, kb);
+    let sigma = inertia_mul(
+        &leg.inertia,
+        leg.inertia_diagonal,
+        V3::new(dwu_t, dwu_s, mu),
+    )
+    .add(wl.cross(inertia_mul(&leg.inertia, leg.inertia_diagonal, wl)));
+    // `X` about A_i: cylinder at `c` (acceleration `c turning`), rod at
+    // `d = q - r` (acceleration `a_B - r turning`): `X = (m_c c^2 - m_r r
+    // d) turning + m_r d (a_B - g) - m_c c g`.
+    let rod_d = L::splat(leg.rod_mass).mul_add(qi, L::splat(-leg.rod_first));
+    let turning_arm = L::splat(-leg.rod_com).mul_add(rod_d, L::splat(leg.cylinder_second));
+    let cylinder_first = L::splat(leg.cylinder_first);
+    let x_t = turning_arm.mul_add(turning_t, rod_d.mul_add(a_bg.x, -(cylinder_first * g_t)));
+    let x_s = turning_arm.mul_add(turning_s, rod_d.mul_add(a_bg.y, -(cylinder_first * g_s)));
+    let h0 = n.mul_add(x_s + sigma.y, s1_u * sigma.z);
+    let h1 = x_t + sigma.x;
+    // The passive efforts through J_i^{-T} onto B_i, then the platform.
+    let f = s2.scale_add(h0 * inv_c, t.scale(h1 * inv_q));
+    *force = force.add(f);
+    *moment = moment.add(arm.cross(f));
+
+    // The rod's force along `u`: `m_r ((a_B - g) . u + r |w x u|^2)`.
+    let h_actuated = L::splat(leg.rod_mass).mul_add(a_bg.z, L::splat(leg.rod_first) * ww);
+    let angular = arm.cross(u);
+    LegResult {
+        q: qi,
+        qd: qdi,
+        h_actuated,
+        row: [u.x, u.y, u.z, angular.x, angular.y, angular.z],
     }
+}
+
+/// True in the lanes where every one of `x` is finite: `x_k 0` is NaN
+/// where `x_k` is NaN or infinite and a zero otherwise, so their sum is
+/// zero exactly where all are finite (one fused operation per value,
+/// against three for a test of each).
+#[inline(always)]
+pub fn all_finite<L: Lanes>(x: &[L]) -> L::Mask {
+    let zero = L::splat(0.0);
+    let mut poison = zero;
+    for v in x {
+        poison = v.mul_add(zero, poison);
+    }
+    poison.eq(zero)
 }
 
 /// `R = Rz(yaw) Ry(pitch) Rx(roll)` by columns.
@@ -144,7 +247,9 @@ fn rotation<L: Lanes>(roll: L, pitch: L, yaw: L) -> Rot<L> {
 /// bound holds for the computed factors, whose product differs from
 /// `J_r^{-1}` by rounding (Higham 9.3); the inverse's norm then differs
 /// from theirs by a relative `~ condition * eps`, some 1e-8 at the limit,
-/// so that half the limit leaves a margin of seven orders of magnitude.
+/// and the rows' computed norm from `UpsModel::norm_bound` by a few ulp at
+/// most, so that half the limit leaves a margin of seven orders of
+/// magnitude.
 const BOUND_MARGIN: f64 = 0.5;
 
 /// Inverse dynamics of `L::WIDTH` samples, `x` the 18 state columns; with
@@ -152,10 +257,7 @@ const BOUND_MARGIN: f64 = 0.5;
 #[inline(always)]
 pub fn ups_inverse<L: Lanes, const EXACT: bool>(m: &UpsModel, x: &[L; 18]) -> LaneResults<L> {
     let zero = L::splat(0.0);
-    let mut finite = x[0].is_finite();
-    for v in &x[1..] {
-        finite = L::and(finite, v.is_finite());
-    }
+    let finite = all_finite(x);
     let p = V3::new(x[0], x[1], x[2]);
     let v = V3::new(x[6], x[7], x[8]);
     let w = V3::new(x[9], x[10], x[11]);
@@ -164,15 +266,33 @@ pub fn ups_inverse<L: Lanes, const EXACT: bool>(m: &UpsModel, x: &[L; 18]) -> La
     let r = rotation(x[3], x[4], x[5]);
     let gravity = V3::splat(&m.gravity);
 
-    let mut q = [zero; 6];
-    let mut qd = [zero; 6];
-    let mut h_actuated = [zero; 6];
-
     // F_p of eq. (6) with the external wrench taken off; the legs add theirs.
+    // `dw x x + w x (w x x) = ([dw]x + w w^T - |w|^2 I) x`, by columns:
+    // one matrix for the platform's centre of mass and every leg's arm,
+    // nine operations each instead of eighteen.
+    let ww = w.dot(w);
+    let turning = Rot {
+        c: [
+            V3::new(
+                w.x.mul_add(w.x, -ww),
+                w.y.mul_add(w.x, dw.z),
+                w.z.mul_add(w.x, -dw.y),
+            ),
+            V3::new(
+                w.x.mul_add(w.y, -dw.z),
+                w.y.mul_add(w.y, -ww),
+                w.z.mul_add(w.y, dw.x),
+            ),
+            V3::new(
+                w.x.mul_add(w.z, dw.y),
+                w.y.mul_add(w.z, -dw.x),
+                w.z.mul_add(w.z, -ww),
+            ),
+        ],
+    };
     let ms = r.apply_const(&m.first_moment);
     let a_g = a.sub(gravity);
-    let w_ms = w.cross(ms);
-    let mut force = a_g.scale_add(L::splat(m.mass), dw.cross(ms).add(w.cross(w_ms)));
+    let mut force = turning.apply_add(ms, a_g.scale(L::splat(m.mass)));
     let w_p = r.apply_transpose(w);
     let dw_p = r.apply_transpose(dw);
     let spin_p = inertia_mul(&m.inertia, m.inertia_diagonal, dw_p).add(w_p.cross(inertia_mul(
@@ -189,125 +309,55 @@ pub fn ups_inverse<L: Lanes, const EXACT: bool>(m: &UpsModel, x: &[L; 18]) -> La
             .sub(V3::splat(&m.wrench_moment));
     }
 
-    // The legs' geometry first, all six: their square roots and divisions
-    // are then independent of one another and overlap, rather than each
-    // leg's long chain waiting on its own. (An array built whole, so that
-    // it is not first zeroed.)
+    // Each leg whole, geometry then dynamics, one after the other: its
+    // values die with it, so that few stay live beyond the platform's
+    // motion and wrench (with the six legs' geometry first, 84 values
+    // crossed the dynamics and were spilled). (Arrays built whole, so that
+    // they are not first zeroed.)
     let mut failed = [zero.lt(zero); 3];
-    let mut geometry = |i: usize| leg_geometry(m, i, &r, p, &mut failed);
-    let geometry = [
-        geometry(0),
-        geometry(1),
-        geometry(2),
-        geometry(3),
-        geometry(4),
-        geometry(5),
-    ];
-    let [out_of_stroke, singular_ujoint, singular_leg] = failed;
-
-    for (i, (g, leg)) in geometry.iter().zip(&m.legs).enumerate() {
-        let LegGeometry {
-            arm,
-            u,
-            s2,
-            q: qi,
-            inv_q,
-            inv_c,
-            cn,
-            s1_l,
-        } = *g;
-        let t = s2.cross(u);
-        let s1_u = s1_l * inv_q;
-        let n = cn * inv_q;
-        let k = s1_l * inv_c;
-        // From here on in the leg frame `(t, s2, u)`: a base vector's
-        // components along its axes, and every product with `u` a swap.
-        let in_leg = |x: V3<L>| V3::new(x.dot(t), x.dot(s2), x.dot(u));
-
-        // Velocities (eq. 14): v_B = v + w x R b_i; `qd` is its `u` part
-        // and `w x u = (v_B - qd u) / q = (a, b, 0)`, `(a, b)` = `(wu_t,
-        // wu_s)`.
-        let w_arm = w.cross(arm);
-        let v_b = in_leg(v.add(w_arm));
-        let qdi = v_b.z;
-        let (wu_t, wu_s) = (v_b.x * inv_q, v_b.y * inv_q);
-        // |w x u|^2, and `u x (w x u) = (-b, a, 0)`, whose part along `t`
-        // gives `lambda = k b`: `w = (-b, a, k b)`.
-        let ww = wu_t.mul_add(wu_t, wu_s * wu_s);
-        let kb = k * wu_s;
-        // Accelerations, `a_bg` less gravity: `a_B - g = a - g + dw x R b_i +
-        // w x (w x R b_i)`. `turning = dw x u + w x (w x u)` is what a point
-        // of the leg at distance d from A_i gains beyond its sliding,
-        // `a_B = q turning + qdd u + 2 qd (w x u)`: across `u` that is
-        // `(a_B - 2 qd (w x u)) / q`, along `u` it is `-|w x u|^2`.
-        let a_bg = in_leg(a_g.add(dw.cross(arm)).add(w.cross(w_arm)));
-        let (g_t, g_s) = (gravity.dot(t), gravity.dot(s2));
-        let two_qd = qdi + qdi;
-        let turning_t = (-two_qd).mul_add(wu_t, a_bg.x + g_t) * inv_q;
-        let turning_s = (-two_qd).mul_add(wu_s, a_bg.y + g_s) * inv_q;
-        // dw x u = turning - w x (w x u), with `w x (w x u) = (-k b^2,
-        // k a b, -|w x u|^2)`: no part along `u`.
-        let dwu_t = kb.mul_add(wu_s, turning_t);
-        let dwu_s = (-kb).mul_add(wu_t, turning_s);
-        // dw = u x (dw x u) + mu u = (-dwu_s, dwu_t, mu), `mu` from the
-        // derivative of the constraint: `-(w . s1)(w . s2) q / |c| - k (u x
-        // (dw x u)) . t`, with `w . s1 = b (n + k s1.u)` (`s1 = -n t +
-        // (s1.u) u`) and `w . s2 = a`.
-        let mu = k.mul_add(dwu_s, -(k.mul_add(s1_u, n) * (qi * inv_c) * wu_t * wu_s));
-
-        // Newton-Euler of cylinder and rod, one inertia in the frame
-        // `[s2, -t, u]`, where `w = (a, b, k b)` and `dw = (dwu_t, dwu_s,
-        // mu)`.
-        let inertia = |v| inertia_mul(&leg.inertia, leg.inertia_diagonal, v);
-        let wl = V3::new(wu_t, wu_s, kb);
-        let sigma = inertia(V3::new(dwu_t, dwu_s, mu)).add(wl.cross(inertia(wl)));
-        // `X` about A_i: cylinder at `c` (acceleration `c turning`), rod at
-        // `d = q - r` (acceleration `a_B - r turning`): `X = (m_c c^2 - m_r r
-        // d) turning + m_r d (a_B - g) - m_c c g`.
-        let rod_d = L::splat(leg.rod_mass).mul_add(qi, L::splat(-leg.rod_first));
-        let turning_arm = L::splat(-leg.rod_com).mul_add(rod_d, L::splat(leg.cylinder_second));
-        let cylinder_first = L::splat(leg.cylinder_first);
-        let x_t = turning_arm.mul_add(turning_t, rod_d.mul_add(a_bg.x, -(cylinder_first * g_t)));
-        let x_s = turning_arm.mul_add(turning_s, rod_d.mul_add(a_bg.y, -(cylinder_first * g_s)));
-        let h0 = n.mul_add(x_s + sigma.y, s1_u * sigma.z);
-        let h1 = x_t + sigma.x;
-        // The passive efforts through J_i^{-T} onto B_i, then the platform.
-        let f = s2.scale_add(h0 * inv_c, t.scale(h1 * inv_q));
-        force = force.add(f);
-        moment = moment.add(arm.cross(f));
-
-        q[i] = qi;
-        qd[i] = qdi;
-        // The rod's force along `u`: `m_r ((a_B - g) . u + r |w x u|^2)`.
-        h_actuated[i] = L::splat(leg.rod_mass).mul_add(a_bg.z, L::splat(leg.rod_first) * ww);
-    }
-
-    // J_r^{-1}'s rows `[u, R b_i x u]`, built whole after the legs' loop
-    // (rows stored by index inside the loop cost a zeroed matrix per
-    // batch).
-    let row = |i: usize| {
-        let LegGeometry { arm, u, .. } = geometry[i];
-        let angular = arm.cross(u);
-        [u.x, u.y, u.z, angular.x, angular.y, angular.z]
+    let motion = PlatformMotion {
+        r: &r,
+        p,
+        v,
+        w,
+        a_g,
+        turning,
+        gravity,
     };
-    let mut jr_inv = [row(0), row(1), row(2), row(3), row(4), row(5)];
+    let mut leg = |i: usize| leg_dynamics(m, i, &motion, &mut failed, &mut force, &mut moment);
+    let legs = [leg(0), leg(1), leg(2), leg(3), leg(4), leg(5)];
+    let [out_of_stroke, singular_ujoint, singular_leg] = failed;
+    let q = [
+        legs[0].q, legs[1].q, legs[2].q, legs[3].q, legs[4].q, legs[5].q,
+    ];
+    let qd = [
+        legs[0].qd, legs[1].qd, legs[2].qd, legs[3].qd, legs[4].qd, legs[5].qd,
+    ];
+    let mut jr_inv = [
+        legs[0].row,
+        legs[1].row,
+        legs[2].row,
+        legs[3].row,
+        legs[4].row,
+        legs[5].row,
+    ];
 
     // Condition number of the scaled J_r^{-1} (angular columns over rho):
-    // its 1-norm here, its inverse's from the factors below.
+    // its 1-norm from the rows, its inverse's from the factors below.
     let rho = L::splat(m.platform_radius);
     let inv_rho = L::splat(1.0 / m.platform_radius);
-    let mut norm = zero;
-    for k in 0..6 {
-        let mut column = zero;
-        for row in &jr_inv {
-            column = column + row[k].abs();
-        }
-        norm = max(norm, if k < 3 { column } else { column * inv_rho });
-    }
     let lu = Lu::new(&mut jr_inv);
     let non_finite = L::not(finite);
     let limit = L::splat(m.condition_limit);
     let exact = || {
+        let mut norm = zero;
+        for k in 0..6 {
+            let mut column = zero;
+            for leg in &legs {
+                column = column + leg.row[k].abs();
+            }
+            norm = max(norm, if k < 3 { column } else { column * inv_rho });
+        }
         let condition = norm * lu.inverse_norm(rho);
         let singular = L::or(lu.singular, L::not(condition.le(limit)));
         (condition, singular)
@@ -322,7 +372,9 @@ pub fn ups_inverse<L: Lanes, const EXACT: bool>(m: &UpsModel, x: &[L; 18]) -> La
             L::or(non_finite, out_of_stroke),
             L::or(singular_ujoint, singular_leg),
         );
-        let bound = norm * lu.inverse_norm_bound(rho);
+        // The rows' norm bounded by the robot's constant (`norm_bound`):
+        // no pass over the rows unless the bound fails.
+        let bound = L::splat(m.norm_bound) * lu.inverse_norm_bound(rho);
         let cleared = bound.le(L::splat(m.condition_limit * BOUND_MARGIN));
         let unsure = L::and(L::not(cleared), L::not(failed));
         if L::bits(unsure) != 0 {
@@ -342,7 +394,7 @@ pub fn ups_inverse<L: Lanes, const EXACT: bool>(m: &UpsModel, x: &[L; 18]) -> La
             - L::select(qd[i].lt(zero), L::splat(1.0), zero);
         tau[i] = L::splat(leg.viscous).mul_add(
             qd[i],
-            L::splat(leg.coulomb).mul_add(sign, h_actuated[i] + projected[i]),
+            L::splat(leg.coulomb).mul_add(sign, legs[i].h_actuated + projected[i]),
         );
     }
 

@@ -109,6 +109,12 @@ impl<L: Lanes> Rot<L> {
         self.c[0].scale_add(v.x, self.c[1].scale_add(v.y, self.c[2].scale(v.z)))
     }
 
+    /// `R v + o`, fused.
+    #[inline(always)]
+    pub fn apply_add(&self, v: V3<L>, o: V3<L>) -> V3<L> {
+        self.c[0].scale_add(v.x, self.c[1].scale_add(v.y, self.c[2].scale_add(v.z, o)))
+    }
+
     /// `R^T v`.
     #[inline(always)]
     pub fn apply_transpose(&self, v: V3<L>) -> V3<L> {

@@ -152,6 +152,14 @@ impl Lanes for Counted {
         tally(Kind::Other);
         self.0 == o.0
     }
+    fn larger(self, o: Self) -> Self {
+        tally(Kind::Other);
+        if o.0 > self.0 {
+            o
+        } else {
+            self
+        }
+    }
     fn select(mask: bool, a: Self, b: Self) -> Self {
         tally(Kind::Other);
         if mask {

@@ -58,6 +58,9 @@ pub trait Lanes:
     fn le(self, other: Self) -> Self::Mask;
     /// `self == other` per lane (false if either is NaN).
     fn eq(self, other: Self) -> Self::Mask;
+    /// Per lane `other` where it is greater than `self`, else `self` (so
+    /// `self` where `other` is NaN or equal): one instruction on x86.
+    fn larger(self, other: Self) -> Self;
     /// Per lane: `a` where `mask`, else `b`.
     fn select(mask: Self::Mask, a: Self, b: Self) -> Self;
     /// Lane-wise and.

@@ -48,6 +48,14 @@ impl Lanes for f64 {
         self == other
     }
     #[inline(always)]
+    fn larger(self, other: Self) -> Self {
+        if other > self {
+            other
+        } else {
+            self
+        }
+    }
+    #[inline(always)]
     fn select(mask: bool, a: Self, b: Self) -> Self {
         if mask {
             a

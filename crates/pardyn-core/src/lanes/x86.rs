@@ -139,6 +139,11 @@ impl Lanes for F64x4 {
         unsafe { _mm256_cmp_pd::<_CMP_EQ_OQ>(self.0, o.0) }
     }
     #[inline(always)]
+    fn larger(self, o: Self) -> Self {
+        // `vmaxpd` gives its second operand where the first is not greater.
+        unsafe { F64x4(_mm256_max_pd(o.0, self.0)) }
+    }
+    #[inline(always)]
     fn select(mask: __m256d, a: Self, b: Self) -> Self {
         unsafe { F64x4(_mm256_blendv_pd(b.0, a.0, mask)) }
     }
@@ -209,6 +214,11 @@ impl Lanes for F64x8 {
     #[inline(always)]
     fn eq(self, o: Self) -> __mmask8 {
         unsafe { _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(self.0, o.0) }
+    }
+    #[inline(always)]
+    fn larger(self, o: Self) -> Self {
+        // `vmaxpd` gives its second operand where the first is not greater.
+        unsafe { F64x8(_mm512_max_pd(o.0, self.0)) }
     }
     #[inline(always)]
     fn select(mask: __mmask8, a: Self, b: Self) -> Self {
