@@ -38,13 +38,33 @@ fn design(out: &Path, args: &[&str]) {
     ok(run(&all));
 }
 
-/// The design workload's duty as a plain workload on `robot`.
-fn plain_workload(robot: &Path) -> String {
-    let text = std::fs::read_to_string(root().join(STUDY)).expect("study");
+/// The envelopes of the design workload `study`'s duty run as a plain
+/// workload on `robot`, in `dir`.
+fn plain_envelopes(dir: &Path, study: &str, robot: &Path) -> RecordBatch {
+    let text = std::fs::read_to_string(root().join(study)).expect("study");
     let mut table: toml::Table = text.parse().expect("toml");
     table.remove("design");
     table.insert("robot".into(), toml::Value::String(s(robot).to_string()));
-    toml::to_string(&table).expect("toml")
+    let workload = dir.join("plain.toml");
+    std::fs::write(&workload, toml::to_string(&table).expect("toml")).expect("write");
+    let plain = dir.join("plain");
+    ok(run(&[
+        "run",
+        s(&workload),
+        "--out",
+        s(&plain),
+        "--no-plots",
+        "-q",
+    ]));
+    read_parquet(&plain.join("envelopes.parquet"))
+}
+
+/// The largest value of a float column.
+fn column_max(b: &RecordBatch, name: &str) -> f64 {
+    f64s(b, name)
+        .into_iter()
+        .flatten()
+        .fold(f64::NEG_INFINITY, f64::max)
 }
 
 #[test]
@@ -83,24 +103,8 @@ fn a_variants_row_is_a_plain_run_of_the_robot_file_it_writes() {
         std::fs::read_to_string(&robot).expect("written robot")
     );
 
-    let workload = dir.path().join("plain.toml");
-    std::fs::write(&workload, plain_workload(&robot)).expect("write");
-    let plain = dir.path().join("plain");
-    ok(run(&[
-        "run",
-        s(&workload),
-        "--out",
-        s(&plain),
-        "--no-plots",
-        "-q",
-    ]));
-    let env = read_parquet(&plain.join("envelopes.parquet"));
-    let max = |name: &str| {
-        f64s(&env, name)
-            .into_iter()
-            .flatten()
-            .fold(f64::NEG_INFINITY, f64::max)
-    };
+    let env = plain_envelopes(dir.path(), STUDY, &robot);
+    let max = |name: &str| column_max(&env, name);
     let row = |name: &str| f64s(&designs, name)[best].expect(name);
     assert_eq!(row("peak_force"), max("peak_abs_tau"));
     assert_eq!(row("peak_speed"), max("peak_abs_qd"));
@@ -521,30 +525,10 @@ fn the_delta_study_ranks_arm_layouts_and_its_best_row_is_a_plain_run() {
     assert_eq!(member.legs.len(), 3);
     assert_eq!(member.dof.count(), 3);
 
-    let text = std::fs::read_to_string(root().join("workloads/design-delta.toml")).expect("study");
-    let mut table: toml::Table = text.parse().expect("toml");
-    table.remove("design");
-    table.insert("robot".into(), toml::Value::String(s(&robot).to_string()));
-    let workload = dir.path().join("plain.toml");
-    std::fs::write(&workload, toml::to_string(&table).expect("toml")).expect("write");
-    let plain = dir.path().join("plain");
-    ok(run(&[
-        "run",
-        s(&workload),
-        "--out",
-        s(&plain),
-        "--no-plots",
-        "-q",
-    ]));
-    let env = read_parquet(&plain.join("envelopes.parquet"));
+    let env = plain_envelopes(dir.path(), "workloads/design-delta.toml", &robot);
     let actuator = column::<arrow::array::UInt8Array>(&env, "actuator");
     assert!((0..env.num_rows()).all(|r| (1..=3).contains(&actuator.value(r))));
-    let max = |name: &str| {
-        f64s(&env, name)
-            .into_iter()
-            .flatten()
-            .fold(f64::NEG_INFINITY, f64::max)
-    };
+    let max = |name: &str| column_max(&env, name);
     let row = |name: &str| f64s(&d, name)[best].expect(name);
     assert_eq!(row("peak_force"), max("peak_abs_tau"));
     assert_eq!(row("peak_speed"), max("peak_abs_qd"));

@@ -135,22 +135,16 @@ def closure_jacobian(m: mujoco.MjModel, d: mujoco.MjData) -> np.ndarray:
     minus the platform's velocity at the same point, then the same for the
     point on each platform U-joint's platform-side axis (u of them), on its
     cross body."""
-    rows = []
-    platform = m.body("platform").id
-    for i in legs(m):
-        point = d.site(f"leg{i}_s").xpos.copy()
+    def relative(site: str, body: str) -> np.ndarray:
+        point = d.site(site).xpos.copy()
         leg = np.zeros((3, m.nv))
         plat = np.zeros((3, m.nv))
-        mujoco.mj_jac(m, d, leg, None, point, m.body(f"leg{i}_link3").id)
-        mujoco.mj_jac(m, d, plat, None, point, platform)
-        rows.append(leg - plat)
-    for i in crossed_legs(m):
-        point = d.site(f"leg{i}_u").xpos.copy()
-        leg = np.zeros((3, m.nv))
-        plat = np.zeros((3, m.nv))
-        mujoco.mj_jac(m, d, leg, None, point, m.body(f"leg{i}_cross").id)
-        mujoco.mj_jac(m, d, plat, None, point, platform)
-        rows.append(leg - plat)
+        mujoco.mj_jac(m, d, leg, None, point, m.body(body).id)
+        mujoco.mj_jac(m, d, plat, None, point, m.body("platform").id)
+        return leg - plat
+
+    rows = [relative(f"leg{i}_s", f"leg{i}_link3") for i in legs(m)]
+    rows += [relative(f"leg{i}_u", f"leg{i}_cross") for i in crossed_legs(m)]
     return np.vstack(rows)
 
 
