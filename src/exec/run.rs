@@ -3,6 +3,7 @@
 //! consumer thread, so that memory stays flat however many samples there
 //! are and results are identical whatever the threads and chunk size.
 
+use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::sync_channel;
@@ -529,6 +530,14 @@ impl SampleRange {
     }
 }
 
+thread_local! {
+    /// Each thread's chunk buffers, kept from chunk to chunk and run to run:
+    /// `map_init` would build them anew for every piece of work rayon
+    /// splits off, and sizing them (zeroed) cost 66 instructions a pose of
+    /// an envelope-only sweep's 1,200.
+    static THREAD_SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
+}
+
 /// Computes the samples of `ranges` (in order) chunk by chunk, hands their
 /// rows (from `rows`, built on the workers) to `sink` in sample order and
 /// every completed stripe of envelopes to `on_stripe`, in order. Ranges
@@ -574,23 +583,31 @@ pub fn run_ranges<B: RowBuilder, S: ChunkSink<Rows = B::Rows>>(
         })
     });
     let capacity_models = &capacity_models;
+    let evaluate = |scratch: &mut Scratch, chunk: Chunk| {
+        let mut r = compute_chunk(workload, &dynamics, plan, chunk, needs, scratch);
+        if capacity_wanted && matches!(plan.jobs[chunk.job].source, Source::Workspace(_)) {
+            r.capacity = Some(sweep_capacity(
+                workload,
+                plan,
+                chunk,
+                capacity_models,
+                &mut scratch.ws,
+            ));
+        }
+        let chunk_rows = rows.rows(&r)?;
+        progress(chunk.len as u64);
+        Ok((r, chunk_rows))
+    };
     let compute = |batch: Vec<Chunk>| -> Result<Vec<Computed<B::Rows>>, SinkError> {
         batch
             .into_par_iter()
-            .map_init(Scratch::default, |scratch, chunk| {
-                let mut r = compute_chunk(workload, &dynamics, plan, chunk, needs, scratch);
-                if capacity_wanted && matches!(plan.jobs[chunk.job].source, Source::Workspace(_)) {
-                    r.capacity = Some(sweep_capacity(
-                        workload,
-                        plan,
-                        chunk,
-                        capacity_models,
-                        &mut scratch.ws,
-                    ));
-                }
-                let chunk_rows = rows.rows(&r)?;
-                progress(chunk.len as u64);
-                Ok((r, chunk_rows))
+            .map(|chunk| {
+                THREAD_SCRATCH.with(|cell| match cell.try_borrow_mut() {
+                    Ok(mut scratch) => evaluate(&mut scratch, chunk),
+                    // This thread is already inside a chunk (rayon ran
+                    // another one while it waited): buffers of its own.
+                    Err(_) => evaluate(&mut Scratch::default(), chunk),
+                })
             })
             .collect()
     };
