@@ -4,14 +4,15 @@
 //! free body; each loop closed by a `connect` equality at the leg's
 //! joint centre on the platform, and where that joint is a U-joint, by a
 //! cross body turning on the rod and a second `connect` on the cross's
-//! platform-side axis; a `motor` on every actuated joint. `docs/mjcf.md` says what is exported, what is
-//! not, and why the solver settings are these.
+//! platform-side axis; a `motor` on every actuated joint. `docs/mjcf.md`
+//! says what is exported, what is not, and why the solver settings are
+//! these.
 
 use std::fmt::Write;
 
 use nalgebra::{Rotation3, UnitQuaternion};
 
-use crate::kinematics::{inverse_geometry, robot_geometry};
+use crate::kinematics::{cross_axis, inverse_geometry, robot_geometry};
 use crate::math::{Mat3, Real, Vec3};
 use crate::model::{JointType, Leg, LinkInertia, PlatformJoint, Robot};
 use crate::state::{State, Status};
@@ -148,11 +149,7 @@ pub fn to_mjcf(robot: &Robot, options: &MjcfOptions) -> Result<String, MjcfError
         let cross = match leg.platform_joint {
             PlatformJoint::Spherical => None,
             PlatformJoint::Universal { axis } => {
-                let last_hinge = (0..3)
-                    .rev()
-                    .find(|&j| leg.chain.joints[j].kind == JointType::Revolute)
-                    .unwrap_or(2);
-                let s2 = frames[2].transpose() * frames[last_hinge].column(2);
+                let s2 = frames[2].transpose() * cross_axis(leg, g);
                 let a = frames[2].transpose() * (rotation * axis);
                 crosses.push((i + 1, leg.platform_point + axis * arm));
                 Some((s2, a * arm))
@@ -261,14 +258,13 @@ fn write_leg(
                 let _ = writeln!(
                     x,
                     "{indent}  <body name=\"leg{n}_cross\" pos=\"{}\">\n{indent}    \
-                     <inertial pos=\"0 0 0\" mass=\"{}\" diaginertia=\"{i} {i} {i}\"/>\n{indent}    \
+                     <inertial pos=\"0 0 0\" mass=\"{m}\" diaginertia=\"{m} {m} {m}\"/>\n{indent}    \
                      <joint name=\"leg{n}_u\" type=\"hinge\" pos=\"0 0 0\" axis=\"{}\"/>\n{indent}    \
                      <site name=\"leg{n}_u\" pos=\"{}\" size=\"0.005\"/>\n{indent}  </body>",
                     vec3(&chain.end),
-                    num(CROSS_MASS),
                     vec3(&s2),
                     vec3(&site),
-                    i = num(CROSS_MASS),
+                    m = num(CROSS_MASS),
                 );
             }
         }

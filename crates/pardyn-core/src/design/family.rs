@@ -143,15 +143,6 @@ impl FamilyKind {
         }
     }
 
-    /// The family file's `kind`.
-    pub fn family_name(self) -> &'static str {
-        match self {
-            FamilyKind::Delta => "Delta",
-            FamilyKind::Upu => "3-UPU",
-            other => other.name(),
-        }
-    }
-
     /// Whether members are hexapods (six legs, six degrees of freedom)
     /// rather than three-legged translational robots.
     fn is_hexapod(self) -> bool {
@@ -178,25 +169,31 @@ impl FamilyKind {
                 Err((k, format!("must be positive, found {x}")))
             }
         };
-        match self {
-            FamilyKind::Delta | FamilyKind::Upu => {
-                for k in [0, 1, 3] {
-                    positive(k)?;
-                }
-                let h = values[2];
-                if !(h.is_finite() && h != 0.0) {
-                    return Err((2, format!("must be finite and not zero, found {h}")));
-                }
-                if self == FamilyKind::Delta {
-                    return positive(4);
-                }
-                let (lo, hi) = (values[3], values[4]);
-                if !(hi.is_finite() && hi > lo) {
-                    return Err((4, format!("must be above stroke_min ({lo}), found {hi}")));
-                }
-                return Ok(());
+        // `stroke_max` (at `hi`) above `stroke_min` (just before it).
+        let stroke = |hi: usize| -> Result<(), (usize, String)> {
+            let (lo, hi_value) = (values[hi - 1], values[hi]);
+            if hi_value.is_finite() && hi_value > lo {
+                Ok(())
+            } else {
+                Err((
+                    hi,
+                    format!("must be above stroke_min ({lo}), found {hi_value}"),
+                ))
             }
-            FamilyKind::Ups | FamilyKind::Rus | FamilyKind::Pus => {}
+        };
+        if !self.is_hexapod() {
+            for k in [0, 1, 3] {
+                positive(k)?;
+            }
+            let h = values[2];
+            if !(h.is_finite() && h != 0.0) {
+                return Err((2, format!("must be finite and not zero, found {h}")));
+            }
+            return match self {
+                FamilyKind::Delta => positive(4),
+                // 3-UPU.
+                _ => stroke(4),
+            };
         }
         for k in [0, 1, 4, 5] {
             positive(k)?;
@@ -213,22 +210,18 @@ impl FamilyKind {
             }
         }
         match self {
-            FamilyKind::Ups => {
-                let (lo, hi) = (values[5], values[6]);
-                if !(hi.is_finite() && hi > lo) {
-                    return Err((6, format!("must be above stroke_min ({lo}), found {hi}")));
-                }
-            }
-            FamilyKind::Rus => positive(6)?,
+            FamilyKind::Ups => stroke(6),
             FamilyKind::Pus => {
                 let x = values[6];
-                if !(x.is_finite() && (0.0..90.0).contains(&x)) {
-                    return Err((6, format!("a tilt from 0 to 90 deg (exclusive), found {x}")));
+                if x.is_finite() && (0.0..90.0).contains(&x) {
+                    Ok(())
+                } else {
+                    Err((6, format!("a tilt from 0 to 90 deg (exclusive), found {x}")))
                 }
             }
-            FamilyKind::Delta | FamilyKind::Upu => {}
+            // RUS (the translational kinds returned above).
+            _ => positive(6),
         }
-        Ok(())
     }
 }
 

@@ -14,10 +14,22 @@
 
 use std::path::Path;
 
-use super::{place_legs, RobotGeometry, JACOBIAN_CONDITION_LIMIT};
+use super::{place_legs, LegGeometry, RobotGeometry, JACOBIAN_CONDITION_LIMIT};
 use crate::math::{invert6, Mat3, Mat6, Real, Vec3, Vec6, LEGS};
-use crate::model::{JointType, ModelError, PlatformJoint, Robot, DOF_TOLERANCE};
+use crate::model::{JointType, Leg, ModelError, PlatformJoint, Robot, DOF_TOLERANCE};
 use crate::state::{State, Status};
+
+/// The leg frame's x axis `s2_i` at the geometry `g` (base frame): the
+/// axis of the chain's last revolute joint, the U-joint's second, which a
+/// U-joint at the platform's cross also turns about in the leg. Zero for a
+/// chain without revolute joints, which no leg kind has.
+pub fn cross_axis(leg: &Leg, g: &LegGeometry) -> Vec3 {
+    leg.chain
+        .joints
+        .iter()
+        .rposition(|joint| joint.kind == JointType::Revolute)
+        .map_or_else(Vec3::zeros, |j| g.o_axis[j])
+}
 
 /// Leg `i`'s constraint wrench `[f; n]` about the platform origin (base
 /// axes, linear first), unit couple, or `None` for a ball joint; `Err`
@@ -32,11 +44,10 @@ pub(crate) fn constraint_wrench(
         return Ok(None);
     };
     let lg = &g.legs[i];
-    let mut s2 = Vec3::zeros();
+    let s2 = cross_axis(leg, lg);
     let mut w = Mat3::zeros();
     for (j, joint) in leg.chain.joints.iter().enumerate() {
         if joint.kind == JointType::Revolute {
-            s2 = lg.o_axis[j];
             w += lg.o_axis[j] * lg.jacobian_inv.row(j);
         }
     }

@@ -11,7 +11,7 @@ pub mod leg;
 use crate::math::{invert6, Mat3, Mat6, Real, Vec3, Vec6, LEGS};
 use crate::model::{Leg, Robot};
 use crate::state::{State, Status};
-pub use constraints::validate_degrees_of_freedom;
+pub use constraints::{cross_axis, validate_degrees_of_freedom};
 pub use leg::{
     acceleration_recursion, inverse_geometry, leg_geometry, velocity_recursion, JointPositions,
     LegGeometry, LegMotion, LinkMotion, LEG_JACOBIAN_THRESHOLD, UJOINT_THRESHOLD,
