@@ -185,15 +185,25 @@ fn assert_row_matches(robot: &Robot, state: &State, out: &KernelOutput, k: usize
     }
 }
 
+/// Every leg kind, and robots mixing them.
+const KINDS: [Kind; 5] = [
+    Kind::Ups,
+    Kind::Rus,
+    Kind::Pus,
+    Kind::RusTilted,
+    Kind::Mixed,
+];
+
 #[test]
 fn batched_equals_the_scalar_reference_on_random_robots_and_states() {
     let mut rng = ChaCha8Rng::seed_from_u64(606);
     let isas = isas();
     let mut compared = 0;
     for r in 0..40 {
-        let spec = random_robot(&mut rng, Kind::Ups, FULL);
+        let kind = KINDS[r % KINDS.len()];
+        let spec = random_robot(&mut rng, kind, FULL);
         let robot = spec.robot();
-        let model = UpsModel::new(&robot).expect("a UPS robot");
+        let model = UpsModel::new(&robot).expect("a robot of six legs and six degrees of freedom");
         // 19 samples: two full AVX-512 batches and a tail of 3 (four
         // AVX2 batches and a tail of 3).
         let states: Vec<State> = (0..19)
@@ -205,7 +215,7 @@ fn batched_equals_the_scalar_reference_on_random_robots_and_states() {
             for (k, s) in states.iter().enumerate() {
                 assert_eq!(out.status[k], Status::Ok);
                 assert!(out.condition[k] >= 1.0 && out.condition[k].is_finite());
-                assert_row_matches(&robot, s, &out, k, isa.name());
+                assert_row_matches(&robot, s, &out, k, &format!("{kind:?} {}", isa.name()));
                 compared += 1;
             }
         }
@@ -379,14 +389,65 @@ fn statuses_agree_with_the_reference_near_the_condition_limit() {
 }
 
 #[test]
-fn robots_with_rus_or_pus_legs_have_no_batched_form() {
-    for name in ["rus", "pus"] {
+fn robots_with_fewer_than_six_degrees_of_freedom_have_no_batched_form() {
+    for name in ["delta", "tsai-3upu"] {
         let path = format!(
             "{}/workloads/robots/{name}.toml",
             env!("CARGO_MANIFEST_DIR")
         );
         let robot = Robot::from_file(std::path::Path::new(&path)).expect(name);
         assert!(UpsModel::new(&robot).is_none());
+    }
+}
+
+/// RUS, PUS and mixed robots (the shipped ones and random ones) over poses
+/// far from home, with rates: lanes that are unreachable, out of stroke,
+/// singular or ok side by side, each with the reference's status, NaN
+/// pattern and values.
+#[test]
+fn rod_legs_get_the_reference_status_and_values_far_from_home() {
+    let mut robots = Vec::new();
+    for name in ["rus", "rus-tilted", "pus"] {
+        let path = format!(
+            "{}/workloads/robots/{name}.toml",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let robot = Robot::from_file(std::path::Path::new(&path)).expect(name);
+        let home = robot.home.expect("home");
+        robots.push((name.to_string(), robot, home));
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(707);
+    for kind in [Kind::Rus, Kind::Pus, Kind::RusTilted, Kind::Mixed] {
+        let spec = random_robot(&mut rng, kind, FULL);
+        robots.push((format!("{kind:?}"), spec.robot(), spec.nominal));
+    }
+    let mut seen = std::collections::BTreeSet::new();
+    for (name, robot, home) in &robots {
+        let model = UpsModel::new(robot).expect(name);
+        let states: Vec<State> = (0..64)
+            .map(|_| {
+                let mut x = [0.0; 18];
+                for (i, xi) in x.iter_mut().enumerate() {
+                    let spread = if i < 3 { 0.15 } else { 0.6 };
+                    *xi = if i < 6 {
+                        home[i] + rng.random_range(-spread..spread)
+                    } else {
+                        rng.random_range(-2.0..2.0)
+                    };
+                }
+                State::from_array(&x)
+            })
+            .collect();
+        for isa in isas() {
+            let out = run(&model, isa, &states);
+            for (k, s) in states.iter().enumerate() {
+                assert_row_matches(robot, s, &out, k, &format!("{name} {}", isa.name()));
+                seen.insert(out.status[k]);
+            }
+        }
+    }
+    for s in [Status::Ok, Status::Unreachable, Status::OutOfStroke] {
+        assert!(seen.contains(&s), "no lane gave {s}: {seen:?}");
     }
 }
 

@@ -33,6 +33,8 @@ pub enum Kind {
     /// RUS legs whose U-joint's first axis is tilted in the crank frame
     /// (`u_axis`).
     RusTilted,
+    /// Each leg of one of the kinds of [`Kind::ALL`], drawn at random.
+    Mixed,
 }
 
 impl Kind {
@@ -355,6 +357,7 @@ fn leg(rng: &mut ChaCha8Rng, kind: Kind, base: V3, theta: f64, bpt: V3) -> Optio
                 rod: leg_body(rng, 0.3),
             }
         }
+        Kind::Mixed => unreachable!("each leg is drawn with a kind of its own"),
         Kind::Rus | Kind::RusTilted => {
             let tangent = V3::new(-theta.sin(), theta.cos(), 0.0);
             let sign = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
@@ -472,7 +475,11 @@ pub fn random_robot(rng: &mut ChaCha8Rng, kind: Kind, options: Options) -> Spec 
             let b = V3::new(rp * tp.cos(), rp * tp.sin(), u(rng, -0.05, 0.05)) + u3(rng, 0.02);
             let base = V3::new(rb * tb.cos(), rb * tb.sin(), 0.0) + u3(rng, 0.02);
             let bpt = p0 + r0 * b;
-            let spec = (0..100).find_map(|_| leg(rng, kind, base, tb, bpt));
+            let leg_kind = match kind {
+                Kind::Mixed => Kind::ALL[rng.random_range(0..Kind::ALL.len())],
+                kind => kind,
+            };
+            let spec = (0..100).find_map(|_| leg(rng, leg_kind, base, tb, bpt));
             let Some(spec) = spec else {
                 break;
             };

@@ -3,34 +3,52 @@
 //! with the widest unit of this processor ([`Isa::detect`]): eight samples
 //! at a time with AVX-512F, four with AVX2 + FMA, one otherwise.
 //!
-//! Robots with RUS or PUS legs have no batched form; [`UpsModel::new`]
-//! says so and callers use `dynamics::inverse_dynamics_with`.
+//! Every leg kind has its closed form on lanes: UPS legs in `ups`, RUS and
+//! PUS legs in `rod_leg`; a robot may mix them. Robots with fewer than six
+//! degrees of freedom have no batched form; [`UpsModel::new`] says so and
+//! callers use `dynamics::inverse_dynamics_with`.
 
 mod lu;
 mod reduce;
+mod rod_leg;
 mod ups;
 mod vec3;
 
 use crate::envelope::{CaseEnvelope, Place};
-use crate::kinematics::{robot_geometry, JACOBIAN_CONDITION_LIMIT, UJOINT_THRESHOLD};
+use crate::kinematics::{
+    robot_geometry, JACOBIAN_CONDITION_LIMIT, LEG_JACOBIAN_THRESHOLD, UJOINT_THRESHOLD,
+};
 use crate::lanes::counting::{count, Counted, OperationCount};
 use crate::lanes::{Isa, Lanes};
 use crate::math::{Real, Vec3, LEGS};
 use crate::model::{LegKind, Robot};
 use crate::state::{State, Status};
 use reduce::{LaneEnvelope, LaneStatus};
+use rod_leg::RodLeg;
 use ups::{ups_inverse, LaneResults};
+
+/// One leg's constants: what every kind has, and its kind's.
+#[derive(Clone, Copy, Debug)]
+struct KernelLeg {
+    platform_point: [Real; 3],
+    /// `[min, max]`, infinite where unlimited.
+    stroke: [Real; 2],
+    viscous: Real,
+    coulomb: Real,
+    kind: KernelLegKind,
+}
+
+#[derive(Clone, Copy, Debug)]
+enum KernelLegKind {
+    Ups(UpsLeg),
+    Rod(RodLeg),
+}
 
 /// One UPS leg's constants, flattened for broadcasting into lanes.
 #[derive(Clone, Copy, Debug)]
 struct UpsLeg {
     base: [Real; 3],
     s1: [Real; 3],
-    platform_point: [Real; 3],
-    /// `[min, max]`, infinite where unlimited.
-    stroke: [Real; 2],
-    viscous: Real,
-    coulomb: Real,
     /// `m_c c` and `m_c c^2`: the cylinder's first and second moments of
     /// mass about `A_i` (its centre at `c` from `A_i`).
     cylinder_first: Real,
@@ -44,11 +62,12 @@ struct UpsLeg {
     inertia_diagonal: bool,
 }
 
-/// A 6-UPS robot in the form the batched kernel reads.
+/// A robot with six degrees of freedom and six legs (UPS, RUS or PUS, in
+/// any mix) in the form the batched kernel reads.
 #[derive(Clone, Debug)]
 pub struct UpsModel {
     /// In the kernel's row order (`order`).
-    legs: [UpsLeg; LEGS],
+    legs: [KernelLeg; LEGS],
     gravity: [Real; 3],
     mass: Real,
     first_moment: [Real; 3],
@@ -60,11 +79,14 @@ pub struct UpsModel {
     wrench_at: [Real; 3],
     wrench_moment: [Real; 3],
     platform_radius: Real,
-    /// An upper bound on the 1-norm of the scaled `J_r^{-1}` at any pose:
-    /// its rows are `[u, R b_i x u]` with `|u| = 1`, so a column sums to
-    /// at most 6 over the legs, an angular one to `sum |b_i| / rho`.
-    norm_bound: Real,
+    /// For 6-UPS robots, an upper bound on the 1-norm of the scaled
+    /// `J_r^{-1}` at any pose: its rows are `[u, R b_i x u]` with `|u| =
+    /// 1`, so a column sums to at most 6 over the legs, an angular one to
+    /// `sum |b_i| / rho`. A RUS or PUS leg's row `w / (j_a . w)` has no
+    /// such bound: the norm is then taken from the rows.
+    norm_bound: Option<Real>,
     ujoint_threshold_sq: Real,
+    leg_threshold_sq: Real,
     condition_limit: Real,
     /// `order[j]`: the robot's leg that is row `j` of the kernel's
     /// `J_r^{-1}`, in the order partial pivoting takes at `home` (see
@@ -101,8 +123,8 @@ fn array9(m: &crate::math::Mat3) -> [Real; 9] {
 }
 
 impl UpsModel {
-    /// The robot's constants, or `None` if a leg is not UPS or the platform
-    /// has fewer than six degrees of freedom.
+    /// The robot's constants, or `None` if the platform has fewer than six
+    /// degrees of freedom or the robot fewer than six legs.
     pub fn new(robot: &Robot) -> Option<Self> {
         // The kernel's lanes carry six legs and `S = E_6`.
         if !robot.dof.is_full() {
@@ -110,33 +132,38 @@ impl UpsModel {
         }
         let mut legs = Vec::with_capacity(LEGS);
         for leg in &robot.legs {
-            let LegKind::Ups {
-                base,
-                u_axis,
-                cylinder,
-                rod,
-            } = &leg.kind
-            else {
-                return None;
+            let kind = match &leg.kind {
+                LegKind::Ups {
+                    base,
+                    u_axis,
+                    cylinder,
+                    rod,
+                } => {
+                    let inertia = array9(&(cylinder.inertia + rod.inertia));
+                    KernelLegKind::Ups(UpsLeg {
+                        base: array3(base),
+                        s1: array3(u_axis),
+                        cylinder_first: cylinder.mass * cylinder.com,
+                        cylinder_second: cylinder.mass * cylinder.com * cylinder.com,
+                        rod_mass: rod.mass,
+                        rod_com: rod.com,
+                        rod_first: rod.mass * rod.com,
+                        inertia,
+                        inertia_diagonal: vec3::is_diagonal(&inertia),
+                    })
+                }
+                kind => KernelLegKind::Rod(RodLeg::new(kind, &leg.chain)?),
             };
-            let stroke = leg.stroke.unwrap_or([Real::NEG_INFINITY, Real::INFINITY]);
-            legs.push(UpsLeg {
-                base: array3(base),
-                s1: array3(u_axis),
+            legs.push(KernelLeg {
                 platform_point: array3(&leg.platform_point),
-                stroke,
+                stroke: leg.stroke.unwrap_or([Real::NEG_INFINITY, Real::INFINITY]),
                 viscous: leg.viscous,
                 coulomb: leg.coulomb,
-                cylinder_first: cylinder.mass * cylinder.com,
-                cylinder_second: cylinder.mass * cylinder.com * cylinder.com,
-                rod_mass: rod.mass,
-                rod_com: rod.com,
-                rod_first: rod.mass * rod.com,
-                inertia: array9(&(cylinder.inertia + rod.inertia)),
-                inertia_diagonal: vec3::is_diagonal(&array9(&(cylinder.inertia + rod.inertia))),
+                kind,
             });
         }
-        let legs: [UpsLeg; LEGS] = legs.try_into().ok()?;
+        let legs: [KernelLeg; LEGS] = legs.try_into().ok()?;
+        let all_ups = legs.iter().all(|l| matches!(l.kind, KernelLegKind::Ups(_)));
         let order = pivot_order(robot);
         let w = &robot.wrench;
         Some(Self {
@@ -151,12 +178,14 @@ impl UpsModel {
             wrench_at: array3(&w.at),
             wrench_moment: array3(&w.moment),
             platform_radius: robot.platform_radius,
-            norm_bound: legs
-                .iter()
-                .map(|l| Vec3::from(l.platform_point).norm() / robot.platform_radius)
-                .sum::<Real>()
-                .max(LEGS as Real),
+            norm_bound: all_ups.then(|| {
+                legs.iter()
+                    .map(|l| Vec3::from(l.platform_point).norm() / robot.platform_radius)
+                    .sum::<Real>()
+                    .max(LEGS as Real)
+            }),
             ujoint_threshold_sq: UJOINT_THRESHOLD * UJOINT_THRESHOLD,
+            leg_threshold_sq: LEG_JACOBIAN_THRESHOLD * LEG_JACOBIAN_THRESHOLD,
             condition_limit: JACOBIAN_CONDITION_LIMIT,
             order,
         })

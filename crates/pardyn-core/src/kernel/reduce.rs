@@ -9,7 +9,9 @@
 //! block, ties going to the earlier sample. That matters where equal
 //! values can differ: the place of a peak, and the sign of a zero effort
 //! (`-0.0 == 0.0`). Joint variables and the magnitudes need no sample
-//! index: `q > 0` on ok samples and `|x|` has no signed zero, so equal
+//! index: `q` is never `-0.0` (a UPS leg's is positive on ok samples, a
+//! crank angle and a slider's position are made so in `rod_leg`) and
+//! `|x|` has no signed zero, so equal
 //! values are equal bits. The sums of squares are sequential, in sample
 //! order, as in `add`.
 
@@ -22,13 +24,14 @@ use crate::state::Status;
 /// The failure masks of a lane group's results as bits, in reporting
 /// order, and the lanes whose efforts and rates are all finite.
 pub struct LaneStatus {
-    bits: [u32; 5],
+    bits: [u32; 6],
     finite: u32,
 }
 
 /// The statuses of [`LaneStatus::bits`], in the same order.
-const KINDS: [Status; 5] = [
+const KINDS: [Status; 6] = [
     Status::NonFinite,
+    Status::Unreachable,
     Status::OutOfStroke,
     Status::SingularUjoint,
     Status::SingularLeg,
@@ -46,6 +49,7 @@ impl LaneStatus {
         Self {
             bits: [
                 L::bits(r.non_finite),
+                L::bits(r.unreachable),
                 L::bits(r.out_of_stroke),
                 L::bits(r.singular_ujoint),
                 L::bits(r.singular_leg),

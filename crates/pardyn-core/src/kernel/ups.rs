@@ -35,8 +35,9 @@
 //!   (see the loop).
 
 use super::lu::{max, Lu};
+use super::rod_leg::rod_leg_dynamics;
 use super::vec3::{inertia_mul, Rot, V3};
-use super::UpsModel;
+use super::{KernelLeg, KernelLegKind, UpsLeg, UpsModel};
 use crate::lanes::{trig::sin_cos, Lanes};
 
 /// One lane group's results.
@@ -48,6 +49,8 @@ pub struct LaneResults<L: Lanes> {
     pub condition: Option<L>,
     /// A non-finite input.
     pub non_finite: L::Mask,
+    /// Some RUS or PUS leg that cannot reach its S-joint centre.
+    pub unreachable: L::Mask,
     /// Some leg outside its stroke.
     pub out_of_stroke: L::Mask,
     /// Some leg along its U-joint's first axis.
@@ -59,40 +62,62 @@ pub struct LaneResults<L: Lanes> {
 }
 
 /// The platform's pose and motion, as every leg reads them.
-struct PlatformMotion<'a, L> {
-    r: &'a Rot<L>,
-    p: V3<L>,
-    v: V3<L>,
-    w: V3<L>,
+#[derive(Clone, Copy)]
+pub struct PlatformMotion<'a, L> {
+    pub r: &'a Rot<L>,
+    pub p: V3<L>,
+    pub v: V3<L>,
+    pub w: V3<L>,
     /// `a - g`.
-    a_g: V3<L>,
+    pub a_g: V3<L>,
     /// `x -> dw x x + w x (w x x)`: the acceleration, beyond the origin's,
     /// of a point of the platform at `x` from it.
-    turning: Rot<L>,
-    gravity: V3<L>,
+    pub turning: Rot<L>,
+    pub gravity: V3<L>,
 }
 
 /// What a leg gives beyond its efforts on the platform.
 #[derive(Clone, Copy)]
-struct LegResult<L> {
-    q: L,
-    qd: L,
-    /// The rod's force along the leg, the actuated row of `H^a` (eq. 16).
-    h_actuated: L,
-    /// Its row of `J_r^{-1}`, `[u, R b_i x u]`.
-    row: [L; 6],
+pub struct LegResult<L> {
+    pub q: L,
+    pub qd: L,
+    /// The actuated row of `H^a` (eq. 16): the effort the leg's own
+    /// bodies need of the actuator.
+    pub h_actuated: L,
+    /// Its row of `J_r^{-1}`, `[L_i, R b_i x L_i]` (eq. 26).
+    pub row: [L; 6],
 }
 
-/// Leg `i` at the platform's `motion` (see the module's header): its
-/// geometry, or-ing into `failed` the lanes where it is out of its stroke,
-/// along its U-joint's first axis, or of zero length; then its dynamics,
+/// Leg `i` at the platform's `motion`, by its kind's closed form: its
+/// geometry, or-ing into `failed` (unreachable, out of stroke, U-joint
+/// singular, leg singular) the lanes where it fails; then its dynamics,
 /// its passive efforts added to the platform's `force` and `moment`.
 #[inline(always)]
 fn leg_dynamics<L: Lanes>(
     m: &UpsModel,
     i: usize,
     motion: &PlatformMotion<'_, L>,
-    failed: &mut [L::Mask; 3],
+    failed: &mut [L::Mask; 4],
+    force: &mut V3<L>,
+    moment: &mut V3<L>,
+) -> LegResult<L> {
+    let common = &m.legs[i];
+    match &common.kind {
+        KernelLegKind::Ups(leg) => ups_leg_dynamics(m, common, leg, motion, failed, force, moment),
+        KernelLegKind::Rod(leg) => rod_leg_dynamics(m, common, leg, motion, failed, force, moment),
+    }
+}
+
+/// A UPS leg at the platform's `motion` (see the module's header): as
+/// [`leg_dynamics`], a UPS leg being never unreachable and singular only
+/// at zero length.
+#[inline(always)]
+fn ups_leg_dynamics<L: Lanes>(
+    m: &UpsModel,
+    common: &KernelLeg,
+    leg: &UpsLeg,
+    motion: &PlatformMotion<'_, L>,
+    failed: &mut [L::Mask; 4],
     force: &mut V3<L>,
     moment: &mut V3<L>,
 ) -> LegResult<L> {
@@ -106,22 +131,19 @@ fn leg_dynamics<L: Lanes>(
         gravity,
     } = *motion;
     let zero = L::splat(0.0);
-    let leg = &m.legs[i];
-    let arm = r.apply_const(&leg.platform_point);
+    let arm = r.apply_const(&common.platform_point);
     let l = p.sub(V3::splat(&leg.base)).add(arm);
     let s1 = V3::splat(&leg.s1);
     let q2 = l.dot(l);
     let qi = q2.sqrt();
     let c = s1.cross(l);
     let c2 = c.dot(c);
-    let in_stroke = L::and(
-        L::splat(leg.stroke[0]).le(qi),
-        qi.le(L::splat(leg.stroke[1])),
-    );
-    failed[0] = L::or(failed[0], L::not(in_stroke));
+    let [lo, hi] = common.stroke;
+    let in_stroke = L::and(L::splat(lo).le(qi), qi.le(L::splat(hi)));
+    failed[1] = L::or(failed[1], L::not(in_stroke));
     // |s1 x u| < threshold, squared and times q^2.
-    failed[1] = L::or(failed[1], c2.lt(L::splat(m.ujoint_threshold_sq) * q2));
-    failed[2] = L::or(failed[2], L::not(zero.lt(q2)));
+    failed[2] = L::or(failed[2], c2.lt(L::splat(m.ujoint_threshold_sq) * q2));
+    failed[3] = L::or(failed[3], L::not(zero.lt(q2)));
     let cn = c2.sqrt();
     let reciprocal = L::splat(1.0) / (qi * cn);
     let inv_q = cn * reciprocal;
@@ -202,6 +224,21 @@ fn leg_dynamics<L: Lanes>(
         h_actuated,
         row: [u.x, u.y, u.z, angular.x, angular.y, angular.z],
     }
+}
+
+/// The 1-norm of the scaled `J_r^{-1}` (angular columns over `rho`) from
+/// its rows. (A function, not a closure, so that it is inlined.)
+#[inline(always)]
+fn rows_norm<L: Lanes>(legs: &[LegResult<L>; 6], inv_rho: L) -> L {
+    let mut norm = L::splat(0.0);
+    for k in 0..6 {
+        let mut column = L::splat(0.0);
+        for leg in legs {
+            column = column + leg.row[k].abs();
+        }
+        norm = max(norm, if k < 3 { column } else { column * inv_rho });
+    }
+    norm
 }
 
 /// True in the lanes where every one of `x` is finite: `x_k 0` is NaN
@@ -314,7 +351,7 @@ pub fn ups_inverse<L: Lanes, const EXACT: bool>(m: &UpsModel, x: &[L; 18]) -> La
     // motion and wrench (with the six legs' geometry first, 84 values
     // crossed the dynamics and were spilled). (Arrays built whole, so that
     // they are not first zeroed.)
-    let mut failed = [zero.lt(zero); 3];
+    let mut failed = [zero.lt(zero); 4];
     let motion = PlatformMotion {
         r: &r,
         p,
@@ -324,9 +361,15 @@ pub fn ups_inverse<L: Lanes, const EXACT: bool>(m: &UpsModel, x: &[L; 18]) -> La
         turning,
         gravity,
     };
-    let mut leg = |i: usize| leg_dynamics(m, i, &motion, &mut failed, &mut force, &mut moment);
-    let legs = [leg(0), leg(1), leg(2), leg(3), leg(4), leg(5)];
-    let [out_of_stroke, singular_ujoint, singular_leg] = failed;
+    // (A macro, not a closure: a closure is not inlined into the entry
+    // points, and the lanes' intrinsics would be called out of line.)
+    macro_rules! leg {
+        ($i:expr) => {
+            leg_dynamics(m, $i, &motion, &mut failed, &mut force, &mut moment)
+        };
+    }
+    let legs = [leg!(0), leg!(1), leg!(2), leg!(3), leg!(4), leg!(5)];
+    let [unreachable, out_of_stroke, singular_ujoint, singular_leg] = failed;
     let q = [
         legs[0].q, legs[1].q, legs[2].q, legs[3].q, legs[4].q, legs[5].q,
     ];
@@ -350,15 +393,7 @@ pub fn ups_inverse<L: Lanes, const EXACT: bool>(m: &UpsModel, x: &[L; 18]) -> La
     let non_finite = L::not(finite);
     let limit = L::splat(m.condition_limit);
     let exact = || {
-        let mut norm = zero;
-        for k in 0..6 {
-            let mut column = zero;
-            for leg in &legs {
-                column = column + leg.row[k].abs();
-            }
-            norm = max(norm, if k < 3 { column } else { column * inv_rho });
-        }
-        let condition = norm * lu.inverse_norm(rho);
+        let condition = rows_norm(&legs, inv_rho) * lu.inverse_norm(rho);
         let singular = L::or(lu.singular, L::not(condition.le(limit)));
         (condition, singular)
     };
@@ -369,12 +404,16 @@ pub fn ups_inverse<L: Lanes, const EXACT: bool>(m: &UpsModel, x: &[L; 18]) -> La
         // The exact figure only where the bound does not clear a lane that
         // no earlier status has failed (statuses are reported in order).
         let failed = L::or(
-            L::or(non_finite, out_of_stroke),
+            L::or(L::or(non_finite, unreachable), out_of_stroke),
             L::or(singular_ujoint, singular_leg),
         );
         // The rows' norm bounded by the robot's constant (`norm_bound`):
         // no pass over the rows unless the bound fails.
-        let bound = L::splat(m.norm_bound) * lu.inverse_norm_bound(rho);
+        let norm = match m.norm_bound {
+            Some(bound) => L::splat(bound),
+            None => rows_norm(&legs, inv_rho),
+        };
+        let bound = norm * lu.inverse_norm_bound(rho);
         let cleared = bound.le(L::splat(m.condition_limit * BOUND_MARGIN));
         let unsure = L::and(L::not(cleared), L::not(failed));
         if L::bits(unsure) != 0 {
@@ -404,6 +443,7 @@ pub fn ups_inverse<L: Lanes, const EXACT: bool>(m: &UpsModel, x: &[L; 18]) -> La
         tau,
         condition,
         non_finite,
+        unreachable,
         out_of_stroke,
         singular_ujoint,
         singular_leg,

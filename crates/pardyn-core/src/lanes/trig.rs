@@ -1,7 +1,10 @@
 //! Sine and cosine on lanes: Cody-Waite reduction by pi/2 and Cephes'
 //! minimax polynomials on [-pi/4, pi/4] (Moshier, *Methods and Programs
-//! for Mathematical Functions*, 1989, `sin.c`), within 2 ulp of libm. The
-//! pose's three angles are the only trigonometry of the batched kernel.
+//! for Mathematical Functions*, 1989, `sin.c`), within 2 ulp of libm; and
+//! `atan2` by Cephes' `atan.c` (reduction to `|x| <= tan(pi/8)` or its
+//! neighbourhood, a rational minimax approximation). The pose's three
+//! angles and a crank's angle are the only trigonometry of the batched
+//! kernel.
 
 use super::Lanes;
 
@@ -73,6 +76,76 @@ pub fn sin_cos<L: Lanes>(x: L) -> (L, L) {
     )
 }
 
+// Cephes `atan.c`: `atan(x) = x + x z P(z) / Q(z)`, `z = x^2`, on the
+// reduced argument; `Q` has a leading 1.
+const ATAN_P: [f64; 5] = [
+    -8.750608600031904122785e-1,
+    -1.615753718733365076637e1,
+    -7.500855792314704667340e1,
+    -1.228866684490136173410e2,
+    -6.485021904942025371773e1,
+];
+const ATAN_Q: [f64; 5] = [
+    2.485846490142306297962e1,
+    1.650270098316988542046e2,
+    4.328810604912902668951e2,
+    4.853903996359136964868e2,
+    1.945506571482613964425e2,
+];
+/// `tan(3 pi / 8)`.
+const TAN_3PI_8: f64 = 2.414_213_562_373_095;
+/// The part of pi/2 below `FRAC_PI_2`'s last bit.
+const PIO2_LOW: f64 = 6.123233995736765886130e-17;
+
+/// `atan2(y, x)` per lane, in `(-pi, pi]`, within a few ulp of libm.
+/// Lanes where both are zero, or either is NaN, give NaN; infinite lanes
+/// are not handled (the kernel's arguments are finite or NaN).
+#[inline(always)]
+pub fn atan2<L: Lanes>(y: L, x: L) -> L {
+    let (ax, ay) = (x.abs(), y.abs());
+    // atan(ay / ax) for the first octant pair: beyond tan(3 pi / 8) as
+    // pi/2 - atan(ax / ay), beyond 0.66 as pi/4 + atan((ay - ax) / (ay +
+    // ax)), so that the reduced argument is at most 0.66 in magnitude.
+    let far = L::splat(TAN_3PI_8).mul_add(ax, -ay).lt(L::splat(0.0));
+    let mid = L::and(
+        L::not(far),
+        L::splat(0.66).mul_add(ax, -ay).lt(L::splat(0.0)),
+    );
+    let num = L::select(far, -ax, L::select(mid, ay - ax, ay));
+    let den = L::select(far, ay, L::select(mid, ay + ax, ax));
+    let zero = L::splat(0.0);
+    let base = L::select(
+        far,
+        L::splat(std::f64::consts::FRAC_PI_2),
+        L::select(mid, L::splat(std::f64::consts::FRAC_PI_4), zero),
+    );
+    let low = L::select(
+        far,
+        L::splat(PIO2_LOW),
+        L::select(mid, L::splat(0.5 * PIO2_LOW), zero),
+    );
+    let r = num / den;
+    let z = r * r;
+    let mut p = L::splat(ATAN_P[0]);
+    for &k in &ATAN_P[1..] {
+        p = p.mul_add(z, L::splat(k));
+    }
+    let mut q = z + L::splat(ATAN_Q[0]);
+    for &k in &ATAN_Q[1..] {
+        q = q.mul_add(z, L::splat(k));
+    }
+    let a = base + (r * z).mul_add(p / q, r) + low;
+    // The other quadrants: `pi - a` left of the y axis (pi in two parts),
+    // and the sign of `y`.
+    let left = x.lt(zero);
+    let a = L::select(
+        left,
+        (L::splat(std::f64::consts::PI) - a) + L::splat(2.0 * PIO2_LOW),
+        a,
+    );
+    L::select(y.lt(zero), -a, a)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -112,5 +185,38 @@ mod tests {
         assert!(s.is_nan() && c.is_nan());
         let (s, c) = sin_cos(f64::INFINITY);
         assert!(s.is_nan() && c.is_nan());
+    }
+    /// Against libm over every quadrant, near the octant boundaries of the
+    /// reduction, on the axes and at tiny and huge ratios.
+    #[test]
+    fn atan2_is_within_two_ulp_of_libm() {
+        let mut worst: f64 = 0.0;
+        let mut check = |y: f64, x: f64| {
+            let (a, b) = (atan2(y, x), y.atan2(x));
+            worst = worst.max(ulps(a, b));
+        };
+        let mut t: f64 = -3.14159;
+        while t < 3.14159 {
+            let (s, c) = t.sin_cos();
+            for scale in [1e-3, 1.0, 7.5e2] {
+                check(scale * s, scale * c);
+            }
+            t += 0.000_41;
+        }
+        for ratio in [0.66, TAN_3PI_8, 1.0, 1e-12, 1e12, 0.4142, 2.5] {
+            for d in [-1e-15, 0.0, 1e-15] {
+                let r: f64 = ratio * (1.0 + d);
+                for (sy, sx) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+                    check(sy * r, sx);
+                    check(sy, sx * r);
+                }
+            }
+        }
+        for (y, x) in [(0.0, 1.0), (0.0, -1.0), (1.0, 0.0), (-1.0, 0.0)] {
+            check(y, x);
+        }
+        assert!(worst <= 2.0, "worst error {worst} ulp");
+        assert!(atan2(f64::NAN, 1.0).is_nan() && atan2(1.0, f64::NAN).is_nan());
+        assert!(atan2(0.0, 0.0).is_nan());
     }
 }
