@@ -46,6 +46,9 @@ fn bench_json_has_every_figure_and_the_leg_kind() {
         "batched_ns_per_sample",
         "sweep_ns_per_sample",
         "payload_variants_ns_per_sample",
+        "batched_one_thread_ns_per_sample_ups",
+        "batched_one_thread_ns_per_sample_rus",
+        "batched_one_thread_ns_per_sample_pus",
     ] {
         let ns = number(json, key);
         assert!(ns.is_finite() && ns > 0.0, "{key} = {ns}");

@@ -18,11 +18,17 @@
 //!   the payload sweep (`exec::payload_sweep`) into their envelopes, per
 //!   sample for all of them.
 //!
+//! - `leg kinds`: one thread, the batched kernel on the shipped robot of
+//!   each leg kind (`workloads/robots/seed.toml`, `rus.toml`, `pus.toml`,
+//!   compiled in), on random states around their homes: the kinds'
+//!   costs side by side, timed in the same run.
+//!
 //! The JSON also names the robot's `leg_kind` (`ups`, `rus`, `pus` or
 //! `mixed`), so that runs on robots of each kind can be told apart.
 //!
-//! Robots with RUS or PUS legs have no batched kernel: their `scalar` and
-//! `batched (1 thread)` figures are the reference path's.
+//! Robots with fewer than six degrees of freedom have no batched kernel:
+//! their `scalar` and `batched (1 thread)` figures are the reference
+//! path's.
 //!
 //! The samples are random states around the robot's `home`, generated
 //! before any timing into 18 columns, so that the loops stream distinct
@@ -78,6 +84,28 @@ const SWEEP_HALF_WIDTH: f64 = 0.01;
 
 /// Payload variants of the `payload variants` figure.
 const PAYLOAD_VARIANTS: usize = 100;
+
+/// The shipped robot of each leg kind, for the `leg kinds` figures.
+const LEG_KIND_ROBOTS: [(&str, &str, &str); 3] = [
+    (
+        "ups",
+        "workloads/robots/seed.toml",
+        include_str!("../../workloads/robots/seed.toml"),
+    ),
+    (
+        "rus",
+        "workloads/robots/rus.toml",
+        include_str!("../../workloads/robots/rus.toml"),
+    ),
+    (
+        "pus",
+        "workloads/robots/pus.toml",
+        include_str!("../../workloads/robots/pus.toml"),
+    ),
+];
+
+/// At most this many states for each of the `leg kinds` figures.
+const LEG_KIND_SAMPLES: usize = 1 << 18;
 
 /// SplitMix64 (Steele, Lea & Flood 2014): a tiny deterministic generator,
 /// so that the command needs no random-number dependency.
@@ -150,6 +178,24 @@ fn time_kernel(model: &UpsModel, isa: Isa, columns: &[Vec<f64>; 18]) -> Duration
     let elapsed = start.elapsed();
     std::hint::black_box(sum);
     elapsed
+}
+
+/// One thread, the batched kernel with `isa` on each shipped robot of
+/// [`LEG_KIND_ROBOTS`], `n` random states around its home: ns per sample.
+fn time_leg_kinds(isa: Isa, n: usize) -> anyhow::Result<[f64; 3]> {
+    let mut figures = [0.0; 3];
+    for (figure, (kind, path, text)) in figures.iter_mut().zip(LEG_KIND_ROBOTS) {
+        let robot = Robot::from_toml_str(text, Path::new(path))
+            .with_context(|| format!("the shipped {kind} robot {path} (a pardyn bug)"))?;
+        let (Some(home), Some(model)) = (robot.home, UpsModel::new(&robot)) else {
+            anyhow::bail!(
+                "the shipped {kind} robot {path} has no home or no batched form (a pardyn bug)"
+            );
+        };
+        let columns = random_states(&home, n, &robot.dof);
+        *figure = ns_per_sample(time_kernel(&model, isa, &columns), n as u64);
+    }
+    Ok(figures)
 }
 
 /// The batched kernel across the pool's threads, chunk by chunk, each
@@ -407,6 +453,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
 
     let (sweep, poses) = time_sweep(&pool, &args.robot, &home, args.samples, &robot.dof)?;
     let variants = time_payload_variants(robot, states);
+    let kinds = time_leg_kinds(isa, n.min(LEG_KIND_SAMPLES))?;
 
     let figures = [
         ns_per_sample(reference, args.samples),
@@ -419,7 +466,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
     let isa_name = if model.is_some() {
         isa.name()
     } else {
-        "none (not 6-UPS)"
+        "none (fewer than six degrees of freedom)"
     };
     let operations = model.as_ref().map(|m| {
         let first: [f64; 18] = std::array::from_fn(|c| columns[c][0]);
@@ -439,7 +486,10 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
              \"batched_one_thread_ns_per_sample\": {:.3}, \"batched_ns_per_sample\": {:.3}, \
              \"sweep_ns_per_sample\": {:.3}, \"flops_per_sample\": {flops}, \
              \"leg_kind\": \"{}\", \"payload_variants\": {PAYLOAD_VARIANTS}, \
-             \"payload_variants_ns_per_sample\": {:.3}}}",
+             \"payload_variants_ns_per_sample\": {:.3}, \
+             \"batched_one_thread_ns_per_sample_ups\": {:.3}, \
+             \"batched_one_thread_ns_per_sample_rus\": {:.3}, \
+             \"batched_one_thread_ns_per_sample_pus\": {:.3}}}",
             args.samples,
             figures[0],
             figures[1],
@@ -447,7 +497,10 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
             figures[3],
             figures[4],
             leg_kind(robot),
-            figures[5]
+            figures[5],
+            kinds[0],
+            kinds[1],
+            kinds[2]
         );
     } else {
         println!(
@@ -467,6 +520,14 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         let width = rows.iter().map(String::len).max().unwrap_or(0);
         println!("{:width$}  {:>10}  {:>12}", "", "ns/sample", "samples/s");
         for (row, ns) in rows.iter().zip(figures) {
+            println!("{row:width$}  {ns:>10.1}  {:>10.3} M", 1e3 / ns);
+        }
+        println!(
+            "leg kinds, batched (1 thread, {}, the shipped robot of each kind):",
+            isa.name()
+        );
+        for ((kind, path, _), ns) in LEG_KIND_ROBOTS.iter().zip(kinds) {
+            let row = format!("  6-{} ({path})", kind.to_uppercase());
             println!("{row:width$}  {ns:>10.1}  {:>10.3} M", 1e3 / ns);
         }
         if let Some(o) = operations {

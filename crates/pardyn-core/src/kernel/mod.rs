@@ -8,6 +8,7 @@
 //! degrees of freedom have no batched form; [`UpsModel::new`] says so and
 //! callers use `dynamics::inverse_dynamics_with`.
 
+mod leg;
 mod lu;
 mod reduce;
 mod rod_leg;
@@ -35,6 +36,9 @@ struct KernelLeg {
     stroke: [Real; 2],
     viscous: Real,
     coulomb: Real,
+    /// `max(1, |b_i| / rho)`: what the condition number's scaling makes of
+    /// a row's entries at most, per unit of `|L_i|`.
+    row_scale: Real,
     kind: KernelLegKind,
 }
 
@@ -159,6 +163,7 @@ impl UpsModel {
                 stroke: leg.stroke.unwrap_or([Real::NEG_INFINITY, Real::INFINITY]),
                 viscous: leg.viscous,
                 coulomb: leg.coulomb,
+                row_scale: (leg.platform_point.norm() / robot.platform_radius).max(1.0),
                 kind,
             });
         }

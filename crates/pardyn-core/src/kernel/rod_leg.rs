@@ -30,7 +30,7 @@
 //!   MDH frame 3 `(w, t, s2)`, the actuator's effort from the moment
 //!   about `A_i` along `a` (crank) or the force along `e` (slider).
 
-use super::ups::{LegResult, PlatformMotion};
+use super::leg::{LegResult, PlatformMotion};
 use super::vec3::{inertia_mul, Rot, V3};
 use super::{KernelLeg, UpsModel};
 use crate::lanes::{trig::atan2, Lanes};
@@ -168,9 +168,10 @@ pub fn rod_leg_dynamics<L: Lanes>(
     let inv_l = L::splat(leg.inv_length);
 
     // The actuated variable, `C_i - A_i`, its derivatives per `q` (`dc`,
-    // `dc2`), the actuated column `j_a` of `J_i` and the U-joint's first
-    // axis.
-    let (q, rod, dc, dc2, j_a, s1, reachable) = match leg.drive {
+    // and `dc2` for the crank), `|j_a|^2` of the actuated column of `J_i`
+    // and the U-joint's first axis.
+    let dd = d.dot(d);
+    let (q, rod, dc, dc2, ja2, s1, reachable) = match leg.drive {
         Drive::Crank {
             axis,
             zero: e0,
@@ -183,7 +184,7 @@ pub fn rod_leg_dynamics<L: Lanes>(
             let (pc, qc) = (d.dot(e0), d.dot(e1));
             let rho2 = pc.mul_add(pc, qc * qc);
             let l = leg.length;
-            let k = d.dot(d).mul_add(
+            let k = dd.mul_add(
                 L::splat(0.5 / radius),
                 L::splat((radius * radius - l * l) * 0.5 / radius),
             );
@@ -205,12 +206,14 @@ pub fn rod_leg_dynamics<L: Lanes>(
                     e_y.scale_add(L::splat(u[1]), a.scale(L::splat(u[2]))),
                 ),
             };
+            // `|a x d|^2 = |d|^2 - (a . d)^2`.
+            let ad = a.dot(d);
             (
                 atan2(sin_q, cos_q),
                 d.sub(c.scale(rad)),
                 e_y.scale(rad),
-                c.scale(-rad),
-                a.cross(d),
+                Some(c.scale(-rad)),
+                (-ad).mul_add(ad, dd),
                 s1,
                 reachable,
             )
@@ -219,7 +222,7 @@ pub fn rod_leg_dynamics<L: Lanes>(
             let e = V3::splat(&rail);
             let de = d.dot(e);
             let l = leg.length;
-            let radicand = de.mul_add(de, L::splat(l * l) - d.dot(d));
+            let radicand = de.mul_add(de, L::splat(l * l) - dd);
             let reachable = zero.le(radicand);
             // (`+ 0` makes a zero position `+0.0`, as the envelopes from
             // the lanes assume, see `reduce`.)
@@ -228,8 +231,8 @@ pub fn rod_leg_dynamics<L: Lanes>(
                 q,
                 d.sub(e.scale(q)),
                 e,
-                V3::new(zero, zero, zero),
-                e,
+                None,
+                L::splat(1.0),
                 V3::splat(&s1),
                 reachable,
             )
@@ -238,7 +241,8 @@ pub fn rod_leg_dynamics<L: Lanes>(
     let w_dir = rod.scale(inv_l);
     let c = s1.cross(w_dir);
     let n2 = c.dot(c);
-    let j_w = j_a.dot(w_dir);
+    // `j_a . w = dc . w`: `a x d = dc + l (a x w)` for the crank.
+    let j_w = dc.dot(w_dir);
     let [lo, hi] = common.stroke;
     let in_stroke = L::and(L::splat(lo).le(q), q.le(L::splat(hi)));
     failed[0] = L::or(failed[0], L::not(reachable));
@@ -248,15 +252,17 @@ pub fn rod_leg_dynamics<L: Lanes>(
     // |j_a . w| <= threshold |j_a|.
     failed[3] = L::or(
         failed[3],
-        L::not((L::splat(m.leg_threshold_sq) * j_a.dot(j_a)).lt(j_w * j_w)),
+        L::not((L::splat(m.leg_threshold_sq) * ja2).lt(j_w * j_w)),
     );
     let n = n2.sqrt();
-    let inv_n = L::splat(1.0) / n;
+    // `1 / n` and `1 / j_w` from one division.
+    let inv_n_jw = L::splat(1.0) / (n * j_w);
+    let inv_n = j_w * inv_n_jw;
+    let inv_jw = n * inv_n_jw;
     let s2 = c.scale(inv_n);
     let t = s2.cross(w_dir);
     let s1_w = s1.dot(w_dir);
     let frame = Rot { c: [t, s2, w_dir] };
-    let inv_jw = L::splat(1.0) / j_w;
 
     // Velocities: qd from the part of v_B along w, then `w_rod x w`.
     let v_b = frame.apply_transpose(v.add(w.cross(arm)));
@@ -279,11 +285,19 @@ pub fn rod_leg_dynamics<L: Lanes>(
     let a_bg = frame.apply_transpose(turning.apply_add(arm, a_g));
     let g_f = frame.apply_transpose(gravity);
     let a_b = a_bg.add(g_f);
-    let dc2_f = frame.apply_transpose(dc2);
     let qd2 = qd * qd;
     let l_ww = L::splat(leg.length) * ww;
-    let qdd = (-qd2).mul_add(dc2_f.z, a_b.z + l_ww) * inv_jw;
-    let a_c = dc_f.scale_add(qdd, dc2_f.scale(qd2));
+    let (qdd, a_c) = match dc2 {
+        Some(dc2) => {
+            let dc2_f = frame.apply_transpose(dc2);
+            let qdd = (-qd2).mul_add(dc2_f.z, a_b.z + l_ww) * inv_jw;
+            (qdd, dc_f.scale_add(qdd, dc2_f.scale(qd2)))
+        }
+        None => {
+            let qdd = (a_b.z + l_ww) * inv_jw;
+            (qdd, dc_f.scale(qdd))
+        }
+    };
     let be_t = lambda.mul_add(al_s, (a_b.x - a_c.x) * inv_l);
     let be_s = (-lambda).mul_add(al_t, (a_b.y - a_c.y) * inv_l);
     // `(w_rod - qd a) . d(nu)/dt`, with `s1 x (w_rod x s2) = (0, -n a_s -
@@ -370,5 +384,7 @@ pub fn rod_leg_dynamics<L: Lanes>(
         qd,
         h_actuated,
         row: [l_row.x, l_row.y, l_row.z, angular.x, angular.y, angular.z],
+        // `|L_i| = 1 / |j_a . w|`.
+        row_bound: inv_jw.abs() * L::splat(common.row_scale),
     }
 }

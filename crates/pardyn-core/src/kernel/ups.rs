@@ -34,6 +34,7 @@
 //!   and `w x u`, `w`, `dw` and `X` have closed forms of a few terms
 //!   (see the loop).
 
+use super::leg::{LegResult, PlatformMotion};
 use super::lu::{max, Lu};
 use super::rod_leg::rod_leg_dynamics;
 use super::vec3::{inertia_mul, Rot, V3};
@@ -59,33 +60,6 @@ pub struct LaneResults<L: Lanes> {
     pub singular_leg: L::Mask,
     /// `J_r^{-1}` singular or too badly conditioned.
     pub singular_jacobian: L::Mask,
-}
-
-/// The platform's pose and motion, as every leg reads them.
-#[derive(Clone, Copy)]
-pub struct PlatformMotion<'a, L> {
-    pub r: &'a Rot<L>,
-    pub p: V3<L>,
-    pub v: V3<L>,
-    pub w: V3<L>,
-    /// `a - g`.
-    pub a_g: V3<L>,
-    /// `x -> dw x x + w x (w x x)`: the acceleration, beyond the origin's,
-    /// of a point of the platform at `x` from it.
-    pub turning: Rot<L>,
-    pub gravity: V3<L>,
-}
-
-/// What a leg gives beyond its efforts on the platform.
-#[derive(Clone, Copy)]
-pub struct LegResult<L> {
-    pub q: L,
-    pub qd: L,
-    /// The actuated row of `H^a` (eq. 16): the effort the leg's own
-    /// bodies need of the actuator.
-    pub h_actuated: L,
-    /// Its row of `J_r^{-1}`, `[L_i, R b_i x L_i]` (eq. 26).
-    pub row: [L; 6],
 }
 
 /// Leg `i` at the platform's `motion`, by its kind's closed form: its
@@ -223,6 +197,7 @@ fn ups_leg_dynamics<L: Lanes>(
         qd: qdi,
         h_actuated,
         row: [u.x, u.y, u.z, angular.x, angular.y, angular.z],
+        row_bound: L::splat(common.row_scale),
     }
 }
 
@@ -411,7 +386,11 @@ pub fn ups_inverse<L: Lanes, const EXACT: bool>(m: &UpsModel, x: &[L; 18]) -> La
         // no pass over the rows unless the bound fails.
         let norm = match m.norm_bound {
             Some(bound) => L::splat(bound),
-            None => rows_norm(&legs, inv_rho),
+            // Each column sums to at most the sum of the rows' bounds.
+            None => {
+                let [b0, b1, b2, b3, b4, b5] = legs.map(|l| l.row_bound);
+                ((b0 + b1) + (b2 + b3)) + (b4 + b5)
+            }
         };
         let bound = norm * lu.inverse_norm_bound(rho);
         let cleared = bound.le(L::splat(m.condition_limit * BOUND_MARGIN));
