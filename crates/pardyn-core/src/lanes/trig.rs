@@ -79,23 +79,23 @@ pub fn sin_cos<L: Lanes>(x: L) -> (L, L) {
 // Cephes `atan.c`: `atan(x) = x + x z P(z) / Q(z)`, `z = x^2`, on the
 // reduced argument; `Q` has a leading 1.
 const ATAN_P: [f64; 5] = [
-    -8.750608600031904122785e-1,
-    -1.615753718733365076637e1,
-    -7.500855792314704667340e1,
-    -1.228866684490136173410e2,
-    -6.485021904942025371773e1,
+    -0.8750608600031904,
+    -16.157537187333652,
+    -75.00855792314705,
+    -122.88666844901361,
+    -64.85021904942025,
 ];
 const ATAN_Q: [f64; 5] = [
-    2.485846490142306297962e1,
-    1.650270098316988542046e2,
-    4.328810604912902668951e2,
-    4.853903996359136964868e2,
-    1.945506571482613964425e2,
+    24.858464901423062,
+    165.02700983169885,
+    432.88106049129027,
+    485.3903996359137,
+    194.5506571482614,
 ];
 /// `tan(3 pi / 8)`.
 const TAN_3PI_8: f64 = 2.414_213_562_373_095;
 /// The part of pi/2 below `FRAC_PI_2`'s last bit.
-const PIO2_LOW: f64 = 6.123233995736765886130e-17;
+const PIO2_LOW: f64 = 6.123233995736766e-17;
 
 /// `atan2(y, x)` per lane, in `(-pi, pi]`, within a few ulp of libm.
 /// Lanes where both are zero, or either is NaN, give NaN; infinite lanes
@@ -195,8 +195,8 @@ mod tests {
             let (a, b) = (atan2(y, x), y.atan2(x));
             worst = worst.max(ulps(a, b));
         };
-        let mut t: f64 = -3.14159;
-        while t < 3.14159 {
+        let mut t = -std::f64::consts::PI + 1e-9;
+        while t < std::f64::consts::PI {
             let (s, c) = t.sin_cos();
             for scale in [1e-3, 1.0, 7.5e2] {
                 check(scale * s, scale * c);
