@@ -56,10 +56,10 @@ fn kernel(c: &mut Criterion) {
 }
 
 fn batched_kernel(c: &mut Criterion) {
-    use pardyn::kernel::{KernelOutput, UpsModel};
+    use pardyn::kernel::{KernelModel, KernelOutput};
     use pardyn::lanes::Isa;
     let robot = seed_robot();
-    let model = UpsModel::new(&robot).expect("the seed robot is 6-UPS");
+    let model = KernelModel::new(&robot).expect("the seed robot is 6-UPS");
     let n = 1024;
     let columns = random_states(n);
     let mut group = c.benchmark_group("kernel_batched");

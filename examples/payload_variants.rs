@@ -18,7 +18,7 @@ use pardyn::dynamics::{inverse_dynamics_with, Workspace};
 use pardyn::envelope::{CaseEnvelope, Demand, Place};
 use pardyn::exec::payload_sweep::{PayloadVariants, VariantEnvelopes};
 use pardyn::exec::BatchScratch;
-use pardyn::kernel::UpsModel;
+use pardyn::kernel::KernelModel;
 use pardyn::math::{Mat3, Real, Vec3, LEGS};
 use pardyn::model::RigidBody;
 use pardyn::workload::Workload;
@@ -96,7 +96,7 @@ fn each_alone(robots: &[Robot], states: &[State]) -> Real {
 
 /// One variant through the batched SIMD kernel (what `pardyn run` uses for
 /// 6-UPS trajectories), in chunks of 1,024 as `run` does.
-fn batched_one(model: &UpsModel, states: &[State]) -> Real {
+fn batched_one(model: &KernelModel, states: &[State]) -> Real {
     let mut batch = BatchScratch::default();
     let mut e = CaseEnvelope::default();
     for (c, chunk) in states.chunks(1024).enumerate() {
@@ -167,7 +167,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let v1 = PayloadVariants::new(&w.robot, &one);
     let v100 = PayloadVariants::new(&w.robot, &hundred);
     let v100_general = PayloadVariants::new(&w.robot, &payloads_of_every_shape(100));
-    let kernel = UpsModel::new(&robots_one[0]).ok_or("the industrial robot is a 6-UPS")?;
+    let kernel = KernelModel::new(&robots_one[0]).ok_or("the industrial robot is a 6-UPS")?;
     let mut times: [Vec<Real>; 6] = Default::default();
     for _ in 0..repeats {
         times[0].push(seconds(|| each_alone(&robots_one, &states)));

@@ -5,7 +5,7 @@
 //! tails shorter than a lane.
 
 use pardyn::envelope::{CaseEnvelope, Demand, Place};
-use pardyn::kernel::{Condition, KernelOutput, UpsModel};
+use pardyn::kernel::{Condition, KernelModel, KernelOutput};
 use pardyn::kinematics::{robot_geometry_into, RobotGeometry, JACOBIAN_CONDITION_LIMIT};
 use pardyn::lanes::Isa;
 use pardyn::{inverse_dynamics, Robot, State, Status};
@@ -32,7 +32,7 @@ fn columns(states: &[State]) -> Vec<Vec<f64>> {
 /// The kernel with the condition number; checks on the way that without
 /// it (`Condition::Omitted`) the statuses and values are the same, bit for
 /// bit.
-fn run(model: &UpsModel, isa: Isa, states: &[State]) -> KernelOutput {
+fn run(model: &KernelModel, isa: Isa, states: &[State]) -> KernelOutput {
     let cols = columns(states);
     let refs: [&[f64]; 18] = std::array::from_fn(|c| cols[c].as_slice());
     let mut out = KernelOutput::default();
@@ -62,7 +62,7 @@ fn run(model: &UpsModel, isa: Isa, states: &[State]) -> KernelOutput {
 /// rows added one by one, in blocks of several sizes (lane groups split
 /// across blocks, blocks shorter than a lane, a shorter last block), with
 /// times and without.
-fn assert_envelopes_match(model: &UpsModel, isa: Isa, refs: [&[f64]; 18], out: &KernelOutput) {
+fn assert_envelopes_match(model: &KernelModel, isa: Isa, refs: [&[f64]; 18], out: &KernelOutput) {
     let n = out.len();
     let time: Vec<f64> = (0..n).map(|k| 0.5 * k as f64).collect();
     for block in [1, 3, 8, 256] {
@@ -120,7 +120,7 @@ fn envelopes_from_the_lanes_keep_the_first_zero() {
             }
         }
     }
-    let model = UpsModel::new(&robot).expect("UPS");
+    let model = KernelModel::new(&robot).expect("UPS");
     let states: Vec<State> = (0..21)
         .map(|k| {
             let mut s = State::at_rest(
@@ -203,7 +203,8 @@ fn batched_equals_the_scalar_reference_on_random_robots_and_states() {
         let kind = KINDS[r % KINDS.len()];
         let spec = random_robot(&mut rng, kind, FULL);
         let robot = spec.robot();
-        let model = UpsModel::new(&robot).expect("a robot of six legs and six degrees of freedom");
+        let model =
+            KernelModel::new(&robot).expect("a robot of six legs and six degrees of freedom");
         // 19 samples: two full AVX-512 batches and a tail of 3 (four
         // AVX2 batches and a tail of 3).
         let states: Vec<State> = (0..19)
@@ -230,7 +231,7 @@ fn batched_equals_the_scalar_reference_on_random_robots_and_states() {
 fn lanes_with_mixed_statuses_do_not_disturb_each_other() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/workloads/robots/seed.toml");
     let robot = Robot::from_file(std::path::Path::new(path)).expect("seed");
-    let model = UpsModel::new(&robot).expect("UPS");
+    let model = KernelModel::new(&robot).expect("UPS");
     let good = |x: f64, vx: f64| {
         State::from_array(&[
             x, 0.01, 0.533, 0.02, -0.01, 0.03, vx, -0.05, 0.02, 0.1, 0.2, -0.1, 0.3, 0.1, -0.2,
@@ -287,7 +288,7 @@ fn lanes_with_mixed_statuses_do_not_disturb_each_other() {
 fn singular_poses_get_the_reference_status() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/workloads/robots/seed.toml");
     let robot = Robot::from_file(std::path::Path::new(path)).expect("seed");
-    let model = UpsModel::new(&robot).expect("UPS");
+    let model = KernelModel::new(&robot).expect("UPS");
     let leg = &robot.legs[0];
     let pardyn::model::LegKind::Ups { base, u_axis, .. } = &leg.kind else {
         panic!("UPS")
@@ -329,7 +330,7 @@ fn statuses_agree_with_the_reference_near_the_condition_limit() {
     for leg in robot.legs.iter_mut() {
         leg.stroke = None;
     }
-    let model = UpsModel::new(&robot).expect("UPS");
+    let model = KernelModel::new(&robot).expect("UPS");
     let pose = |yaw: f64| State::at_rest([0.0, 0.0, 0.533].into(), [0.0, 0.0, yaw].into());
     let condition = |yaw: f64| {
         let mut g = RobotGeometry::default();
@@ -396,7 +397,7 @@ fn robots_with_fewer_than_six_degrees_of_freedom_have_no_batched_form() {
             env!("CARGO_MANIFEST_DIR")
         );
         let robot = Robot::from_file(std::path::Path::new(&path)).expect(name);
-        assert!(UpsModel::new(&robot).is_none());
+        assert!(KernelModel::new(&robot).is_none());
     }
 }
 
@@ -423,7 +424,7 @@ fn rod_legs_get_the_reference_status_and_values_far_from_home() {
     }
     let mut seen = std::collections::BTreeSet::new();
     for (name, robot, home) in &robots {
-        let model = UpsModel::new(robot).expect(name);
+        let model = KernelModel::new(robot).expect(name);
         let states: Vec<State> = (0..64)
             .map(|_| {
                 let mut x = [0.0; 18];
@@ -459,7 +460,7 @@ fn rod_legs_get_the_reference_status_and_values_far_from_home() {
 fn the_operation_count_runs_the_kernel() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/workloads/robots/seed.toml");
     let robot = Robot::from_file(std::path::Path::new(path)).expect("seed");
-    let model = UpsModel::new(&robot).expect("UPS");
+    let model = KernelModel::new(&robot).expect("UPS");
     let x = [
         0.01, -0.02, 0.54, 0.03, -0.02, 0.05, 0.1, 0.2, -0.1, 0.3, -0.2, 0.1, 1.0, -0.5, 0.3, 2.0,
         1.0, -1.0,

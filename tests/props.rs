@@ -12,7 +12,7 @@ use proptest::prelude::*;
 
 use pardyn::dynamics::{direct_dynamics_with, inverse_dynamics_with, Workspace};
 use pardyn::exec::BatchScratch;
-use pardyn::kernel::UpsModel;
+use pardyn::kernel::KernelModel;
 use pardyn::workload::Workload;
 use pardyn::{Robot, State, Status};
 
@@ -238,7 +238,7 @@ proptest! {
         // 1 to 18 states: whole and partial SIMD lanes of every width.
         let mut batch = BatchScratch::default();
         for robot in robots() {
-            let Some(model) = UpsModel::new(&robot) else {
+            let Some(model) = KernelModel::new(&robot) else {
                 continue;
             };
             batch.resize(states.len());

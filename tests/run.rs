@@ -62,7 +62,7 @@ fn kernel_on_rows(
         .iter()
         .map(|name| rows.iter().map(|r| f64s(b, name).value(*r)).collect())
         .collect();
-    let model = pardyn::kernel::UpsModel::new(&w.robot).expect("the seed robot is 6-UPS");
+    let model = pardyn::kernel::KernelModel::new(&w.robot).expect("the seed robot is 6-UPS");
     let mut batched = pardyn::kernel::KernelOutput::default();
     model.inverse(
         pardyn::exec::kernel_isa(),

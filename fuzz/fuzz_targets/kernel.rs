@@ -14,13 +14,13 @@ use std::sync::OnceLock;
 
 use libfuzzer_sys::fuzz_target;
 use pardyn_core::dynamics::{direct_dynamics_with, inverse_dynamics_with, Workspace};
-use pardyn_core::kernel::{KernelOutput, UpsModel};
+use pardyn_core::kernel::{KernelOutput, KernelModel};
 use pardyn_core::lanes::Isa;
 use pardyn_core::{Robot, State, Status};
 
 struct Shipped {
     robot: Robot,
-    ups: Option<UpsModel>,
+    ups: Option<KernelModel>,
     home: [f64; 18],
 }
 
@@ -38,7 +38,7 @@ fn robots() -> &'static [Shipped] {
                 let mut home = [0.0; 18];
                 home[..6].copy_from_slice(&h);
                 Shipped {
-                    ups: UpsModel::new(&robot),
+                    ups: KernelModel::new(&robot),
                     robot,
                     home,
                 }
@@ -69,7 +69,7 @@ fn same_row(a: &(Status, Vec<f64>), b: &(Status, Vec<f64>)) -> bool {
     a.0 == b.0 && a.1.iter().zip(&b.1).all(|(x, y)| same(*x, *y))
 }
 
-fn check_kernel(ups: &UpsModel, isa: Isa, s: &[f64; 18], home: &[f64; 18]) {
+fn check_kernel(ups: &KernelModel, isa: Isa, s: &[f64; 18], home: &[f64; 18]) {
     // Lanes 0 and 9 the fuzzed state, 1..=8 home: with eight lanes the
     // first chunk mixes it with home states and the tail (9) is padded.
     const N: usize = 10;

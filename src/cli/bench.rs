@@ -42,7 +42,7 @@ use anyhow::Context;
 
 use pardyn::dynamics::{inverse_dynamics_with, Workspace};
 use pardyn::exec::{self, StateColumns};
-use pardyn::kernel::{Condition, KernelOutput, UpsModel};
+use pardyn::kernel::{Condition, KernelModel, KernelOutput};
 use pardyn::lanes::Isa;
 use pardyn::math::Vec6;
 use pardyn::model::Dof;
@@ -162,7 +162,7 @@ fn random_states(home: &[f64; 6], n: usize, dof: &Dof) -> [Vec<f64>; 18] {
 /// One thread, the batched kernel with `isa` over every sample, in
 /// chunks of the engine's size so that outputs stay in cache as they do
 /// in a run.
-fn time_kernel(model: &UpsModel, isa: Isa, columns: &[Vec<f64>; 18]) -> Duration {
+fn time_kernel(model: &KernelModel, isa: Isa, columns: &[Vec<f64>; 18]) -> Duration {
     let mut out = KernelOutput::default();
     let n = columns[0].len();
     let mut sum = 0.0;
@@ -187,7 +187,7 @@ fn time_leg_kinds(isa: Isa, n: usize) -> anyhow::Result<[f64; 3]> {
     for (figure, (kind, path, text)) in figures.iter_mut().zip(LEG_KIND_ROBOTS) {
         let robot = Robot::from_toml_str(text, Path::new(path))
             .with_context(|| format!("the shipped {kind} robot {path} (a pardyn bug)"))?;
-        let (Some(home), Some(model)) = (robot.home, UpsModel::new(&robot)) else {
+        let (Some(home), Some(model)) = (robot.home, KernelModel::new(&robot)) else {
             anyhow::bail!(
                 "the shipped {kind} robot {path} has no home or no batched form (a pardyn bug)"
             );
@@ -201,7 +201,7 @@ fn time_leg_kinds(isa: Isa, n: usize) -> anyhow::Result<[f64; 3]> {
 /// The batched kernel across the pool's threads, chunk by chunk, each
 /// thread reusing its output buffers: the kernel's own throughput, without
 /// the allocation of result columns that `exec::inverse_columns` adds.
-fn time_kernel_parallel(model: &UpsModel, isa: Isa, columns: &[Vec<f64>; 18]) -> Duration {
+fn time_kernel_parallel(model: &KernelModel, isa: Isa, columns: &[Vec<f64>; 18]) -> Duration {
     use rayon::prelude::*;
     let n = columns[0].len();
     let start = Instant::now();
@@ -430,7 +430,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
     };
 
     let (reference, failed) = time_reference(robot, states);
-    let model = UpsModel::new(robot);
+    let model = KernelModel::new(robot);
     let isa = Isa::detect();
     let (scalar, lanes) = match &model {
         Some(m) => (

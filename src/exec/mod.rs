@@ -18,7 +18,7 @@ pub use run::{
 };
 
 use crate::dynamics::{inverse_dynamics_with, RobotDynamics, Workspace};
-use crate::kernel::{Condition, KernelOutput, UpsModel};
+use crate::kernel::{Condition, KernelModel, KernelOutput};
 use crate::lanes::Isa;
 use crate::math::{Real, LEGS};
 use crate::model::Robot;
@@ -167,7 +167,7 @@ impl BatchScratch {
     }
 
     /// The batched kernel on the gathered states, into `self.out`.
-    pub fn run(&mut self, model: &UpsModel, condition: Condition) {
+    pub fn run(&mut self, model: &KernelModel, condition: Condition) {
         model.inverse_with(
             kernel_isa(),
             self.columns.each_ref().map(Vec::as_slice),
@@ -179,10 +179,10 @@ impl BatchScratch {
 
 impl BatchScratch {
     /// The envelopes of the gathered states in blocks of `block` samples,
-    /// appended to `out` ([`UpsModel::inverse_envelopes`]).
+    /// appended to `out` ([`KernelModel::inverse_envelopes`]).
     pub fn envelopes(
         &self,
-        model: &UpsModel,
+        model: &KernelModel,
         time: Option<&[Real]>,
         block: usize,
         out: &mut Vec<crate::envelope::CaseEnvelope>,
@@ -237,7 +237,7 @@ pub fn inverse_columns(
             tau: tau.each_mut().map(next),
         });
     }
-    let model = UpsModel::new(robot);
+    let model = KernelModel::new(robot);
     pieces.into_par_iter().for_each_init(
         || (KernelOutput::default(), Workspace::default()),
         |(scratch, ws), piece| {

@@ -22,7 +22,7 @@ use crate::dynamics::payload_regressor::{inertial_parameters, wrench_regressor, 
 use crate::dynamics::{actuator_efforts, moves_within_dof, Workspace};
 use crate::envelope::{ActuatorEnvelope, CaseEnvelope, Place};
 use crate::exec::REDUCTION_BLOCK;
-use crate::kernel::{Condition, KernelOutput, UpsModel};
+use crate::kernel::{Condition, KernelModel, KernelOutput};
 use crate::kinematics::robot_geometry_into;
 #[cfg(target_arch = "x86_64")]
 use crate::lanes::{F64x4, F64x8};
@@ -62,8 +62,8 @@ pub struct PayloadVariants {
 /// much as a real payload's and the difference keeps its digits.
 #[derive(Clone, Debug)]
 struct PayloadKernels {
-    bare: UpsModel,
-    loaded: Vec<(UpsModel, Real)>,
+    bare: KernelModel,
+    loaded: Vec<(KernelModel, Real)>,
     isa: Isa,
 }
 
@@ -74,7 +74,7 @@ impl PayloadKernels {
         alpha: &[[Real; LANES]],
         width: usize,
     ) -> Option<Self> {
-        let kernel = UpsModel::new(bare)?;
+        let kernel = KernelModel::new(bare)?;
         let mut loaded = Vec::with_capacity(basis.len());
         for (s, w) in basis.iter().enumerate() {
             let c = alpha
@@ -90,7 +90,7 @@ impl PayloadKernels {
             carried.mass += p[0];
             carried.first_moment += Vec3::new(p[1], p[2], p[3]);
             carried.inertia += Mat3::new(p[4], p[5], p[6], p[5], p[7], p[8], p[6], p[8], p[9]);
-            loaded.push((UpsModel::new(&robot)?, c));
+            loaded.push((KernelModel::new(&robot)?, c));
         }
         Some(Self {
             bare: kernel,

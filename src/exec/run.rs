@@ -19,7 +19,7 @@ use crate::exec::sink::{ChunkSink, RowBuilder, SinkError};
 use crate::exec::stripes::{StripeEnvelope, StripeReducer};
 use crate::kinematics::robot_geometry_into;
 
-use crate::kernel::UpsModel;
+use crate::kernel::KernelModel;
 use crate::math::{Real, Vec3, LEGS};
 use crate::model::Robot;
 use crate::plan::{Chunk, Plan, Source};
@@ -186,7 +186,7 @@ struct Needs {
 /// Whether case `c` of a job with sweep loads `loads` (none for a
 /// trajectory) goes through the batched kernel: every load but worst-case
 /// accelerations, where the robot has a kernel.
-fn batched_case(kernel: Option<&UpsModel>, loads: Option<&[LoadCase]>, c: usize) -> bool {
+fn batched_case(kernel: Option<&KernelModel>, loads: Option<&[LoadCase]>, c: usize) -> bool {
     kernel.is_some()
         && !matches!(
             loads.map(|l| &l[c].kind),
@@ -226,11 +226,11 @@ fn compute_chunk(
 
 /// A chunk whose every case the kernel computes, without records: the
 /// samples go straight into the kernel's columns and each case's block
-/// envelopes come from its lanes ([`UpsModel::inverse_envelopes`]), equal
+/// envelopes come from its lanes ([`KernelModel::inverse_envelopes`]), equal
 /// to [`block_envelopes`] of the records bit for bit.
 fn chunk_envelopes(
     workload: &Workload,
-    model: &UpsModel,
+    model: &KernelModel,
     plan: &Plan,
     chunk: Chunk,
     batch: &mut BatchScratch,

@@ -1,5 +1,5 @@
 //! One robot's dynamics sample by sample, through the one model each leg
-//! kind has: the batched kernel (`kernel::UpsModel`, on as many lanes as a
+//! kind has: the batched kernel (`kernel::KernelModel`, on as many lanes as a
 //! question needs) for 6-UPS robots, the MDH chains and recursive
 //! Newton-Euler (`inverse`, `direct`) otherwise. Capacity, worst-case
 //! loads, direct dynamics and the simulator ask their questions here, so
@@ -8,7 +8,7 @@
 use super::acceleration_set::efforts_over_accelerations;
 use super::direct::{actuator_space_model, solve_in_subspace, DirectSample};
 use super::inverse::{inverse_dynamics_with, moves_within_dof, InverseSample, Workspace};
-use crate::kernel::{Condition, UpsModel};
+use crate::kernel::{Condition, KernelModel};
 use crate::kinematics::robot_geometry_into;
 use crate::lanes::Isa;
 use crate::math::{Mat6, Real, Vec3, Vec6, LEGS};
@@ -47,7 +47,7 @@ pub struct Unsolved {
 #[derive(Clone, Debug)]
 pub struct RobotDynamics {
     robot: Robot,
-    kernel: Option<UpsModel>,
+    kernel: Option<KernelModel>,
     isa: Isa,
 }
 
@@ -63,7 +63,7 @@ impl RobotDynamics {
     pub fn with_isa(robot: &Robot, isa: Isa) -> Self {
         Self {
             robot: robot.clone(),
-            kernel: UpsModel::new(robot),
+            kernel: KernelModel::new(robot),
             isa,
         }
     }
@@ -74,7 +74,7 @@ impl RobotDynamics {
     }
 
     /// The batched kernel's form of the robot, if it has one (6-UPS).
-    pub fn kernel(&self) -> Option<&UpsModel> {
+    pub fn kernel(&self) -> Option<&KernelModel> {
         self.kernel.as_ref()
     }
 

@@ -5,7 +5,7 @@
 //!
 //! Every leg kind has its closed form on lanes: UPS legs in `ups`, RUS and
 //! PUS legs in `rod_leg`; a robot may mix them. Robots with fewer than six
-//! degrees of freedom have no batched form; [`UpsModel::new`] says so and
+//! degrees of freedom have no batched form; [`KernelModel::new`] says so and
 //! callers use `dynamics::inverse_dynamics_with`.
 
 mod leg;
@@ -69,7 +69,7 @@ struct UpsLeg {
 /// A robot with six degrees of freedom and six legs (UPS, RUS or PUS, in
 /// any mix) in the form the batched kernel reads.
 #[derive(Clone, Debug)]
-pub struct UpsModel {
+pub struct KernelModel {
     /// In the kernel's row order (`order`).
     legs: [KernelLeg; LEGS],
     gravity: [Real; 3],
@@ -126,7 +126,7 @@ fn array9(m: &crate::math::Mat3) -> [Real; 9] {
     std::array::from_fn(|k| m[(k / 3, k % 3)])
 }
 
-impl UpsModel {
+impl KernelModel {
     /// The robot's constants, or `None` if the platform has fewer than six
     /// degrees of freedom or the robot fewer than six legs.
     pub fn new(robot: &Robot) -> Option<Self> {
@@ -263,7 +263,7 @@ impl KernelOutput {
     }
 }
 
-impl UpsModel {
+impl KernelModel {
     /// Inverse dynamics of every sample of `states` (the 18 state columns
     /// in `State::COLUMNS` order, of equal lengths) with the instruction
     /// set `isa`, into `out` (resized to the number of samples). Falls
@@ -273,7 +273,7 @@ impl UpsModel {
         self.inverse_with(isa, states, Condition::Exact, out);
     }
 
-    /// [`UpsModel::inverse`], with the condition number column as asked
+    /// [`KernelModel::inverse`], with the condition number column as asked
     /// (`Condition::Omitted` is the cheaper, for callers that only need
     /// the statuses and efforts).
     pub fn inverse_with(
@@ -304,12 +304,12 @@ impl UpsModel {
     }
 }
 
-impl UpsModel {
+impl KernelModel {
     /// The envelopes of consecutive blocks of `block` samples of `states`
     /// (the last block may be shorter), appended to `out` in order: for
     /// each block, bit for bit what [`CaseEnvelope::add`] gives on its
     /// samples one after the other, with the statuses, `q`, `qd` and `tau`
-    /// of [`UpsModel::inverse_with`] (either [`Condition`]), a sample's
+    /// of [`KernelModel::inverse_with`] (either [`Condition`]), a sample's
     /// place its pose and its time in `time` (NaN without); but without
     /// storing any sample's results. For runs that keep only envelopes.
     pub fn inverse_envelopes(
@@ -335,7 +335,7 @@ impl UpsModel {
     }
 }
 
-impl UpsModel {
+impl KernelModel {
     /// `A` (row i: actuator i's effort per unit platform acceleration) and
     /// `h` of `Gamma = A dV + h` at the pose and twist of `state` (its
     /// acceleration is not used), from seven lanes of the kernel: `h` at
@@ -372,14 +372,14 @@ impl UpsModel {
         Ok((inertia, bias))
     }
 
-    /// What [`UpsModel::inverse`] does for one sample, counted operation
+    /// What [`KernelModel::inverse`] does for one sample, counted operation
     /// by operation on one lane (`docs/performance.md`). Also returns the
     /// efforts, which equal the kernel's.
     pub fn operation_count(&self, state: &[Real; 18]) -> ([Real; LEGS], OperationCount) {
         self.operation_count_with(state, Condition::Exact)
     }
 
-    /// [`UpsModel::operation_count`] of [`UpsModel::inverse_with`].
+    /// [`KernelModel::operation_count`] of [`KernelModel::inverse_with`].
     pub fn operation_count_with(
         &self,
         state: &[Real; 18],
@@ -401,7 +401,7 @@ impl UpsModel {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 fn inverse_avx512<const EXACT: bool>(
-    m: &UpsModel,
+    m: &KernelModel,
     states: &[&[Real]; 18],
     n: usize,
     out: &mut KernelOutput,
@@ -412,7 +412,7 @@ fn inverse_avx512<const EXACT: bool>(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn inverse_avx2<const EXACT: bool>(
-    m: &UpsModel,
+    m: &KernelModel,
     states: &[&[Real]; 18],
     n: usize,
     out: &mut KernelOutput,
@@ -425,7 +425,7 @@ fn inverse_avx2<const EXACT: bool>(
 /// One call site per mode, so that the kernel is inlined once in each.
 #[inline(always)]
 fn inverse_lanes<L: Lanes, const EXACT: bool>(
-    m: &UpsModel,
+    m: &KernelModel,
     states: &[&[Real]; 18],
     n: usize,
     out: &mut KernelOutput,
@@ -442,7 +442,7 @@ fn inverse_lanes<L: Lanes, const EXACT: bool>(
 }
 
 /// A batch's output columns as slices of its `n` samples, `q`, `qd` and
-/// `tau` in the kernel's row order (see `UpsModel::order`): the batch loop
+/// `tau` in the kernel's row order (see `KernelModel::order`): the batch loop
 /// then indexes only with constants, and stores whole lanes without a
 /// vector's header to read and bounds to check per column and lane group.
 /// Every column holds `n` rows (`condition` too, unless it is empty).
@@ -541,11 +541,11 @@ fn load_column<L: Lanes>(column: &[Real], start: usize, len: usize) -> L {
     }
 }
 
-/// [`UpsModel::inverse_envelopes`] on lanes of `L`: each block's samples
+/// [`KernelModel::inverse_envelopes`] on lanes of `L`: each block's samples
 /// `L::WIDTH` at a time, reduced as they leave the kernel.
 #[inline(always)]
 fn envelopes_lanes<L: Lanes>(
-    m: &UpsModel,
+    m: &KernelModel,
     states: &[&[Real]; 18],
     n: usize,
     time: Option<&[Real]>,
@@ -582,7 +582,7 @@ fn place(states: &[&[Real]; 18], time: Option<&[Real]>, row: usize) -> Place {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 fn envelopes_avx512(
-    m: &UpsModel,
+    m: &KernelModel,
     states: &[&[Real]; 18],
     n: usize,
     time: Option<&[Real]>,
@@ -595,7 +595,7 @@ fn envelopes_avx512(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn envelopes_avx2(
-    m: &UpsModel,
+    m: &KernelModel,
     states: &[&[Real]; 18],
     n: usize,
     time: Option<&[Real]>,

@@ -127,7 +127,7 @@ impl<L: Lanes> LaneEnvelope<L> {
     }
 
     /// Adds lanes `0..len` of `r`, the samples at rows `row` (one per
-    /// lane), legs in `order` (see `UpsModel::order`).
+    /// lane), legs in `order` (see `KernelModel::order`).
     #[inline(always)]
     pub fn add(&mut self, r: &LaneResults<L>, order: &[usize; LEGS], row: L, len: usize) {
         let status = LaneStatus::new(r);

@@ -32,7 +32,7 @@
 
 use super::leg::{LegResult, PlatformMotion};
 use super::vec3::{inertia_mul, Rot, V3};
-use super::{KernelLeg, UpsModel};
+use super::{KernelLeg, KernelModel};
 use crate::lanes::{trig::atan2, Lanes};
 use crate::math::Real;
 use crate::model::{Chain, LegKind};
@@ -145,7 +145,7 @@ impl RodLeg {
 /// its passive efforts added to the platform's `force` and `moment`.
 #[inline(always)]
 pub fn rod_leg_dynamics<L: Lanes>(
-    m: &UpsModel,
+    m: &KernelModel,
     common: &KernelLeg,
     leg: &RodLeg,
     motion: &PlatformMotion<'_, L>,

@@ -38,7 +38,7 @@ use super::leg::{LegResult, PlatformMotion};
 use super::lu::{max, Lu};
 use super::rod_leg::rod_leg_dynamics;
 use super::vec3::{inertia_mul, Rot, V3};
-use super::{KernelLeg, KernelLegKind, UpsLeg, UpsModel};
+use super::{KernelLeg, KernelLegKind, KernelModel, UpsLeg};
 use crate::lanes::{trig::sin_cos, Lanes};
 
 /// One lane group's results.
@@ -68,7 +68,7 @@ pub struct LaneResults<L: Lanes> {
 /// its passive efforts added to the platform's `force` and `moment`.
 #[inline(always)]
 fn leg_dynamics<L: Lanes>(
-    m: &UpsModel,
+    m: &KernelModel,
     i: usize,
     motion: &PlatformMotion<'_, L>,
     failed: &mut [L::Mask; 4],
@@ -87,7 +87,7 @@ fn leg_dynamics<L: Lanes>(
 /// at zero length.
 #[inline(always)]
 fn ups_leg_dynamics<L: Lanes>(
-    m: &UpsModel,
+    m: &KernelModel,
     common: &KernelLeg,
     leg: &UpsLeg,
     motion: &PlatformMotion<'_, L>,
@@ -259,7 +259,7 @@ fn rotation<L: Lanes>(roll: L, pitch: L, yaw: L) -> Rot<L> {
 /// bound holds for the computed factors, whose product differs from
 /// `J_r^{-1}` by rounding (Higham 9.3); the inverse's norm then differs
 /// from theirs by a relative `~ condition * eps`, some 1e-8 at the limit,
-/// and the rows' computed norm from `UpsModel::norm_bound` by a few ulp at
+/// and the rows' computed norm from `KernelModel::norm_bound` by a few ulp at
 /// most, so that half the limit leaves a margin of seven orders of
 /// magnitude.
 const BOUND_MARGIN: f64 = 0.5;
@@ -267,7 +267,7 @@ const BOUND_MARGIN: f64 = 0.5;
 /// Inverse dynamics of `L::WIDTH` samples, `x` the 18 state columns; with
 /// the exact condition number if `EXACT`.
 #[inline(always)]
-pub fn ups_inverse<L: Lanes, const EXACT: bool>(m: &UpsModel, x: &[L; 18]) -> LaneResults<L> {
+pub fn ups_inverse<L: Lanes, const EXACT: bool>(m: &KernelModel, x: &[L; 18]) -> LaneResults<L> {
     let zero = L::splat(0.0);
     let finite = all_finite(x);
     let p = V3::new(x[0], x[1], x[2]);
