@@ -20,7 +20,7 @@ use pardyn_core::{Robot, State, Status};
 
 struct Shipped {
     robot: Robot,
-    ups: Option<KernelModel>,
+    kernel: Option<KernelModel>,
     home: [f64; 18],
 }
 
@@ -38,7 +38,7 @@ fn robots() -> &'static [Shipped] {
                 let mut home = [0.0; 18];
                 home[..6].copy_from_slice(&h);
                 Shipped {
-                    ups: KernelModel::new(&robot),
+                    kernel: KernelModel::new(&robot),
                     robot,
                     home,
                 }
@@ -69,7 +69,7 @@ fn same_row(a: &(Status, Vec<f64>), b: &(Status, Vec<f64>)) -> bool {
     a.0 == b.0 && a.1.iter().zip(&b.1).all(|(x, y)| same(*x, *y))
 }
 
-fn check_kernel(ups: &KernelModel, isa: Isa, s: &[f64; 18], home: &[f64; 18]) {
+fn check_kernel(kernel: &KernelModel, isa: Isa, s: &[f64; 18], home: &[f64; 18]) {
     // Lanes 0 and 9 the fuzzed state, 1..=8 home: with eight lanes the
     // first chunk mixes it with home states and the tail (9) is padded.
     const N: usize = 10;
@@ -81,7 +81,7 @@ fn check_kernel(ups: &KernelModel, isa: Isa, s: &[f64; 18], home: &[f64; 18]) {
         })
         .collect();
     let mut out = KernelOutput::default();
-    ups.inverse(
+    kernel.inverse(
         isa,
         std::array::from_fn(|c| columns[c].as_slice()),
         &mut out,
@@ -89,14 +89,14 @@ fn check_kernel(ups: &KernelModel, isa: Isa, s: &[f64; 18], home: &[f64; 18]) {
     assert_eq!(out.len(), N);
     let mut alone = KernelOutput::default();
     let single: [Vec<f64>; 18] = std::array::from_fn(|c| vec![s[c]]);
-    ups.inverse(
+    kernel.inverse(
         isa,
         std::array::from_fn(|c| single[c].as_slice()),
         &mut alone,
     );
     let mut home_alone = KernelOutput::default();
     let home_single: [Vec<f64>; 18] = std::array::from_fn(|c| vec![home[c]]);
-    ups.inverse(
+    kernel.inverse(
         isa,
         std::array::from_fn(|c| home_single[c].as_slice()),
         &mut home_alone,
@@ -162,11 +162,11 @@ fuzz_target!(|data: &[u8]| {
         } else {
             assert!(direct.acceleration.iter().all(|v| v.is_nan()));
         }
-        if let Some(ups) = &shipped.ups {
-            check_kernel(ups, Isa::Scalar, &s, &shipped.home);
+        if let Some(kernel) = &shipped.kernel {
+            check_kernel(kernel, Isa::Scalar, &s, &shipped.home);
             let widest = Isa::detect();
             if widest != Isa::Scalar {
-                check_kernel(ups, widest, &s, &shipped.home);
+                check_kernel(kernel, widest, &s, &shipped.home);
             }
         }
     }
