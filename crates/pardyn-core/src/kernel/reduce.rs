@@ -176,21 +176,40 @@ impl<L: Lanes> LaneEnvelope<L> {
             let tau = r.tau[j];
             let peak = tau.abs();
             let lower = only_ok!(tau.lt(a.min_tau));
-            a.min_tau = L::select(lower, tau, a.min_tau);
-            a.min_at = L::select(lower, row, a.min_at);
             let higher = only_ok!(tau.gt(a.max_tau));
-            a.max_tau = L::select(higher, tau, a.max_tau);
-            a.max_at = L::select(higher, row, a.max_at);
             let peaked = only_ok!(peak.gt(a.peak));
-            a.peak = L::select(peaked, peak, a.peak);
-            a.peak_at = L::select(peaked, row, a.peak_at);
+            // An extreme and its place change rarely once a block is under
+            // way: only then are they selected and stored. (Stored on every
+            // batch, `store(select(m, x, load))` became a masked store,
+            // `vmaskmovpd`, which AMD cores run slowly and cannot forward
+            // to the next batch's loads: a third of the reduction's time.)
+            if L::bits(L::or(L::or(lower, higher), peaked)) != 0 {
+                a.min_tau = L::select(lower, tau, a.min_tau);
+                a.min_at = L::select(lower, row, a.min_at);
+                a.max_tau = L::select(higher, tau, a.max_tau);
+                a.max_at = L::select(higher, row, a.max_at);
+                a.peak = L::select(peaked, peak, a.peak);
+                a.peak_at = L::select(peaked, row, a.peak_at);
+            }
+            // Extremes without a place: `larger` (one `vmaxpd`, the same
+            // rule as the strict comparison), the lanes not ok made never
+            // larger first.
+            macro_rules! only {
+                ($x:expr) => {
+                    if ALL {
+                        $x
+                    } else {
+                        L::select(ok, $x, L::splat(Real::NEG_INFINITY))
+                    }
+                };
+            }
             let qd = r.qd[j].abs();
-            a.peak_qd = L::select(only_ok!(qd.gt(a.peak_qd)), qd, a.peak_qd);
             let power = peak * qd;
-            a.power = L::select(only_ok!(power.gt(a.power)), power, a.power);
             let q = r.q[j];
-            a.q_min = L::select(only_ok!(q.lt(a.q_min)), q, a.q_min);
-            a.q_max = L::select(only_ok!(q.gt(a.q_max)), q, a.q_max);
+            a.peak_qd = a.peak_qd.larger(only!(qd));
+            a.power = a.power.larger(only!(power));
+            a.q_max = a.q_max.larger(only!(q));
+            a.q_min = -((-a.q_min).larger(only!(-q)));
             let mut squares = [0.0; 8];
             (peak * peak).store(&mut squares);
             for (k, s) in squares.iter().enumerate().take(L::WIDTH) {
