@@ -193,8 +193,8 @@ fn variants_of_a_grid_keep_the_statuses_of_each_pose() {
     }
 }
 
-/// Robots without a batched form take the MDH chains and the regressor:
-/// the same agreement, on a 6-RUS moving about its home.
+/// A 6-RUS moving about its home, its shared part from the kernel's RUS
+/// legs: the same agreement.
 #[test]
 fn variants_on_a_rus_robot_equal_each_variant_on_its_own() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("workloads/robots/rus.toml");
@@ -227,5 +227,47 @@ fn variants_on_a_rus_robot_equal_each_variant_on_its_own() {
         let alone = one_by_one(&robot, *p, 64, &motion);
         assert_eq!(alone.ok(), 64);
         assert_same(&together[v], &alone, &format!("RUS variant {v}"));
+    }
+}
+
+/// Robots without a batched form (fewer than six degrees of freedom) take
+/// the MDH chains and the regressor: the same agreement, on the 3-UPU
+/// translating about its home.
+#[test]
+fn variants_on_a_translational_robot_equal_each_variant_on_its_own() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("workloads/robots/tsai-3upu.toml");
+    let robot = Robot::from_file(&path).expect("3-UPU robot");
+    assert!(pardyn::kernel::KernelModel::new(&robot).is_none());
+    let home = robot.home.expect("the 3-UPU robot has a home");
+    let motion = |k: u64| {
+        let f = k as Real / 64.0;
+        let state = State {
+            position: Vec3::new(
+                home[0] + 0.01 * f.sin(),
+                home[1] - 0.005 * f,
+                home[2] + 0.01 * f,
+            ),
+            orientation: Vec3::new(home[3], home[4], home[5]),
+            velocity: Vec3::new(0.05, -0.02, 0.01),
+            acceleration: Vec3::new(0.5, 1.0, -2.0),
+            ..State::default()
+        };
+        let a = state.to_array();
+        (
+            Place {
+                t: k as Real,
+                pose: std::array::from_fn(|j| a[j]),
+            },
+            state,
+        )
+    };
+    let payloads = payloads();
+    let variants = PayloadVariants::new(&robot, &payloads);
+    assert_eq!(variants.rank(), 10);
+    let together = payload_variant_envelopes(&variants, 64, motion);
+    for (v, p) in payloads.iter().enumerate() {
+        let alone = one_by_one(&robot, *p, 64, &motion);
+        assert_eq!(alone.ok(), 64);
+        assert_same(&together[v], &alone, &format!("3-UPU variant {v}"));
     }
 }
