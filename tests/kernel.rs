@@ -459,3 +459,143 @@ fn direct_dynamics_through_the_kernel_equals_the_reference_and_inverts() {
         }
     }
 }
+
+/// The robot without its carried body's parameters plus `w` (ten
+/// inertial parameters, the order of `inertial_parameters`).
+fn carrying(robot: &Robot, w: &[f64; 10]) -> Robot {
+    let mut robot = robot.clone();
+    let c = &mut robot.carried;
+    c.mass += w[0];
+    c.first_moment += pardyn::math::Vec3::new(w[1], w[2], w[3]);
+    c.inertia += pardyn::math::Mat3::new(w[4], w[5], w[6], w[5], w[7], w[8], w[6], w[8], w[9]);
+    robot
+}
+
+/// The carried body's regressor columns from the kernel's own lanes
+/// (`inverse_payload`, every instruction set here, both condition modes)
+/// equal `J_p^T Y w` from the chains' geometry and the regressor of
+/// `dynamics::payload_regressor`, and the difference of the efforts of
+/// the robot carrying `w` and of the robot as it is, to 1e-12 relative;
+/// they are NaN where a sample is not ok, and the robot's own results are
+/// `inverse_with`'s bit for bit. Random robots and states, then the seed
+/// robot's lanes of mixed statuses; physical and arbitrary directions.
+#[test]
+fn payload_columns_equal_the_regressor_and_a_difference_of_two_robots() {
+    use pardyn::dynamics::payload_regressor::{inertial_parameters, wrench_regressor};
+    use pardyn::kernel::PayloadColumns;
+    use pardyn::math::{Mat3, Vec3};
+    use pardyn::model::RigidBody;
+    let mut rng = ChaCha8Rng::seed_from_u64(1313);
+    let isas = isas();
+    let seed = {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/workloads/robots/seed.toml");
+        Robot::from_file(std::path::Path::new(path)).expect("seed")
+    };
+    let mixed = {
+        let good = |x: f64| {
+            State::from_array(&[
+                x, 0.01, 0.533, 0.02, -0.01, 0.03, 0.1, -0.05, 0.02, 0.1, 0.2, -0.1, 0.3, 0.1,
+                -0.2, 1.0, -0.5, 0.2,
+            ])
+        };
+        let mut nan = good(0.0);
+        nan.angular_acceleration.y = f64::NAN;
+        let out_of_stroke = State::at_rest([0.0, 0.0, 1.5].into(), [0.0; 3].into());
+        let collapsed = State::at_rest([0.0, 0.0, 0.0].into(), [0.0; 3].into());
+        vec![
+            good(0.001),
+            nan,
+            good(-0.002),
+            out_of_stroke,
+            good(0.003),
+            collapsed,
+            good(0.0),
+        ]
+    };
+    let mut cases: Vec<(Robot, Vec<State>)> = (0..20)
+        .map(|_| {
+            let spec = random_robot(&mut rng, Kind::Ups, FULL);
+            let robot = spec.robot();
+            let states = (0..11)
+                .map(|k| random_state(&mut rng, &spec, &robot, k == 0))
+                .collect();
+            (robot, states)
+        })
+        .collect();
+    cases.push((seed, mixed));
+    let mut seen = std::collections::BTreeSet::new();
+    for (robot, states) in &cases {
+        let body = RigidBody {
+            mass: rng.random_range(0.5..50.0),
+            com: Vec3::from_fn(|_, _| rng.random_range(-0.2..0.2)),
+            inertia: {
+                let a = Mat3::from_fn(|_, _| rng.random_range(-0.3..0.3));
+                a * a.transpose() + Mat3::identity() * 0.01
+            },
+        };
+        let directions = [
+            inertial_parameters(Some(&body)),
+            std::array::from_fn(|_| rng.random_range(-2.0..2.0)),
+            std::array::from_fn(|k| if k == 0 { 1.0 } else { 0.0 }),
+        ];
+        let model = UpsModel::new(robot).expect("UPS");
+        let loaded: Vec<UpsModel> = directions
+            .iter()
+            .map(|w| UpsModel::new(&carrying(robot, w)).expect("UPS"))
+            .collect();
+        let cols = columns(states);
+        let refs: [&[f64]; 18] = std::array::from_fn(|c| cols[c].as_slice());
+        for &isa in &isas {
+            for condition in [Condition::Exact, Condition::Omitted] {
+                let mut plain = KernelOutput::default();
+                model.inverse_with(isa, refs, condition, &mut plain);
+                let mut out = KernelOutput::default();
+                let mut payload = PayloadColumns::default();
+                model.inverse_payload(isa, refs, condition, &directions, &mut out, &mut payload);
+                assert_eq!(format!("{out:?}"), format!("{plain:?}"), "{}", isa.name());
+                for (s, w) in directions.iter().enumerate() {
+                    let mut other = KernelOutput::default();
+                    loaded[s].inverse_with(isa, refs, condition, &mut other);
+                    for (k, state) in states.iter().enumerate() {
+                        seen.insert(out.status[k]);
+                        let got: [f64; 6] = std::array::from_fn(|i| payload.column(s, i)[k]);
+                        if out.status[k] != Status::Ok {
+                            assert!(got.iter().all(|x| x.is_nan()), "row {k}: {got:?}");
+                            continue;
+                        }
+                        let g = pardyn::kinematics::robot_geometry(robot, state)
+                            .geometry
+                            .expect("an ok pose");
+                        let y = wrench_regressor(&g.rotation, state, &robot.gravity);
+                        let regressor =
+                            g.jacobian.transpose() * (y * nalgebra::SVector::<f64, 10>::from(*w));
+                        let difference: [f64; 6] =
+                            std::array::from_fn(|i| other.tau[i][k] - out.tau[i][k]);
+                        let scale = max_abs(&got);
+                        // The difference loses the digits the two efforts share.
+                        let cancelled = scale.max(max_abs(&other.tau.each_ref().map(|c| c[k])));
+                        for i in 0..6 {
+                            assert!(
+                                (got[i] - regressor[i]).abs() <= REL * scale,
+                                "{}: direction {s}, row {k}, actuator {i}: {} vs {}",
+                                isa.name(),
+                                got[i],
+                                regressor[i]
+                            );
+                            assert!(
+                                (got[i] - difference[i]).abs() <= REL * cancelled,
+                                "{}: direction {s}, row {k}, actuator {i}: {} vs {}",
+                                isa.name(),
+                                got[i],
+                                difference[i]
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+    for s in [Status::Ok, Status::NonFinite, Status::OutOfStroke] {
+        assert!(seen.contains(&s), "no lane gave {s}");
+    }
+}

@@ -2,11 +2,14 @@
 //! arrays), the 6-UPS model of `ups` written once over [`Lanes`] and run
 //! with the widest unit of this processor ([`Isa::detect`]): eight samples
 //! at a time with AVX-512F, four with AVX2 + FMA, one otherwise.
+//! [`UpsModel::inverse_payload`] adds, in the same pass, the efforts per
+//! unit of the carried body's inertial parameters (`payload`).
 //!
 //! Robots with RUS or PUS legs have no batched form; [`UpsModel::new`]
 //! says so and callers use `dynamics::inverse_dynamics_with`.
 
 mod lu;
+mod payload;
 mod reduce;
 mod ups;
 mod vec3;
@@ -18,6 +21,7 @@ use crate::lanes::{Isa, Lanes};
 use crate::math::{Real, Vec3, LEGS};
 use crate::model::{LegKind, Robot};
 use crate::state::{State, Status};
+pub use payload::PayloadColumns;
 use reduce::{LaneEnvelope, LaneStatus};
 use ups::{ups_inverse, LaneResults};
 

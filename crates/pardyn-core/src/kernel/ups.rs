@@ -252,10 +252,46 @@ fn rotation<L: Lanes>(roll: L, pitch: L, yaw: L) -> Rot<L> {
 /// magnitude.
 const BOUND_MARGIN: f64 = 0.5;
 
+/// The platform's motion as a carried body's wrench reads it (see
+/// `payload`).
+pub struct CarriedMotion<'a, L> {
+    pub r: &'a Rot<L>,
+    /// `x -> dw x x + w x (w x x)`, as below.
+    pub turning: &'a Rot<L>,
+    /// `a - g`.
+    pub a_g: V3<L>,
+    /// `R^T w` and `R^T dw`, platform axes.
+    pub w_p: V3<L>,
+    pub dw_p: V3<L>,
+}
+
+/// What [`ups_inverse_with`] hands the platform's motion and the factors
+/// of `J_r^{-1}` to once it has the robot's efforts: nothing for
+/// [`ups_inverse`], the carried body's regressor columns for `payload`.
+pub trait WithFactors<L: Lanes> {
+    fn with_factors(&mut self, motion: &CarriedMotion<'_, L>, lu: &Lu<'_, L>);
+}
+
+impl<L: Lanes> WithFactors<L> for () {
+    #[inline(always)]
+    fn with_factors(&mut self, _: &CarriedMotion<'_, L>, _: &Lu<'_, L>) {}
+}
+
 /// Inverse dynamics of `L::WIDTH` samples, `x` the 18 state columns; with
 /// the exact condition number if `EXACT`.
 #[inline(always)]
 pub fn ups_inverse<L: Lanes, const EXACT: bool>(m: &UpsModel, x: &[L; 18]) -> LaneResults<L> {
+    ups_inverse_with::<L, EXACT, _>(m, x, &mut ())
+}
+
+/// [`ups_inverse`], handing `extra` the platform's motion and the factors
+/// of `J_r^{-1}` once they are known (`payload`).
+#[inline(always)]
+pub fn ups_inverse_with<L: Lanes, const EXACT: bool, E: WithFactors<L>>(
+    m: &UpsModel,
+    x: &[L; 18],
+    extra: &mut E,
+) -> LaneResults<L> {
     let zero = L::splat(0.0);
     let finite = all_finite(x);
     let p = V3::new(x[0], x[1], x[2]);
@@ -388,6 +424,18 @@ pub fn ups_inverse<L: Lanes, const EXACT: bool>(m: &UpsModel, x: &[L; 18]) -> La
     // J_r^{-T} x = W (J_p = (J_r^{-1})^{-1}), x in the legs' (rows') order.
     let wrench = [force.x, force.y, force.z, moment.x, moment.y, moment.z];
     let projected = lu.solve_transposed(wrench);
+    // The same motion and factors serve a carried body's regressor
+    // columns, where asked for (`payload`).
+    extra.with_factors(
+        &CarriedMotion {
+            r: &r,
+            turning: &motion.turning,
+            a_g,
+            w_p,
+            dw_p,
+        },
+        &lu,
+    );
     let mut tau = [zero; 6];
     for (i, leg) in m.legs.iter().enumerate() {
         let sign = L::select(qd[i].gt(zero), L::splat(1.0), zero)
