@@ -160,6 +160,14 @@ impl Lanes for Counted {
             self
         }
     }
+    fn smaller(self, o: Self) -> Self {
+        tally(Kind::Other);
+        if o.0 < self.0 {
+            o
+        } else {
+            self
+        }
+    }
     fn select(mask: bool, a: Self, b: Self) -> Self {
         tally(Kind::Other);
         if mask {

@@ -61,6 +61,10 @@ pub trait Lanes:
     /// Per lane `other` where it is greater than `self`, else `self` (so
     /// `self` where `other` is NaN or equal): one instruction on x86.
     fn larger(self, other: Self) -> Self;
+    /// Per lane `other` where it is less than `self`, else `self` (so
+    /// `self` where `other` is NaN or equal): one instruction on x86, the
+    /// mirror of [`Lanes::larger`].
+    fn smaller(self, other: Self) -> Self;
     /// Per lane: `a` where `mask`, else `b`.
     fn select(mask: Self::Mask, a: Self, b: Self) -> Self;
     /// Lane-wise and.

@@ -56,6 +56,14 @@ impl Lanes for f64 {
         }
     }
     #[inline(always)]
+    fn smaller(self, other: Self) -> Self {
+        if other < self {
+            other
+        } else {
+            self
+        }
+    }
+    #[inline(always)]
     fn select(mask: bool, a: Self, b: Self) -> Self {
         if mask {
             a

@@ -144,6 +144,11 @@ impl Lanes for F64x4 {
         unsafe { F64x4(_mm256_max_pd(o.0, self.0)) }
     }
     #[inline(always)]
+    fn smaller(self, o: Self) -> Self {
+        // `vminpd` gives its second operand where the first is not less.
+        unsafe { F64x4(_mm256_min_pd(o.0, self.0)) }
+    }
+    #[inline(always)]
     fn select(mask: __m256d, a: Self, b: Self) -> Self {
         unsafe { F64x4(_mm256_blendv_pd(b.0, a.0, mask)) }
     }
@@ -219,6 +224,11 @@ impl Lanes for F64x8 {
     fn larger(self, o: Self) -> Self {
         // `vmaxpd` gives its second operand where the first is not greater.
         unsafe { F64x8(_mm512_max_pd(o.0, self.0)) }
+    }
+    #[inline(always)]
+    fn smaller(self, o: Self) -> Self {
+        // `vminpd` gives its second operand where the first is not less.
+        unsafe { F64x8(_mm512_min_pd(o.0, self.0)) }
     }
     #[inline(always)]
     fn select(mask: __mmask8, a: Self, b: Self) -> Self {
