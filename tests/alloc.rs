@@ -116,4 +116,18 @@ fn capacities_and_payload_sweeps_allocate_nothing_per_sample() {
     }
     assert!(sum > 0.0);
     assert_eq!(allocations() - before, 0, "allocations in 1000 samples");
+    // By columns, in pieces that split the sweep's blocks.
+    let columns: Vec<Vec<f64>> = (0..18)
+        .map(|c| states.iter().map(|s| s.to_array()[c]).collect())
+        .collect();
+    let before = allocations();
+    for start in (0..states.len()).step_by(100) {
+        let piece = std::array::from_fn(|c| &columns[c][start..start + 100]);
+        acc.add_columns(&variants, &mut ws, start as u64, piece);
+    }
+    assert_eq!(
+        allocations() - before,
+        0,
+        "allocations in 1000 samples by columns"
+    );
 }

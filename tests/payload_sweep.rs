@@ -229,3 +229,80 @@ fn variants_on_a_rus_robot_equal_each_variant_on_its_own() {
         assert_same(&together[v], &alone, &format!("RUS variant {v}"));
     }
 }
+
+/// Feeding the sweep by columns (`add_columns`, in uneven pieces, between
+/// single samples) gives, bit for bit, the envelopes of feeding it sample
+/// by sample (`add`): with the kernel on the industrial hexapod (some grid
+/// poses out of stroke), and on the chains of a 6-RUS.
+#[test]
+fn variants_fed_by_columns_equal_variants_fed_sample_by_sample() {
+    use pardyn::dynamics::Workspace;
+    use pardyn::exec::payload_sweep::VariantEnvelopes;
+    let w = workload();
+    let mut sweep = w.workspaces[0].clone();
+    sweep.axes[2].lo = 0.9;
+    sweep.axes[2].hi = 1.9;
+    let moving = |pose: State| State {
+        velocity: Vec3::new(0.1, -0.2, 0.05),
+        acceleration: Vec3::new(1.0, 0.0, 4.0),
+        angular_velocity: Vec3::new(0.1, 0.0, 0.3),
+        angular_acceleration: Vec3::new(0.0, 0.5, 2.0),
+        ..pose
+    };
+    let grid: Vec<State> = (0..sweep.poses()).map(|k| moving(sweep.pose(k))).collect();
+    let rus =
+        Robot::from_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join("workloads/robots/rus.toml"))
+            .expect("rus robot");
+    let home = rus.home.expect("the RUS robot has a home");
+    let around: Vec<State> = (0..150)
+        .map(|k| {
+            let f = k as Real / 64.0;
+            moving(State::at_rest(
+                Vec3::new(home[0] + 0.01 * f.sin(), home[1], home[2] + 0.005 * f),
+                Vec3::new(home[3], home[4] + 0.02 * f.cos(), home[5]),
+            ))
+        })
+        .collect();
+    for (robot, states, some_fail) in [(&w.robot, &grid, true), (&rus, &around, false)] {
+        let variants = PayloadVariants::new(robot, &payloads());
+        let columns: Vec<Vec<Real>> = (0..18)
+            .map(|c| states.iter().map(|s| s.to_array()[c]).collect())
+            .collect();
+        let mut ws = Workspace::default();
+        let mut one = VariantEnvelopes::new(variants.len());
+        for (k, s) in states.iter().enumerate() {
+            one.add(&variants, &mut ws, k as u64, s);
+        }
+        let mut pieces = VariantEnvelopes::new(variants.len());
+        let mut row = 0;
+        for (k, len) in [3, 100, 1, 64, 200, 7].into_iter().cycle().enumerate() {
+            if row >= states.len() {
+                break;
+            }
+            let end = (row + len).min(states.len());
+            if k % 2 == 1 {
+                let piece = std::array::from_fn(|c| &columns[c][row..end]);
+                pieces.add_columns(&variants, &mut ws, row as u64, piece);
+            } else {
+                for (j, s) in states.iter().enumerate().take(end).skip(row) {
+                    pieces.add(&variants, &mut ws, j as u64, s);
+                }
+            }
+            row = end;
+        }
+        let place = |k: u64| Place {
+            t: k as Real,
+            pose: [0.0; 6],
+        };
+        let ok = one.envelope(&variants, 0, place).ok();
+        assert!(ok > 0 && (ok < states.len() as u64) == some_fail, "{ok} ok");
+        for v in 0..variants.len() {
+            assert_eq!(
+                format!("{:?}", one.envelope(&variants, v, place)),
+                format!("{:?}", pieces.envelope(&variants, v, place)),
+                "{} variant {v}",
+                robot.name
+            );
+        }
+    }
+}

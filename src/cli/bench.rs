@@ -16,7 +16,8 @@
 //! - `payload variants`: one thread, [`PAYLOAD_VARIANTS`] payloads of one
 //!   shape (the robot's `[payload]`, or a block on the platform) through
 //!   the payload sweep (`exec::payload_sweep`) into their envelopes, per
-//!   sample for all of them.
+//!   sample for all of them; fed by columns, a chunk at a time, as the
+//!   kernel is.
 //!
 //! The JSON also names the robot's `leg_kind` (`ups`, `rus`, `pus` or
 //! `mixed`), so that runs on robots of each kind can be told apart.
@@ -198,8 +199,13 @@ fn time_payload_variants(robot: &Robot, states: StateColumns<'_>) -> Duration {
     let mut ws = Workspace::default();
     let start = Instant::now();
     let mut acc = VariantEnvelopes::new(variants.len());
-    for row in 0..states.len() {
-        acc.add(&variants, &mut ws, row as u64, &states.state(row));
+    // By columns, a chunk at a time, as the kernel's figures read them.
+    let columns = states.columns();
+    let n = states.len();
+    for row in (0..n).step_by(exec::DEFAULT_CHUNK) {
+        let end = (row + exec::DEFAULT_CHUNK).min(n);
+        let chunk = columns.map(|c| &c[row..end]);
+        acc.add_columns(&variants, &mut ws, row as u64, chunk);
     }
     let first = acc.envelope(&variants, 0, |_| pardyn::envelope::Place {
         t: f64::NAN,

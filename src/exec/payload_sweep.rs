@@ -271,6 +271,40 @@ impl VariantEnvelopes {
         }
     }
 
+    /// Adds samples `first`, `first + 1`, ... at the rows of `states` (the
+    /// 18 state columns in `State::COLUMNS` order, of equal lengths): what
+    /// [`VariantEnvelopes::add`] gives row by row, with the kernel reading
+    /// whole blocks of the columns where they are (6-UPS robots).
+    pub fn add_columns(
+        &mut self,
+        variants: &PayloadVariants,
+        ws: &mut Workspace,
+        first: u64,
+        states: [&[Real]; 18],
+    ) {
+        let n = states.iter().map(|c| c.len()).min().unwrap_or(0);
+        let state = |row: usize| State::from_array(&std::array::from_fn(|c| states[c][row]));
+        let mut row = 0;
+        if let Some(kernel) = &variants.kernel {
+            // A block begun by `add` is completed first, in order.
+            while self.pending.len > 0 && row < n {
+                self.add(variants, ws, first + row as u64, &state(row));
+                row += 1;
+            }
+            while n - row >= BLOCK {
+                let columns = states.map(|c| &c[row..row + BLOCK]);
+                let start = first + row as u64;
+                self.shared
+                    .run(variants, kernel, self.isa, columns, |j| start + j as u64);
+                self.flush(variants);
+                row += BLOCK;
+            }
+        }
+        for row in row..n {
+            self.add(variants, ws, first + row as u64, &state(row));
+        }
+    }
+
     /// The pending samples through the kernel and into every variant.
     fn run_pending(&mut self, variants: &PayloadVariants, kernel: &UpsModel) {
         let p = &mut self.pending;
