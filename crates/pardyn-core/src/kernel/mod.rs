@@ -2,6 +2,8 @@
 //! arrays), the 6-UPS model of `ups` written once over [`Lanes`] and run
 //! with the widest unit of this processor ([`Isa::detect`]): eight samples
 //! at a time with AVX-512F, four with AVX2 + FMA, one otherwise.
+//! [`KernelModel::inverse_payload`] adds, in the same pass, the efforts per
+//! unit of the carried body's inertial parameters (`payload`).
 //!
 //! Every leg kind has its closed form on lanes: UPS legs in `ups`, RUS and
 //! PUS legs in `rod_leg`; a robot may mix them. Robots with fewer than six
@@ -10,6 +12,7 @@
 
 mod leg;
 mod lu;
+mod payload;
 mod reduce;
 mod rod_leg;
 mod ups;
@@ -24,6 +27,7 @@ use crate::lanes::{Isa, Lanes};
 use crate::math::{Real, Vec3, LEGS};
 use crate::model::{LegKind, Robot};
 use crate::state::{State, Status};
+pub use payload::PayloadColumns;
 use reduce::{LaneEnvelope, LaneStatus};
 use rod_leg::RodLeg;
 use ups::{ups_inverse, LaneResults};

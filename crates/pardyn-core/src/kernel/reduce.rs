@@ -191,9 +191,9 @@ impl<L: Lanes> LaneEnvelope<L> {
                 a.peak = L::select(peaked, peak, a.peak);
                 a.peak_at = L::select(peaked, row, a.peak_at);
             }
-            // Extremes without a place: `larger` (one `vmaxpd`, the same
-            // rule as the strict comparison), the lanes not ok made never
-            // larger first.
+            // Extremes without a place: `larger` and `smaller` (one `vmaxpd`
+            // or `vminpd`, the same rule as the strict comparison), the
+            // lanes not ok made never larger (smaller) first.
             macro_rules! only {
                 ($x:expr) => {
                     if ALL {
@@ -209,7 +209,11 @@ impl<L: Lanes> LaneEnvelope<L> {
             a.peak_qd = a.peak_qd.larger(only!(qd));
             a.power = a.power.larger(only!(power));
             a.q_max = a.q_max.larger(only!(q));
-            a.q_min = -((-a.q_min).larger(only!(-q)));
+            a.q_min = a.q_min.smaller(if ALL {
+                q
+            } else {
+                L::select(ok, q, L::splat(Real::INFINITY))
+            });
             let mut squares = [0.0; 8];
             (peak * peak).store(&mut squares);
             for (k, s) in squares.iter().enumerate().take(L::WIDTH) {
