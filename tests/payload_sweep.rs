@@ -193,22 +193,23 @@ fn variants_of_a_grid_keep_the_statuses_of_each_pose() {
     }
 }
 
-/// A 6-RUS moving about its home, its shared part from the kernel's RUS
-/// legs: the same agreement.
-#[test]
-fn variants_on_a_rus_robot_equal_each_variant_on_its_own() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("workloads/robots/rus.toml");
-    let robot = Robot::from_file(&path).expect("rus robot");
-    let home = robot.home.expect("the RUS robot has a home");
+/// 64 samples of a shipped robot moving about its home (translating only
+/// if `turning` is false) through the payload sweep equal each variant on
+/// its own.
+fn variants_about_home_equal_each_variant_on_its_own(name: &str, turning: bool) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("workloads/robots/{name}.toml"));
+    let robot = Robot::from_file(&path).expect(name);
+    let home = robot.home.expect("a home");
+    let spin = if turning { 1.0 } else { 0.0 };
     let motion = |k: u64| {
         let f = k as Real / 64.0;
         let state = State {
             position: Vec3::new(home[0] + 0.01 * f.sin(), home[1], home[2] + 0.005 * f),
-            orientation: Vec3::new(home[3], home[4] + 0.02 * f.cos(), home[5]),
+            orientation: Vec3::new(home[3], home[4] + spin * 0.02 * f.cos(), home[5]),
             velocity: Vec3::new(0.05, -0.02, 0.01),
-            angular_velocity: Vec3::new(0.1, 0.2, -0.1),
+            angular_velocity: Vec3::new(0.1, 0.2, -0.1) * spin,
             acceleration: Vec3::new(0.5, 1.0, -2.0),
-            angular_acceleration: Vec3::new(1.0, -0.5, 0.3),
+            angular_acceleration: Vec3::new(1.0, -0.5, 0.3) * spin,
         };
         let a = state.to_array();
         (
@@ -226,50 +227,24 @@ fn variants_on_a_rus_robot_equal_each_variant_on_its_own() {
     for (v, p) in payloads.iter().enumerate() {
         let alone = one_by_one(&robot, *p, 64, &motion);
         assert_eq!(alone.ok(), 64);
-        assert_same(&together[v], &alone, &format!("RUS variant {v}"));
+        assert_same(&together[v], &alone, &format!("{name} variant {v}"));
     }
 }
 
+/// A 6-RUS, its shared part from the kernel's RUS legs.
+#[test]
+fn variants_on_a_rus_robot_equal_each_variant_on_its_own() {
+    variants_about_home_equal_each_variant_on_its_own("rus", true);
+}
+
 /// Robots without a batched form (fewer than six degrees of freedom) take
-/// the MDH chains and the regressor: the same agreement, on the 3-UPU
-/// translating about its home.
+/// the MDH chains and the regressor: the 3-UPU, translating.
 #[test]
 fn variants_on_a_translational_robot_equal_each_variant_on_its_own() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("workloads/robots/tsai-3upu.toml");
     let robot = Robot::from_file(&path).expect("3-UPU robot");
     assert!(pardyn::kernel::KernelModel::new(&robot).is_none());
-    let home = robot.home.expect("the 3-UPU robot has a home");
-    let motion = |k: u64| {
-        let f = k as Real / 64.0;
-        let state = State {
-            position: Vec3::new(
-                home[0] + 0.01 * f.sin(),
-                home[1] - 0.005 * f,
-                home[2] + 0.01 * f,
-            ),
-            orientation: Vec3::new(home[3], home[4], home[5]),
-            velocity: Vec3::new(0.05, -0.02, 0.01),
-            acceleration: Vec3::new(0.5, 1.0, -2.0),
-            ..State::default()
-        };
-        let a = state.to_array();
-        (
-            Place {
-                t: k as Real,
-                pose: std::array::from_fn(|j| a[j]),
-            },
-            state,
-        )
-    };
-    let payloads = payloads();
-    let variants = PayloadVariants::new(&robot, &payloads);
-    assert_eq!(variants.rank(), 10);
-    let together = payload_variant_envelopes(&variants, 64, motion);
-    for (v, p) in payloads.iter().enumerate() {
-        let alone = one_by_one(&robot, *p, 64, &motion);
-        assert_eq!(alone.ok(), 64);
-        assert_same(&together[v], &alone, &format!("3-UPU variant {v}"));
-    }
+    variants_about_home_equal_each_variant_on_its_own("tsai-3upu", false);
 }
 
 /// Feeding the sweep by columns (`add_columns`, in uneven pieces, between
