@@ -128,15 +128,15 @@ fn span(params: &[[Real; 10]]) -> Vec<[Real; 10]> {
 }
 
 /// What the samples of a block give every variant, by columns (the first
-/// `len` entries of each): sample numbers, `tau_0`, `|qd|` and the columns
-/// of `R W` (the first `rank`), actuator by actuator, so that a pass of the
-/// variants over the block reads each as a run of memory.
+/// `len` entries of each): sample numbers, `tau_0`, `qd` and the columns
+/// of `R W` (the first `rank`; zeros beyond), actuator by actuator, so that
+/// a pass of the variants over the block reads each as a run of memory.
 #[derive(Clone, Debug)]
 struct Block {
     len: usize,
     k: [Real; BLOCK],
     tau0: [[Real; BLOCK]; LEGS],
-    aqd: [[Real; BLOCK]; LEGS],
+    qd: [[Real; BLOCK]; LEGS],
     /// Entry `[s][i]`: column s of `R W`, actuator i.
     rw: [[[Real; BLOCK]; LEGS]; 10],
 }
@@ -147,11 +147,40 @@ impl Block {
             len: 0,
             k: [0.0; BLOCK],
             tau0: [[0.0; BLOCK]; LEGS],
-            aqd: [[0.0; BLOCK]; LEGS],
+            qd: [[0.0; BLOCK]; LEGS],
             rw: [[[0.0; BLOCK]; LEGS]; 10],
         })
     }
+
+    fn view(&self) -> BlockView<'_> {
+        let n = self.len;
+        BlockView {
+            k: &self.k[..n],
+            tau0: self.tau0.each_ref().map(|c| &c[..n]),
+            qd: self.qd.each_ref().map(|c| &c[..n]),
+            rw: self.rw.each_ref().map(|s| s.each_ref().map(|c| &c[..n])),
+        }
+    }
 }
+
+/// A block's columns as the variants read them, all of one length: a
+/// [`Block`]'s, or the kernel's outputs where they are, when every sample
+/// of the batch is ok.
+struct BlockView<'a> {
+    k: &'a [Real],
+    tau0: [&'a [Real]; LEGS],
+    qd: [&'a [Real]; LEGS],
+    rw: [[&'a [Real]; LEGS]; 10],
+}
+
+impl BlockView<'_> {
+    fn len(&self) -> usize {
+        self.k.len()
+    }
+}
+
+/// Zero columns of `R W` past the rank, for views of the kernel's outputs.
+static ZEROS: [Real; BLOCK] = [0.0; BLOCK];
 
 /// Variants side by side: the statistics of one actuator for a group of
 /// variants are short arrays, as wide as the widest [`Lanes`] unit and
@@ -205,6 +234,9 @@ struct SharedPart {
     /// The kernel's outputs (6-UPS robots).
     out: KernelOutput,
     columns: PayloadColumns,
+    /// The block is `out` and `columns` as they are (every sample ok), its
+    /// sample numbers aside.
+    direct: bool,
 }
 
 /// Samples waiting for the kernel (6-UPS robots): state columns and sample
@@ -239,6 +271,7 @@ impl VariantEnvelopes {
                 block: Block::new(),
                 out: KernelOutput::with_capacity(BLOCK),
                 columns: PayloadColumns::with_capacity(10, BLOCK),
+                direct: false,
             },
             pending: Pending {
                 states: Box::new([[0.0; BLOCK]; 18]),
@@ -318,14 +351,16 @@ impl VariantEnvelopes {
 
     /// Brings every variant up to date with the block's samples.
     fn flush(&mut self, variants: &PayloadVariants) {
+        let view = self.shared.view(variants.basis.len());
         flush(
             self.isa,
             &mut self.running,
             &mut self.references,
-            &self.shared.block,
+            &view,
             variants,
         );
         self.shared.block.len = 0;
+        self.shared.direct = false;
     }
 
     /// Variant `v`'s envelope; `place` gives where sample `k` is.
@@ -371,6 +406,30 @@ impl VariantEnvelopes {
 }
 
 impl SharedPart {
+    /// The block's columns: the kernel's outputs where `direct`, the
+    /// block's arrays otherwise.
+    fn view(&self, rank: usize) -> BlockView<'_> {
+        if !self.direct {
+            return self.block.view();
+        }
+        let n = self.block.len;
+        let rw = std::array::from_fn(|s| {
+            std::array::from_fn(|i| {
+                if s < rank {
+                    self.columns.column(s, i)
+                } else {
+                    &ZEROS[..n]
+                }
+            })
+        });
+        BlockView {
+            k: &self.block.k[..n],
+            tau0: self.out.tau.each_ref().map(|c| &c[..n]),
+            qd: self.out.qd.each_ref().map(|c| &c[..n]),
+            rw,
+        }
+    }
+
     /// Sample `k` on the MDH chains and the regressor, into the block if
     /// it is ok.
     fn sample(
@@ -425,13 +484,14 @@ impl SharedPart {
         let b = &mut *self.block;
         let j = b.len;
         b.k[j] = k as Real;
+        // `larger` and `smaller`: `CaseEnvelope::add`'s comparisons.
         for i in 0..LEGS {
             let aqd = qd[i].abs();
-            self.peak_abs_qd[i] = self.peak_abs_qd[i].max(aqd);
-            self.q_min[i] = self.q_min[i].min(q[i]);
-            self.q_max[i] = self.q_max[i].max(q[i]);
+            self.peak_abs_qd[i] = self.peak_abs_qd[i].larger(aqd);
+            self.q_min[i] = self.q_min[i].smaller(q[i]);
+            self.q_max[i] = self.q_max[i].larger(q[i]);
             b.tau0[i][j] = tau0[i];
-            b.aqd[i][j] = aqd;
+            b.qd[i][j] = qd[i];
             for (column, rw) in b.rw.iter_mut().zip(&rw).take(rank) {
                 column[i][j] = rw[i];
             }
@@ -469,26 +529,23 @@ impl SharedPart {
         if out.status.iter().all(|s| *s == Status::Ok)
             && (0..rank).all(|s| (0..LEGS).all(|i| finite(s, i)))
         {
-            // Every sample ok (the usual case): whole columns. The same
-            // operations on the statistics, in the same order, as below.
+            // Every sample ok (the usual case): the variants read the
+            // outputs where they are. The same operations on the
+            // statistics, in the same order, as below.
             for (j, k) in b.k[..n].iter_mut().enumerate() {
                 *k = number(j) as Real;
             }
             for i in 0..LEGS {
-                b.tau0[i][..n].copy_from_slice(&out.tau[i]);
-                for (aqd, qd) in b.aqd[i].iter_mut().zip(&out.qd[i]) {
-                    *aqd = qd.abs();
-                    self.peak_abs_qd[i] = self.peak_abs_qd[i].max(*aqd);
+                for qd in &out.qd[i] {
+                    self.peak_abs_qd[i] = self.peak_abs_qd[i].larger(qd.abs());
                 }
                 for q in &out.q[i] {
-                    self.q_min[i] = self.q_min[i].min(*q);
-                    self.q_max[i] = self.q_max[i].max(*q);
-                }
-                for (s, column) in b.rw.iter_mut().enumerate().take(rank) {
-                    column[i][..n].copy_from_slice(rw.column(s, i));
+                    self.q_min[i] = self.q_min[i].smaller(*q);
+                    self.q_max[i] = self.q_max[i].larger(*q);
                 }
             }
             b.len = n;
+            self.direct = true;
             self.counts[Status::Ok as usize] += n as u64;
             return;
         }
@@ -507,11 +564,11 @@ impl SharedPart {
             b.k[l] = number(j) as Real;
             for i in 0..LEGS {
                 let aqd = out.qd[i][j].abs();
-                self.peak_abs_qd[i] = self.peak_abs_qd[i].max(aqd);
-                self.q_min[i] = self.q_min[i].min(out.q[i][j]);
-                self.q_max[i] = self.q_max[i].max(out.q[i][j]);
+                self.peak_abs_qd[i] = self.peak_abs_qd[i].larger(aqd);
+                self.q_min[i] = self.q_min[i].smaller(out.q[i][j]);
+                self.q_max[i] = self.q_max[i].larger(out.q[i][j]);
                 b.tau0[i][l] = out.tau[i][j];
-                b.aqd[i][l] = aqd;
+                b.qd[i][l] = out.qd[i][j];
                 for (s, column) in b.rw.iter_mut().enumerate().take(rank) {
                     column[i][l] = rw.column(s, i)[j];
                 }
@@ -561,7 +618,7 @@ fn flush(
     isa: Isa,
     running: &mut [Running],
     references: &mut [References; LEGS],
-    block: &Block,
+    block: &BlockView<'_>,
     variants: &PayloadVariants,
 ) {
     match isa {
@@ -582,7 +639,7 @@ fn flush(
 unsafe fn flush_avx512(
     running: &mut [Running],
     references: &mut [References; LEGS],
-    block: &Block,
+    block: &BlockView<'_>,
     variants: &PayloadVariants,
 ) {
     flush_width::<F64x8>(running, references, block, variants)
@@ -593,7 +650,7 @@ unsafe fn flush_avx512(
 unsafe fn flush_avx2(
     running: &mut [Running],
     references: &mut [References; LEGS],
-    block: &Block,
+    block: &BlockView<'_>,
     variants: &PayloadVariants,
 ) {
     flush_width::<F64x4>(running, references, block, variants)
@@ -606,7 +663,7 @@ unsafe fn flush_avx2(
 fn flush_width<L: Lanes>(
     running: &mut [Running],
     references: &mut [References; LEGS],
-    block: &Block,
+    block: &BlockView<'_>,
     variants: &PayloadVariants,
 ) {
     let (r, b, v) = (running, references, block);
@@ -636,10 +693,10 @@ fn flush_width<L: Lanes>(
 fn update<L: Lanes, const W: usize, const K: usize>(
     running: &mut [Running],
     references: &mut [References; LEGS],
-    block: &Block,
+    block: &BlockView<'_>,
     variants: &PayloadVariants,
 ) {
-    if block.len == 0 {
+    if block.len() == 0 {
         return;
     }
     let alpha = &variants.alpha;
@@ -675,7 +732,7 @@ fn update<L: Lanes, const W: usize, const K: usize>(
 #[inline(always)]
 fn update_vectors<L: Lanes, const W: usize, const K: usize>(
     running: &mut [Running],
-    block: &Block,
+    block: &BlockView<'_>,
     alpha: &[[Real; LANES]],
     i: usize,
     first: usize,
@@ -695,7 +752,7 @@ fn update_vectors<L: Lanes, const W: usize, const K: usize>(
         }
         sum[c] = L::load(&running[g * LEGS + i].sum_sq_tau[o..]);
     }
-    let n = block.len;
+    let n = block.len();
     let tau0 = &block.tau0[i][..n];
     let mut rw = [&tau0[..0]; W];
     for (rw, column) in rw.iter_mut().zip(&block.rw) {
@@ -738,7 +795,7 @@ fn update_vectors<L: Lanes, const W: usize, const K: usize>(
             let higher = abs.gt(peak);
             peak = L::select(higher, abs, peak);
             at = L::select(higher, L::splat(block.k[k]), at);
-            power = power.larger(abs * L::splat(block.aqd[i][k]));
+            power = power.larger(abs * L::splat(block.qd[i][k].abs()));
         }
         min.store(&mut r.min_tau[o..]);
         max.store(&mut r.max_tau[o..]);
@@ -814,7 +871,7 @@ impl References {
     /// high reference leaves more samples out.)
     fn renew<const W: usize>(
         &mut self,
-        block: &Block,
+        block: &BlockView<'_>,
         i: usize,
         list: &[u8],
         bounds: &[[Real; 2]; 10],
@@ -838,7 +895,7 @@ impl References {
             if self.min.is_none_or(|m| c < centre(&m)) {
                 self.min = Some(line);
             }
-            let q = block.aqd[i][k as usize];
+            let q = block.qd[i][k as usize].abs();
             let sigma = if c < 0.0 { -q } else { q };
             let power = Line {
                 x: line.x.map(|x| sigma * x),
@@ -854,7 +911,7 @@ impl References {
 
 /// Sample `k`'s [`Line`] for actuator `i`.
 fn sample_line<const W: usize>(
-    block: &Block,
+    block: &BlockView<'_>,
     i: usize,
     k: usize,
     bounds: &[[Real; 2]; 10],
@@ -878,13 +935,13 @@ fn sample_line<const W: usize>(
 /// most zero for all three statistics. `L::WIDTH` samples at a time.
 #[inline(always)]
 fn candidates<L: Lanes, const W: usize>(
-    block: &Block,
+    block: &BlockView<'_>,
     i: usize,
     references: &References,
     bounds: &[[Real; 2]; 10],
     list: &mut [u8; BLOCK],
 ) -> usize {
-    let n = block.len;
+    let n = block.len();
     let (Some(high), Some(low), Some(power)) = (references.max, references.min, references.power)
     else {
         for (k, slot) in list.iter_mut().enumerate().take(n) {
@@ -902,15 +959,14 @@ fn candidates<L: Lanes, const W: usize>(
     let bounds = VariantBox { lo, hi };
     let (high, low, power) = (splat_line(&high), splat_line(&low), splat_line(&power));
     let mut count = 0;
-    // BLOCK is a multiple of every width: whole lanes, the rows past `n`
-    // masked off below.
+    // The rows past `n` of a short last group are masked off below.
     for start in (0..n).step_by(L::WIDTH) {
-        let x0 = L::load(&block.tau0[i][start..]);
-        let q = L::load(&block.aqd[i][start..]);
+        let x0 = load_padded::<L>(block.tau0[i], start);
+        let q = load_padded::<L>(block.qd[i], start).abs();
         let mut x = [zero; W];
         let mut scale = x0.abs();
         for s in 0..W {
-            x[s] = L::load(&block.rw[s][i][start..]);
+            x[s] = load_padded(block.rw[s][i], start);
             scale = scale + x[s].abs() * reach[s];
         }
         // The lines' differences with the references (`x - high`, `low -
@@ -942,6 +998,19 @@ fn candidates<L: Lanes, const W: usize>(
         }
     }
     count
+}
+
+/// Rows `start..start + L::WIDTH` of `column`, padded with zeros past its
+/// end.
+#[inline(always)]
+fn load_padded<L: Lanes>(column: &[Real], start: usize) -> L {
+    if start + L::WIDTH <= column.len() {
+        L::load(&column[start..])
+    } else {
+        let mut padded = [0.0; 8];
+        padded[..column.len() - start].copy_from_slice(&column[start..]);
+        L::load(&padded)
+    }
 }
 
 /// The variants' box, `[lo_s, hi_s]` per coordinate, in lanes.
@@ -1019,7 +1088,7 @@ mod tests {
                             let from: &Block = if cb == b { &block } else { &out[cb] };
                             (
                                 f * from.tau0[i][cj],
-                                from.aqd[i][cj],
+                                from.qd[i][cj],
                                 std::array::from_fn(|s| f * from.rw[s][i][cj]),
                             )
                         }
@@ -1030,7 +1099,7 @@ mod tests {
                         ),
                     };
                     block.tau0[i][j] = tau0;
-                    block.aqd[i][j] = aqd;
+                    block.qd[i][j] = aqd;
                     for (s, v) in rw.into_iter().enumerate() {
                         block.rw[s][i][j] = v;
                     }
@@ -1070,7 +1139,7 @@ mod tests {
     }
 
     /// How many samples of `block` [`candidates`] keeps, over the actuators.
-    fn kept(references: &[References; LEGS], block: &Block, v: &PayloadVariants) -> usize {
+    fn kept(references: &[References; LEGS], block: &BlockView<'_>, v: &PayloadVariants) -> usize {
         let mut list = [0; BLOCK];
         (0..LEGS)
             .map(|i| match v.width {
@@ -1098,8 +1167,14 @@ mod tests {
             let (mut samples, mut through) = (0, 0);
             for block in &blocks {
                 samples += LEGS * block.len;
-                through += kept(&references, block, &variants);
-                flush(Isa::Scalar, &mut running, &mut references, block, &variants);
+                through += kept(&references, &block.view(), &variants);
+                flush(
+                    Isa::Scalar,
+                    &mut running,
+                    &mut references,
+                    &block.view(),
+                    &variants,
+                );
                 for (gi, e) in expected.iter_mut().enumerate() {
                     let (g, i) = (gi / LEGS, gi % LEGS);
                     for l in 0..LANES {
@@ -1120,8 +1195,8 @@ mod tests {
                                 e.peak_at[l] = block.k[j];
                             }
                             e.sum_sq_tau[l] += abs * abs;
-                            if abs * block.aqd[i][j] > e.peak_power[l] {
-                                e.peak_power[l] = abs * block.aqd[i][j];
+                            if abs * block.qd[i][j].abs() > e.peak_power[l] {
+                                e.peak_power[l] = abs * block.qd[i][j].abs();
                             }
                         }
                     }
@@ -1164,7 +1239,7 @@ mod tests {
                     Isa::Scalar,
                     &mut portable,
                     &mut references,
-                    block,
+                    &block.view(),
                     &variants,
                 );
             }
@@ -1177,7 +1252,7 @@ mod tests {
                 let mut lanes = e.running.clone();
                 let mut references = [References::default(); LEGS];
                 for block in &blocks {
-                    flush(isa, &mut lanes, &mut references, block, &variants);
+                    flush(isa, &mut lanes, &mut references, &block.view(), &variants);
                 }
                 for (p, q) in portable.iter().zip(&lanes) {
                     assert_eq!(bits(p), bits(q), "{} at width {width}", isa.name());
