@@ -539,8 +539,9 @@ fn carrying(robot: &Robot, w: &[f64; 10]) -> Robot {
 /// `dynamics::payload_regressor`, and the difference of the efforts of
 /// the robot carrying `w` and of the robot as it is, to 1e-12 relative;
 /// they are NaN where a sample is not ok, and the robot's own results are
-/// `inverse_with`'s bit for bit. Random robots and states, then the seed
-/// robot's lanes of mixed statuses; physical and arbitrary directions.
+/// `inverse_with`'s bit for bit. Random robots of every leg kind and
+/// states, then the seed robot's lanes of mixed statuses; physical and
+/// arbitrary directions.
 #[test]
 fn payload_columns_equal_the_regressor_and_a_difference_of_two_robots() {
     use pardyn::dynamics::payload_regressor::{inertial_parameters, wrench_regressor};
@@ -575,8 +576,8 @@ fn payload_columns_equal_the_regressor_and_a_difference_of_two_robots() {
         ]
     };
     let mut cases: Vec<(Robot, Vec<State>)> = (0..20)
-        .map(|_| {
-            let spec = random_robot(&mut rng, Kind::Ups, FULL);
+        .map(|r| {
+            let spec = random_robot(&mut rng, KINDS[r % KINDS.len()], FULL);
             let robot = spec.robot();
             let states = (0..11)
                 .map(|k| random_state(&mut rng, &spec, &robot, k == 0))
@@ -600,10 +601,10 @@ fn payload_columns_equal_the_regressor_and_a_difference_of_two_robots() {
             std::array::from_fn(|_| rng.random_range(-2.0..2.0)),
             std::array::from_fn(|k| if k == 0 { 1.0 } else { 0.0 }),
         ];
-        let model = KernelModel::new(robot).expect("UPS");
+        let model = KernelModel::new(robot).expect("six legs, six degrees of freedom");
         let loaded: Vec<KernelModel> = directions
             .iter()
-            .map(|w| KernelModel::new(&carrying(robot, w)).expect("UPS"))
+            .map(|w| KernelModel::new(&carrying(robot, w)).expect("the same robot"))
             .collect();
         let cols = columns(states);
         let refs: [&[f64]; 18] = std::array::from_fn(|c| cols[c].as_slice());
