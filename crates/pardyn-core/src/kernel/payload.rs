@@ -18,7 +18,6 @@
 
 use super::lu::Lu;
 use super::ups::{ups_inverse_with, CarriedMotion, WithFactors};
-use super::vec3::mat_mul;
 use super::{load_lanes, scatter, Condition, KernelModel, KernelOutput, OutputColumns};
 use crate::lanes::{Isa, Lanes};
 use crate::math::{Real, LEGS};
@@ -26,18 +25,12 @@ use crate::state::Status;
 
 /// Eq. (6)'s wrench `Y w` of a body with inertial parameters `w` (order of
 /// `inertial_parameters`) at `motion`, force then moment about the
-/// platform origin, base axes; the formula `ups_inverse` writes for the
-/// platform: force `turning (R ms) + m (a - g)`, moment
-/// `(R ms) x (a - g) + R (I dw_p + w_p x I w_p)`.
+/// platform origin, base axes: the platform's formula
+/// (`CarriedMotion::wrench`) with `w`'s parameters.
 #[inline(always)]
 pub fn payload_wrench<L: Lanes>(motion: &CarriedMotion<'_, L>, w: &[Real; 10]) -> [L; 6] {
-    let ms = motion.r.apply_const(&[w[1], w[2], w[3]]);
-    let force = motion
-        .turning
-        .apply_add(ms, motion.a_g.scale(L::splat(w[0])));
     let inertia = [w[4], w[5], w[6], w[5], w[7], w[8], w[6], w[8], w[9]];
-    let spin = mat_mul(&inertia, motion.dw_p).add(motion.w_p.cross(mat_mul(&inertia, motion.w_p)));
-    let moment = ms.cross(motion.a_g).add(motion.r.apply(spin));
+    let (force, moment) = motion.wrench(w[0], &[w[1], w[2], w[3]], &inertia, false);
     [force.x, force.y, force.z, moment.x, moment.y, moment.z]
 }
 

@@ -171,6 +171,16 @@ impl<L: Lanes> LaneEnvelope<L> {
                 }
             };
         }
+        // A value where the lane is ok, `fill` elsewhere.
+        macro_rules! ok_or {
+            ($x:expr, $fill:expr) => {
+                if ALL {
+                    $x
+                } else {
+                    L::select(ok, $x, L::splat($fill))
+                }
+            };
+        }
         for (j, &i) in order.iter().enumerate() {
             let a = &mut self.actuators[i];
             let tau = r.tau[j];
@@ -194,26 +204,14 @@ impl<L: Lanes> LaneEnvelope<L> {
             // Extremes without a place: `larger` and `smaller` (one `vmaxpd`
             // or `vminpd`, the same rule as the strict comparison), the
             // lanes not ok made never larger (smaller) first.
-            macro_rules! only {
-                ($x:expr) => {
-                    if ALL {
-                        $x
-                    } else {
-                        L::select(ok, $x, L::splat(Real::NEG_INFINITY))
-                    }
-                };
-            }
+            let (neg, inf) = (Real::NEG_INFINITY, Real::INFINITY);
             let qd = r.qd[j].abs();
             let power = peak * qd;
             let q = r.q[j];
-            a.peak_qd = a.peak_qd.larger(only!(qd));
-            a.power = a.power.larger(only!(power));
-            a.q_max = a.q_max.larger(only!(q));
-            a.q_min = a.q_min.smaller(if ALL {
-                q
-            } else {
-                L::select(ok, q, L::splat(Real::INFINITY))
-            });
+            a.peak_qd = a.peak_qd.larger(ok_or!(qd, neg));
+            a.power = a.power.larger(ok_or!(power, neg));
+            a.q_max = a.q_max.larger(ok_or!(q, neg));
+            a.q_min = a.q_min.smaller(ok_or!(q, inf));
             let mut squares = [0.0; 8];
             (peak * peak).store(&mut squares);
             for (k, s) in squares.iter().enumerate().take(L::WIDTH) {

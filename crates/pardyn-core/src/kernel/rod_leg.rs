@@ -32,7 +32,7 @@
 
 use super::leg::{LegResult, PlatformMotion};
 use super::vec3::{inertia_mul, Rot, V3};
-use super::{KernelLeg, KernelModel};
+use super::{array3, array9, KernelLeg, KernelModel};
 use crate::lanes::{trig::atan2, Lanes};
 use crate::math::Real;
 use crate::model::{Chain, LegKind};
@@ -84,8 +84,7 @@ impl RodLeg {
     /// The leg's constants, or `None` for a UPS leg.
     pub fn new(kind: &LegKind, chain: &Chain) -> Option<Self> {
         let rod = &chain.links[2];
-        let array3 = |v: &crate::math::Vec3| [v.x, v.y, v.z];
-        let rod_inertia: [Real; 9] = std::array::from_fn(|k| rod.inertia[(k / 3, k % 3)]);
+        let rod_inertia = array9(&rod.inertia);
         let (base, drive, branch, length) = match *kind {
             LegKind::Ups { .. } => return None,
             LegKind::Rus {

@@ -40,6 +40,7 @@ use super::rod_leg::rod_leg_dynamics;
 use super::vec3::{inertia_mul, Rot, V3};
 use super::{KernelLeg, KernelLegKind, KernelModel, UpsLeg};
 use crate::lanes::{trig::sin_cos, Lanes};
+use crate::math::Real;
 
 /// One lane group's results.
 pub struct LaneResults<L: Lanes> {
@@ -277,6 +278,30 @@ pub struct CarriedMotion<'a, L> {
     pub dw_p: V3<L>,
 }
 
+impl<L: Lanes> CarriedMotion<'_, L> {
+    /// Eq. (6)'s wrench of a body carried by the platform, with mass
+    /// `mass`, first moment `first_moment` and inertia `inertia` (row-major,
+    /// `diagonal` if it is) about the platform origin in platform axes:
+    /// force `turning (R ms) + m (a - g)`, moment `(R ms) x (a - g) + R (I
+    /// dw_p + w_p x I w_p)`, base axes. The platform's own, and a payload
+    /// direction's (`payload`).
+    #[inline(always)]
+    pub fn wrench(
+        &self,
+        mass: Real,
+        first_moment: &[Real; 3],
+        inertia: &[Real; 9],
+        diagonal: bool,
+    ) -> (V3<L>, V3<L>) {
+        let ms = self.r.apply_const(first_moment);
+        let force = self.turning.apply_add(ms, self.a_g.scale(L::splat(mass)));
+        let spin = inertia_mul(inertia, diagonal, self.dw_p)
+            .add(self.w_p.cross(inertia_mul(inertia, diagonal, self.w_p)));
+        let moment = ms.cross(self.a_g).add(self.r.apply(spin));
+        (force, moment)
+    }
+}
+
 /// What [`ups_inverse_with`] hands the platform's motion and the factors
 /// of `J_r^{-1}` to once it has the robot's efforts: nothing for
 /// [`ups_inverse`], the carried body's regressor columns for `payload`.
@@ -338,17 +363,16 @@ pub fn ups_inverse_with<L: Lanes, const EXACT: bool, E: WithFactors<L>>(
             ),
         ],
     };
-    let ms = r.apply_const(&m.first_moment);
     let a_g = a.sub(gravity);
-    let mut force = turning.apply_add(ms, a_g.scale(L::splat(m.mass)));
-    let w_p = r.apply_transpose(w);
-    let dw_p = r.apply_transpose(dw);
-    let spin_p = inertia_mul(&m.inertia, m.inertia_diagonal, dw_p).add(w_p.cross(inertia_mul(
-        &m.inertia,
-        m.inertia_diagonal,
-        w_p,
-    )));
-    let mut moment = ms.cross(a_g).add(r.apply(spin_p));
+    let carried = CarriedMotion {
+        r: &r,
+        turning: &turning,
+        a_g,
+        w_p: r.apply_transpose(w),
+        dw_p: r.apply_transpose(dw),
+    };
+    let (mut force, mut moment) =
+        carried.wrench(m.mass, &m.first_moment, &m.inertia, m.inertia_diagonal);
     if m.has_wrench {
         let f = V3::splat(&m.wrench_force);
         force = force.sub(f);
@@ -444,16 +468,7 @@ pub fn ups_inverse_with<L: Lanes, const EXACT: bool, E: WithFactors<L>>(
     let projected = lu.solve_transposed(wrench);
     // The same motion and factors serve a carried body's regressor
     // columns, where asked for (`payload`).
-    extra.with_factors(
-        &CarriedMotion {
-            r: &r,
-            turning: &motion.turning,
-            a_g,
-            w_p,
-            dw_p,
-        },
-        &lu,
-    );
+    extra.with_factors(&carried, &lu);
     let mut tau = [zero; 6];
     for (i, leg) in m.legs.iter().enumerate() {
         let sign = L::select(qd[i].gt(zero), L::splat(1.0), zero)
