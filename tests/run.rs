@@ -153,6 +153,101 @@ fn envelope_only_runs_write_the_envelopes_of_full_runs() {
     );
 }
 
+/// A run that writes only envelopes takes a workload's payload variants
+/// through the payload sweep, a source at a time (`tau_0 + J_p^T Y pi_v`
+/// from the robot without payload): the envelopes of the run that
+/// evaluates each payload on its own, to rounding. Statuses, rates and
+/// strokes come from the same geometry, so they are equal exactly; the
+/// efforts' statistics to 1e-12 of the actuator's peak |tau| (the sum of
+/// squares: of its square times the samples); a peak's place is the
+/// sample whose |tau| is the peak to that rounding (a tie between
+/// samples may be broken the other way). Threads and chunks change no
+/// bit, and a source with a worst-case load stays on the payloads' own
+/// robots (the 6-RUS's box).
+#[test]
+fn envelope_only_runs_of_payload_variants_agree_with_full_runs() {
+    for name in ["sizing-industrial.toml", "rus.toml"] {
+        let w = workload(name);
+        assert!(w.payloads.len() > 1, "{name}: payload variants");
+        let full_dir = tempfile::tempdir().expect("tempdir");
+        let full = run_with(&w, full_dir.path(), 2, 4096, true);
+        let samples = read_parquet(&full_dir.path().join("samples.parquet"));
+        let case_ids = samples
+            .column_by_name("case_id")
+            .expect("case_id")
+            .as_any()
+            .downcast_ref::<UInt32Array>()
+            .expect("u32")
+            .clone();
+        let mut bytes = None;
+        for (threads, chunk) in [(1, 4096), (2, 300)] {
+            let dir = tempfile::tempdir().expect("tempdir");
+            let swept = run_with(&w, dir.path(), threads, chunk, false);
+            let got = std::fs::read(dir.path().join("envelopes.parquet")).expect("read");
+            match &bytes {
+                None => bytes = Some(got),
+                Some(first) => assert!(got == *first, "{name}: threads and chunks changed bits"),
+            }
+            for (c, (a, b)) in full.envelopes.iter().zip(&swept.envelopes).enumerate() {
+                assert_eq!(a.counts, b.counts, "{name} case {c}");
+                for (i, (x, y)) in a.actuators.iter().zip(&b.actuators).enumerate() {
+                    let at = format!("{name} case {c} actuator {}", i + 1);
+                    assert_eq!(
+                        (x.peak_abs_qd, x.q_min, x.q_max),
+                        (y.peak_abs_qd, y.q_min, y.q_max),
+                        "{at}"
+                    );
+                    let scale = x.peak_abs_tau.max(1e-300);
+                    let close = |p: f64, q: f64, unit: f64| (p - q).abs() <= 1e-12 * unit;
+                    assert!(close(x.min_tau, y.min_tau, scale), "{at}: min");
+                    assert!(close(x.max_tau, y.max_tau, scale), "{at}: max");
+                    assert!(close(x.peak_abs_tau, y.peak_abs_tau, scale), "{at}: peak");
+                    let n = a.ok() as f64;
+                    assert!(
+                        close(x.sum_sq_tau, y.sum_sq_tau, n * scale * scale),
+                        "{at}: sum of squares {} {}",
+                        x.sum_sq_tau,
+                        y.sum_sq_tau
+                    );
+                    let power = (x.peak_abs_qd * scale).max(1e-300);
+                    assert!(close(x.peak_power, y.peak_power, power), "{at}: power");
+                    let bits =
+                        |p: &pardyn::envelope::Place| (p.t.to_bits(), p.pose.map(f64::to_bits));
+                    if bits(&x.peak_place) != bits(&y.peak_place) {
+                        // Both places' samples reach the peak.
+                        let tau = f64s(&samples, &format!("tau_{}", i + 1));
+                        let t = f64s(&samples, "t");
+                        let at_place = |p: &pardyn::envelope::Place| {
+                            let case = &full.plan.cases[c];
+                            if let pardyn::plan::Source::Workspace(k) = case.source {
+                                // A grid pose under its load.
+                                let mut x = [0.0; 18];
+                                x[..6].copy_from_slice(&p.pose);
+                                let load = &w.workspaces[k].loads[case.load.expect("a load")];
+                                let state =
+                                    pardyn::exec::load_state(&State::from_array(&x), &load.kind);
+                                let robot = w.robot.with_payload(w.payloads[case.payload].body);
+                                return inverse_dynamics(&robot, &state).tau[i].abs();
+                            }
+                            (0..samples.num_rows())
+                                .find(|&r| {
+                                    case_ids.value(r) == c as u32
+                                        && t.value(r).to_bits() == p.t.to_bits()
+                                })
+                                .map(|r| tau.value(r).abs())
+                                .unwrap_or_else(|| panic!("{at}: no sample at the place"))
+                        };
+                        assert!(
+                            close(at_place(&y.peak_place), x.peak_abs_tau, scale),
+                            "{at}: place"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn an_interrupted_run_leaves_no_file_behind() {
     use std::sync::atomic::AtomicBool;

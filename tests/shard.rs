@@ -155,6 +155,41 @@ fn n_shards_as_local_processes_merge_into_the_unsharded_outputs() {
     }
 }
 
+/// Envelopes only, so a source's payload variants go through the payload
+/// sweep together: three payloads, a trajectory and a sweep of a static
+/// and a motion load, each job two stripes. Shards cut between the jobs
+/// of one source (and inside them) and compute each part's variants
+/// apart, yet merge into the unsharded run's envelopes bit for bit.
+#[test]
+fn shards_that_cut_between_payload_variants_merge_into_the_unsharded_envelopes() {
+    let dir = tmp();
+    let robot = Path::new(env!("CARGO_MANIFEST_DIR")).join("workloads/robots/seed.toml");
+    let text = format!(
+        "name = \"variants\"\n\
+         robot = {robot:?}\n\
+         [payload_range]\nmass = [0.0, 0.4]\nsteps = 3\ncom = [0.0, 0.0, 0.02]\n\
+         gyration = [0.05, 0.05, 0.05]\n\
+         [[trajectories]]\nname = \"paper\"\nkind = \"segments\"\nrate = 20000.0\n\
+         start = [0.0, 0.0, 0.533, 0.0, 0.0, 0.0]\n\
+         [[trajectories.segments]]\nduration = 4.0\nacceleration = [0.01, 0.05, 0.0, 0.0, 0.0, 0.0]\n\
+         [[workspaces]]\nname = \"grid\"\nx = [-0.1, 0.1, 40]\ny = [-0.1, 0.1, 50]\n\
+         z = [0.45, 0.62, 5]\nyaw = [-0.3, 0.3, 10]\n\
+         [[workspaces.loads]]\nname = \"static\"\nkind = \"static\"\n\
+         [[workspaces.loads]]\nname = \"cruise\"\nkind = \"motion\"\n\
+         twist = [0.1, 0.0, 0.0, 0.0, 0.0, 0.2]\nacceleration = [1.0, 0.0, 0.0, 0.0, 0.5, 0.0]\n"
+    );
+    let w = dir.path().join("variants.toml");
+    std::fs::write(&w, text).expect("write the workload");
+    let plain = reference(&w, dir.path());
+    for n in [3, 5] {
+        let out = dir.path().join(format!("shards-{n}"));
+        run_shards(&w, &out, n);
+        let merged = dir.path().join(format!("merged-{n}"));
+        ok(run(&["merge", s(&out), "--out", s(&merged), "-q"]));
+        assert_same_outputs(&plain, &merged, &["envelopes"]);
+    }
+}
+
 /// A complete split of `w` into 3 shards, for the refusals below.
 fn split(dir: &Path) -> PathBuf {
     let w = workload(dir, false);

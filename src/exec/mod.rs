@@ -147,6 +147,11 @@ impl BatchScratch {
         }
     }
 
+    /// The 18 state columns, as far as the last `resize`.
+    pub fn columns(&self) -> [&[Real]; 18] {
+        self.columns.each_ref().map(Vec::as_slice)
+    }
+
     /// Sets state column `k` of every row to `value`.
     pub fn fill_column(&mut self, k: usize, value: Real) {
         self.columns[k].fill(value);

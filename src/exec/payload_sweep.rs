@@ -94,6 +94,33 @@ impl PayloadVariants {
         }
     }
 
+    /// The variants `members` (indices into these, in that order) alone,
+    /// in the same basis: each gives the same envelope, bit for bit, as
+    /// among all of them (a variant's statistics are its lanes' own; the
+    /// other variants only narrow which samples are looked at,
+    /// [`candidates`]), at the cost of the members alone.
+    pub fn subset(&self, members: &[usize]) -> Self {
+        let (width, count) = (self.width, members.len());
+        let lanes = count.div_ceil(LANES) * LANES;
+        let mut alpha = vec![[0.0; LANES]; width * lanes / LANES];
+        for v in 0..lanes {
+            let from = members[v.min(count - 1)];
+            for s in 0..width {
+                alpha[v / LANES * width + s][v % LANES] =
+                    self.alpha[from / LANES * width + s][from % LANES];
+            }
+        }
+        Self {
+            bare: self.bare.clone(),
+            basis: self.basis.clone(),
+            bounds: alpha_bounds(&alpha, width),
+            alpha,
+            width,
+            count,
+            kernel: self.kernel.clone(),
+        }
+    }
+
     /// Number of variants.
     pub fn len(&self) -> usize {
         self.count
@@ -102,6 +129,12 @@ impl PayloadVariants {
     /// True if there are none.
     pub fn is_empty(&self) -> bool {
         self.count == 0
+    }
+
+    /// Whether the shared part comes from the batched kernel (the robot
+    /// has six degrees of freedom).
+    pub fn batched(&self) -> bool {
+        self.kernel.is_some()
     }
 
     /// Dimension of the space the variants' parameters span.
@@ -253,16 +286,8 @@ impl VariantEnvelopes {
     /// Empty envelopes for `variants` variants.
     pub fn new(variants: usize) -> Self {
         let e = ActuatorEnvelope::default();
-        let r = Running {
-            min_tau: [e.min_tau; LANES],
-            max_tau: [e.max_tau; LANES],
-            peak_abs_tau: [e.peak_abs_tau; LANES],
-            peak_at: [-1.0; LANES],
-            sum_sq_tau: [e.sum_sq_tau; LANES],
-            peak_power: [e.peak_power; LANES],
-        };
-        Self {
-            running: vec![r; variants.div_ceil(LANES) * LEGS],
+        let mut envelopes = Self {
+            running: Vec::new(),
             references: [References::default(); LEGS],
             shared: SharedPart {
                 counts: [0; 7],
@@ -280,7 +305,35 @@ impl VariantEnvelopes {
                 len: 0,
             },
             isa: Isa::configured(),
-        }
+        };
+        envelopes.reset(variants);
+        envelopes
+    }
+
+    /// Empties the envelopes, now for `variants` variants, keeping the
+    /// buffers: nothing is allocated unless there are more variants than
+    /// before. The same as [`VariantEnvelopes::new`].
+    pub fn reset(&mut self, variants: usize) {
+        let e = ActuatorEnvelope::default();
+        let r = Running {
+            min_tau: [e.min_tau; LANES],
+            max_tau: [e.max_tau; LANES],
+            peak_abs_tau: [e.peak_abs_tau; LANES],
+            peak_at: [-1.0; LANES],
+            sum_sq_tau: [e.sum_sq_tau; LANES],
+            peak_power: [e.peak_power; LANES],
+        };
+        self.running.clear();
+        self.running.resize(variants.div_ceil(LANES) * LEGS, r);
+        self.references = [References::default(); LEGS];
+        let shared = &mut self.shared;
+        shared.counts = [0; 7];
+        shared.peak_abs_qd = [e.peak_abs_qd; LEGS];
+        shared.q_min = [e.q_min; LEGS];
+        shared.q_max = [e.q_max; LEGS];
+        shared.block.len = 0;
+        shared.direct = false;
+        self.pending.len = 0;
     }
 
     /// Adds sample `k` at `state` for every variant: the same statistics as
@@ -343,10 +396,12 @@ impl VariantEnvelopes {
     fn run_pending(&mut self, variants: &PayloadVariants, kernel: &KernelModel) {
         let p = &mut self.pending;
         let n = std::mem::take(&mut p.len);
-        let columns = p.states.each_ref().map(|c| &c[..n]);
-        let numbers = &p.numbers;
-        self.shared
-            .run(variants, kernel, self.isa, columns, |j| numbers[j]);
+        if n > 0 {
+            let columns = p.states.each_ref().map(|c| &c[..n]);
+            let numbers = &p.numbers;
+            self.shared
+                .run(variants, kernel, self.isa, columns, |j| numbers[j]);
+        }
         self.flush(variants);
     }
 
@@ -591,16 +646,19 @@ pub fn payload_variant_envelopes(
     let block = REDUCTION_BLOCK as u64;
     let blocks: Vec<Vec<CaseEnvelope>> = (0..n.div_ceil(block))
         .into_par_iter()
-        .map_init(Workspace::default, |ws, b| {
-            let mut acc = VariantEnvelopes::new(variants.len());
-            for k in b * block..((b + 1) * block).min(n) {
-                let (_, state) = motion(k);
-                acc.add(variants, ws, k, &state);
-            }
-            (0..variants.len())
-                .map(|v| acc.envelope(variants, v, |k| motion(k).0))
-                .collect()
-        })
+        .map_init(
+            || (Workspace::default(), VariantEnvelopes::new(variants.len())),
+            |(ws, acc), b| {
+                acc.reset(variants.len());
+                for k in b * block..((b + 1) * block).min(n) {
+                    let (_, state) = motion(k);
+                    acc.add(variants, ws, k, &state);
+                }
+                (0..variants.len())
+                    .map(|v| acc.envelope(variants, v, |k| motion(k).0))
+                    .collect()
+            },
+        )
         .collect();
     let mut out = vec![CaseEnvelope::default(); variants.len()];
     for block in &blocks {

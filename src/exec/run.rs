@@ -15,6 +15,7 @@ use crate::dynamics::{
 };
 use crate::envelope::{CaseEnvelope, Demand, Place};
 use crate::exec::capacity::sweep_capacity;
+use crate::exec::payload_sweep::{PayloadVariants, VariantEnvelopes};
 use crate::exec::sink::{ChunkSink, RowBuilder, SinkError};
 use crate::exec::stripes::{StripeEnvelope, StripeReducer};
 use crate::kinematics::robot_geometry_into;
@@ -162,6 +163,8 @@ fn load_motion(kind: &LoadKind) -> [Real; 12] {
 struct Scratch {
     ws: Workspace,
     batch: BatchScratch,
+    /// A block's running envelopes of payload variants.
+    variants: Option<VariantEnvelopes>,
 }
 
 /// Row `row` of the batch's results as demands.
@@ -287,6 +290,185 @@ fn chunk_envelopes(
     }
 }
 
+/// Payload variants of one source computed together: the jobs `jobs` (in
+/// plan order) differ only in their payload, and `variants` holds those
+/// payloads, in the same order, in the basis of every payload of the
+/// workload (so that a job's envelopes do not depend on which jobs share
+/// its group: a shard cut between them changes nothing).
+struct VariantGroup {
+    jobs: Vec<usize>,
+    variants: PayloadVariants,
+}
+
+/// The jobs a worker computes at once over samples `start..start + len`:
+/// one job, through [`compute_chunk`], or a group of payload variants,
+/// through [`variant_chunk`].
+#[derive(Clone, Copy)]
+struct Work<'a> {
+    jobs: &'a [usize],
+    variants: Option<&'a PayloadVariants>,
+    start: u64,
+    len: usize,
+}
+
+/// Most payload variants computed together: their running statistics
+/// and a chunk's envelopes of each stay small, and a source's variants
+/// still spread across threads.
+const VARIANT_GROUP: usize = 64;
+
+/// Sample ranges of `ranges`, each with the jobs computed with it: the
+/// ranges of the payload variants of one source over the same samples
+/// grouped (at most [`VARIANT_GROUP`] a group) where `all` is given (the
+/// run keeps no records and the robot has a kernel) and every case of the
+/// source goes through the kernel; alone otherwise. In order of their
+/// first job.
+fn group_ranges(
+    workload: &Workload,
+    plan: &Plan,
+    ranges: &[SampleRange],
+    all: Option<&PayloadVariants>,
+) -> Vec<(SampleRange, Option<VariantGroup>)> {
+    let mut grouped: Vec<(SampleRange, Vec<usize>)> = Vec::new();
+    let mut alone = Vec::new();
+    let mut order = Vec::new();
+    for r in ranges {
+        let job = &plan.jobs[r.job];
+        let loads = match job.source {
+            Source::Trajectory(_) => None,
+            Source::Workspace(i) => Some(workload.workspaces[i].loads.as_slice()),
+        };
+        let batched = (0..job.cases).all(|c| {
+            !matches!(
+                loads.map(|l| &l[c].kind),
+                Some(LoadKind::WorstAcceleration { .. })
+            )
+        });
+        if all.is_none() || !batched {
+            order.push((false, alone.len()));
+            alone.push(*r);
+            continue;
+        }
+        let same = |(g, jobs): &(SampleRange, Vec<usize>)| {
+            plan.jobs[g.job].source == job.source
+                && (g.start, g.end) == (r.start, r.end)
+                && jobs.len() < VARIANT_GROUP
+        };
+        match grouped.iter().position(same) {
+            Some(g) => grouped[g].1.push(r.job),
+            None => {
+                order.push((true, grouped.len()));
+                grouped.push((*r, vec![r.job]));
+            }
+        }
+    }
+    order
+        .into_iter()
+        .map(|(is_group, i)| match (is_group, all) {
+            (true, Some(all)) => {
+                let (range, jobs) = &grouped[i];
+                let payloads: Vec<usize> = jobs.iter().map(|&j| plan.jobs[j].payload).collect();
+                let variants = all.subset(&payloads);
+                (
+                    *range,
+                    Some(VariantGroup {
+                        jobs: jobs.clone(),
+                        variants,
+                    }),
+                )
+            }
+            _ => (alone[i], None),
+        })
+        .collect()
+}
+
+/// The same chunk of every job of a variant group: the samples are made
+/// once, and per case and block of [`REDUCTION_BLOCK`] samples the
+/// payload sweep gives every variant's envelope (`tau_0 + J_p^T Y pi_v`,
+/// `exec::payload_sweep`), equal to each job's own through the kernel to
+/// rounding (some 1e-13 relative), its statuses, rates and strokes the
+/// same.
+fn variant_chunk(
+    workload: &Workload,
+    plan: &Plan,
+    work: Work<'_>,
+    variants: &PayloadVariants,
+    scratch: &mut Scratch,
+) -> Vec<ChunkResult> {
+    let first = &plan.jobs[work.jobs[0]];
+    let n = work.len;
+    let Scratch { ws, batch, .. } = scratch;
+    batch.resize(n);
+    let mut time = Vec::new();
+    let loads = match first.source {
+        Source::Trajectory(i) => {
+            let trajectory = &workload.trajectories[i];
+            time.reserve(n);
+            for (row, k) in (work.start..work.start + n as u64).enumerate() {
+                let (t, state) = trajectory.sample(k as usize);
+                time.push(t);
+                batch.set(row, &state);
+            }
+            None
+        }
+        Source::Workspace(i) => {
+            let sweep = &workload.workspaces[i];
+            let mut cursor = sweep.cursor(work.start);
+            for row in 0..n {
+                batch.set_pose(row, cursor.pose());
+                cursor.advance();
+            }
+            Some(&sweep.loads)
+        }
+    };
+    let blocks = n.div_ceil(REDUCTION_BLOCK);
+    let mut results: Vec<ChunkResult> = work
+        .jobs
+        .iter()
+        .map(|&job| ChunkResult {
+            chunk: Chunk {
+                job,
+                start: work.start,
+                len: n,
+            },
+            time: Vec::new(),
+            states: Vec::new(),
+            condition: Vec::new(),
+            status: Vec::new(),
+            demand: Vec::new(),
+            blocks: vec![Vec::with_capacity(first.cases); blocks],
+            capacity: None,
+        })
+        .collect();
+    let acc = scratch
+        .variants
+        .get_or_insert_with(|| VariantEnvelopes::new(variants.len()));
+    for c in 0..first.cases {
+        if let Some(loads) = loads {
+            for (j, &x) in load_motion(&loads[c].kind).iter().enumerate() {
+                batch.fill_column(6 + j, x);
+            }
+        }
+        let columns = batch.columns();
+        for b in 0..blocks {
+            let rows = b * REDUCTION_BLOCK..((b + 1) * REDUCTION_BLOCK).min(n);
+            let k0 = work.start + rows.start as u64;
+            acc.reset(variants.len());
+            acc.add_columns(variants, ws, k0, columns.map(|x| &x[rows.clone()]));
+            let place = |k: u64| {
+                let row = (k - work.start) as usize;
+                Place {
+                    t: time.get(row).copied().unwrap_or(Real::NAN),
+                    pose: std::array::from_fn(|j| columns[j][row]),
+                }
+            };
+            for (v, r) in results.iter_mut().enumerate() {
+                r.blocks[b].push(acc.envelope(variants, v, place));
+            }
+        }
+    }
+    results
+}
+
 /// A chunk with every sample's records, for the row builder.
 fn chunk_records(
     workload: &Workload,
@@ -299,7 +481,7 @@ fn chunk_records(
     let job = &plan.jobs[chunk.job];
     let robot = dynamics.robot();
     let kernel = dynamics.kernel();
-    let Scratch { ws, batch } = scratch;
+    let Scratch { ws, batch, .. } = scratch;
     let n = chunk.len;
     let cases = job.cases;
     let mut r = ChunkResult {
@@ -540,9 +722,11 @@ thread_local! {
 
 /// Computes the samples of `ranges` (in order) chunk by chunk, hands their
 /// rows (from `rows`, built on the workers) to `sink` in sample order and
-/// every completed stripe of envelopes to `on_stripe`, in order. Ranges
-/// must start on a block boundary, so that blocks, and so sums, are those
-/// of the whole run.
+/// every completed stripe of envelopes to `on_stripe`, each job's in
+/// stripe order (the jobs of a source's payload variants, computed
+/// together, interleave; a job's stripe is complete when its next one
+/// begins or the run ends). Ranges must start on a block boundary, so that
+/// blocks, and so sums, are those of the whole run.
 #[allow(clippy::too_many_arguments)]
 pub fn run_ranges<B: RowBuilder, S: ChunkSink<Rows = B::Rows>>(
     workload: &Workload,
@@ -571,49 +755,80 @@ pub fn run_ranges<B: RowBuilder, S: ChunkSink<Rows = B::Rows>>(
     } else {
         Vec::new()
     };
+    // Payload variants of a source go through the payload sweep together
+    // where the run keeps no records (and so wants no condition numbers).
+    let all_variants = (workload.payloads.len() > 1 && !needs.records && !needs.condition)
+        .then(|| {
+            let payloads: Vec<_> = workload.payloads.iter().map(|p| p.body).collect();
+            PayloadVariants::new(&workload.robot, &payloads)
+        })
+        .filter(PayloadVariants::batched);
+    let groups = group_ranges(workload, plan, ranges, all_variants.as_ref());
     let window = rayon::current_num_threads().max(1) * 16;
     // Whole blocks per chunk: the sums then depend on the block size
     // alone, never on the chunk size or the threads.
     let chunk = options.chunk.max(1).div_ceil(REDUCTION_BLOCK) * REDUCTION_BLOCK;
-    let mut chunks = ranges.iter().flat_map(|r| {
-        (r.start..r.end).step_by(chunk).map(move |start| Chunk {
-            job: r.job,
+    let mut works = groups.iter().flat_map(|(r, group)| {
+        let (jobs, variants) = match group {
+            Some(g) => (g.jobs.as_slice(), Some(&g.variants)),
+            None => (std::slice::from_ref(&r.job), None),
+        };
+        (r.start..r.end).step_by(chunk).map(move |start| Work {
+            jobs,
+            variants,
             start,
             len: (chunk as u64).min(r.end - start) as usize,
         })
     });
     let capacity_models = &capacity_models;
-    let evaluate = |scratch: &mut Scratch, chunk: Chunk| {
-        let mut r = compute_chunk(workload, &dynamics, plan, chunk, needs, scratch);
-        if capacity_wanted && matches!(plan.jobs[chunk.job].source, Source::Workspace(_)) {
-            r.capacity = Some(sweep_capacity(
-                workload,
-                plan,
-                chunk,
-                capacity_models,
-                &mut scratch.ws,
-            ));
-        }
-        let chunk_rows = rows.rows(&r)?;
-        progress(chunk.len as u64);
-        Ok((r, chunk_rows))
+    let evaluate = |scratch: &mut Scratch, work: Work<'_>| {
+        let results = match work.variants {
+            Some(variants) => variant_chunk(workload, plan, work, variants, scratch),
+            None => {
+                let chunk = Chunk {
+                    job: work.jobs[0],
+                    start: work.start,
+                    len: work.len,
+                };
+                let mut r = compute_chunk(workload, &dynamics, plan, chunk, needs, scratch);
+                if capacity_wanted && matches!(plan.jobs[chunk.job].source, Source::Workspace(_)) {
+                    r.capacity = Some(sweep_capacity(
+                        workload,
+                        plan,
+                        chunk,
+                        capacity_models,
+                        &mut scratch.ws,
+                    ));
+                }
+                vec![r]
+            }
+        };
+        progress((work.len * work.jobs.len()) as u64);
+        results
+            .into_iter()
+            .map(|r| {
+                let chunk_rows = rows.rows(&r)?;
+                Ok((r, chunk_rows))
+            })
+            .collect::<Result<Vec<_>, SinkError>>()
     };
-    let compute = |batch: Vec<Chunk>| -> Result<Vec<Computed<B::Rows>>, SinkError> {
-        batch
+    let compute = |batch: Vec<Work<'_>>| -> Result<Vec<Computed<B::Rows>>, SinkError> {
+        let done: Vec<Vec<Computed<B::Rows>>> = batch
             .into_par_iter()
-            .map(|chunk| {
+            .map(|work| {
                 THREAD_SCRATCH.with(|cell| match cell.try_borrow_mut() {
-                    Ok(mut scratch) => evaluate(&mut scratch, chunk),
+                    Ok(mut scratch) => evaluate(&mut scratch, work),
                     // This thread is already inside a chunk (rayon ran
                     // another one while it waited): buffers of its own.
-                    Err(_) => evaluate(&mut Scratch::default(), chunk),
+                    Err(_) => evaluate(&mut Scratch::default(), work),
                 })
             })
-            .collect()
+            .collect::<Result<_, _>>()?;
+        Ok(done.into_iter().flatten().collect())
     };
-    let total: u64 = ranges
+    let total: u64 = groups
         .iter()
-        .map(|r| (r.end - r.start).div_ceil(chunk as u64))
+        .map(|(r, _)| (r.end - r.start).div_ceil(chunk as u64))
         .sum();
     if total <= window as u64 {
         // One window (a small run, a design variant's duty): computed, then
@@ -621,7 +836,7 @@ pub fn run_ranges<B: RowBuilder, S: ChunkSink<Rows = B::Rows>>(
         if stopped(options) {
             return Err(RunError::Interrupted);
         }
-        let results = compute(chunks.collect()).map_err(RunError::Output)?;
+        let results = compute(works.collect()).map_err(RunError::Output)?;
         return consume(std::iter::once(results), sink, on_stripe);
     }
 
@@ -635,7 +850,7 @@ pub fn run_ranges<B: RowBuilder, S: ChunkSink<Rows = B::Rows>>(
                 interrupted = true;
                 break;
             }
-            let batch: Vec<Chunk> = chunks.by_ref().take(window).collect();
+            let batch: Vec<Work<'_>> = works.by_ref().take(window).collect();
             if batch.is_empty() {
                 break;
             }
@@ -686,7 +901,7 @@ fn consume<S: ChunkSink>(
             }
         }
     }
-    if let Some(stripe) = reducer.finish() {
+    for stripe in reducer.finish() {
         on_stripe(stripe);
     }
     Ok(())

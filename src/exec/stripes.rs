@@ -30,11 +30,15 @@ pub struct StripeEnvelope {
     pub cases: Vec<CaseEnvelope>,
 }
 
-/// Folds block envelopes, which must arrive in sample order within each
-/// job, into stripes; hands back each stripe once it is complete.
+/// Folds block envelopes into stripes and hands back each stripe once it
+/// is complete. Blocks of one job must arrive in sample order; blocks of
+/// different jobs may interleave (the payload variants of one source are
+/// computed together), so each job has its stripe open.
 #[derive(Debug, Default)]
 pub struct StripeReducer {
-    open: Option<StripeEnvelope>,
+    /// The open stripe of each job that has one (a handful: one job, or
+    /// the jobs of one source's payload variants).
+    open: Vec<StripeEnvelope>,
 }
 
 impl StripeReducer {
@@ -44,7 +48,7 @@ impl StripeReducer {
     }
 
     /// Adds the block that starts at sample `start` of `job`; returns the
-    /// previous stripe if this block begins a new one.
+    /// job's previous stripe if this block begins a new one.
     pub fn add_block(
         &mut self,
         job: usize,
@@ -52,23 +56,28 @@ impl StripeReducer {
         block: &[CaseEnvelope],
     ) -> Option<StripeEnvelope> {
         let stripe = start / STRIPE_SAMPLES;
-        let closed = match &self.open {
-            Some(open) if open.job == job && open.stripe == stripe => None,
-            _ => self.open.take(),
-        };
-        let open = self.open.get_or_insert_with(|| StripeEnvelope {
+        let fresh = || StripeEnvelope {
             job,
             stripe,
             cases: vec![CaseEnvelope::default(); block.len()],
-        });
-        for (e, b) in open.cases.iter_mut().zip(block) {
+        };
+        let (slot, closed) = match self.open.iter().position(|s| s.job == job) {
+            Some(i) if self.open[i].stripe == stripe => (i, None),
+            Some(i) => (i, Some(std::mem::replace(&mut self.open[i], fresh()))),
+            None => {
+                self.open.push(fresh());
+                (self.open.len() - 1, None)
+            }
+        };
+        for (e, b) in self.open[slot].cases.iter_mut().zip(block) {
             e.merge(b);
         }
         closed
     }
 
-    /// The last open stripe, if any.
-    pub fn finish(self) -> Option<StripeEnvelope> {
+    /// The stripes still open, in job order.
+    pub fn finish(mut self) -> Vec<StripeEnvelope> {
+        self.open.sort_by_key(|s| s.job);
         self.open
     }
 }
@@ -128,7 +137,7 @@ mod tests {
     }
 
     #[test]
-    fn a_stripe_closes_when_the_next_begins_or_the_job_changes() {
+    fn a_stripe_closes_when_the_next_of_its_job_begins() {
         let mut r = StripeReducer::new();
         let b = REDUCTION_BLOCK as u64;
         assert!(r.add_block(0, 0, &block(1.0)).is_none());
@@ -136,10 +145,21 @@ mod tests {
         let first = r.add_block(0, STRIPE_SAMPLES, &block(3.0)).expect("closed");
         assert_eq!((first.job, first.stripe), (0, 0));
         assert_eq!(first.cases[0].samples(), 2);
-        let second = r.add_block(1, 0, &block(4.0)).expect("closed");
-        assert_eq!((second.job, second.stripe), (0, 1));
-        let last = r.finish().expect("open");
-        assert_eq!((last.job, last.stripe, last.cases[0].samples()), (1, 0, 1));
+        // Another job's blocks, interleaved, leave job 0's stripe open.
+        assert!(r.add_block(2, 0, &block(4.0)).is_none());
+        assert!(r.add_block(1, 0, &block(5.0)).is_none());
+        assert!(r.add_block(0, STRIPE_SAMPLES + b, &block(6.0)).is_none());
+        let second = r.add_block(2, STRIPE_SAMPLES, &block(7.0)).expect("closed");
+        assert_eq!(
+            (second.job, second.stripe, second.cases[0].samples()),
+            (2, 0, 1)
+        );
+        let open: Vec<_> = r
+            .finish()
+            .iter()
+            .map(|s| (s.job, s.stripe, s.cases[0].samples()))
+            .collect();
+        assert_eq!(open, [(0, 1, 2), (1, 0, 1), (2, 1, 1)]);
     }
 
     #[test]

@@ -163,6 +163,9 @@ pub fn run_shard(
         // The envelope part last: the segment's other parts are complete
         // once it is in place (and only the manifest makes a segment count).
         sink.finish()?;
+        // Run order, which a merge reads back: job by job (payload
+        // variants computed together hand their stripes on interleaved).
+        done.sort_by_key(|s| (s.job, s.stripe));
         let batch = output::stripe_batch(workload, &plan, &done)?;
         let mut envelopes = create("envelopes", batch.schema())?;
         envelopes.write(&batch)?;
