@@ -249,8 +249,10 @@ fn variants_on_a_translational_robot_equal_each_variant_on_its_own() {
 
 /// Feeding the sweep by columns (`add_columns`, in uneven pieces, between
 /// single samples) gives, bit for bit, the envelopes of feeding it sample
-/// by sample (`add`): with the kernel on the industrial hexapod (some grid
-/// poses out of stroke) and on a 6-RUS, and on the chains of the 3-UPU.
+/// by sample (`add`), and ending blocks (`end_block`, as `pardyn run`
+/// does over a stripe) those of the blocks' own envelopes merged: with the
+/// kernel on the industrial hexapod (some grid poses out of stroke) and on
+/// a 6-RUS, and on the chains of the 3-UPU.
 #[test]
 fn variants_fed_by_columns_equal_variants_fed_sample_by_sample() {
     use pardyn::dynamics::Workspace;
@@ -339,6 +341,31 @@ fn variants_fed_by_columns_equal_variants_fed_sample_by_sample() {
                 format!("{:?}", one.envelope(&variants, v, place)),
                 format!("{:?}", pieces.envelope(&variants, v, place)),
                 "{} variant {v}",
+                robot.name
+            );
+        }
+        // Blocks of 70 samples: each block's envelope on its own, merged
+        // in order, against one accumulator whose blocks end
+        // (`end_block`), its extremes running over all of them.
+        let mut merged = vec![CaseEnvelope::default(); variants.len()];
+        let mut running = VariantEnvelopes::new(variants.len());
+        let mut fresh = VariantEnvelopes::new(variants.len());
+        for start in (0..states.len()).step_by(70) {
+            let end = (start + 70).min(states.len());
+            let block = std::array::from_fn(|c| &columns[c][start..end]);
+            fresh.reset(variants.len());
+            fresh.add_columns(&variants, &mut ws, start as u64, block);
+            for (v, e) in merged.iter_mut().enumerate() {
+                e.merge(&fresh.envelope(&variants, v, place));
+            }
+            running.add_columns(&variants, &mut ws, start as u64, block);
+            running.end_block(&variants);
+        }
+        for (v, e) in merged.iter().enumerate() {
+            assert_eq!(
+                format!("{e:?}"),
+                format!("{:?}", running.envelope(&variants, v, place)),
+                "{} variant {v}: blocks ended against blocks merged",
                 robot.name
             );
         }

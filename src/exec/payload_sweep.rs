@@ -247,6 +247,9 @@ const BLOCK: usize = 64;
 pub struct VariantEnvelopes {
     /// Entry `g * LEGS + i`: actuator i of variant group g.
     running: Vec<Running>,
+    /// Per entry of `running`: the sums of squares of the blocks ended
+    /// ([`VariantEnvelopes::end_block`]), added block after block.
+    folded: Vec<[Real; LANES]>,
     references: [References; LEGS],
     shared: SharedPart,
     pending: Pending,
@@ -288,6 +291,7 @@ impl VariantEnvelopes {
         let e = ActuatorEnvelope::default();
         let mut envelopes = Self {
             running: Vec::new(),
+            folded: Vec::new(),
             references: [References::default(); LEGS],
             shared: SharedPart {
                 counts: [0; 7],
@@ -325,6 +329,8 @@ impl VariantEnvelopes {
         };
         self.running.clear();
         self.running.resize(variants.div_ceil(LANES) * LEGS, r);
+        self.folded.clear();
+        self.folded.resize(self.running.len(), [0.0; LANES]);
         self.references = [References::default(); LEGS];
         let shared = &mut self.shared;
         shared.counts = [0; 7];
@@ -407,6 +413,10 @@ impl VariantEnvelopes {
 
     /// Brings every variant up to date with the block's samples.
     fn flush(&mut self, variants: &PayloadVariants) {
+        if self.shared.block.len == 0 {
+            self.shared.direct = false;
+            return;
+        }
         let view = self.shared.view(variants.basis.len());
         flush(
             self.isa,
@@ -419,6 +429,29 @@ impl VariantEnvelopes {
         self.shared.direct = false;
     }
 
+    /// Ends a block of samples: its sums of squares are added to those of
+    /// the blocks before it and begin anew, so that the envelopes' sums
+    /// are those of block envelopes merged in order
+    /// ([`CaseEnvelope::merge`]), bit for bit, while the extremes run on
+    /// (a max is the max of the blocks' maxima whatever the blocks) and
+    /// keep narrowing which samples the variants look at.
+    pub fn end_block(&mut self, variants: &PayloadVariants) {
+        self.complete(variants);
+        for (f, r) in self.folded.iter_mut().zip(&mut self.running) {
+            for (f, s) in f.iter_mut().zip(&mut r.sum_sq_tau) {
+                *f += std::mem::take(s);
+            }
+        }
+    }
+
+    /// Brings every variant up to date with the samples added.
+    fn complete(&mut self, variants: &PayloadVariants) {
+        match &variants.kernel {
+            Some(kernel) => self.run_pending(variants, kernel),
+            None => self.flush(variants),
+        }
+    }
+
     /// Variant `v`'s envelope; `place` gives where sample `k` is.
     pub fn envelope(
         &mut self,
@@ -426,10 +459,7 @@ impl VariantEnvelopes {
         v: usize,
         place: impl Fn(u64) -> Place,
     ) -> CaseEnvelope {
-        match &variants.kernel {
-            Some(kernel) => self.run_pending(variants, kernel),
-            None => self.flush(variants),
-        }
+        self.complete(variants);
         let counts = self.shared.counts;
         let mut e = CaseEnvelope {
             counts,
@@ -450,7 +480,8 @@ impl VariantEnvelopes {
                 } else {
                     place(r.peak_at[l] as u64)
                 },
-                sum_sq_tau: r.sum_sq_tau[l],
+                // No block ended: 0 + the sum, the sum itself.
+                sum_sq_tau: self.folded[g * LEGS + i][l] + r.sum_sq_tau[l],
                 peak_abs_qd: self.shared.peak_abs_qd[i],
                 peak_power: r.peak_power[l],
                 q_min: self.shared.q_min[i],

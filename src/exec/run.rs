@@ -17,7 +17,7 @@ use crate::envelope::{CaseEnvelope, Demand, Place};
 use crate::exec::capacity::sweep_capacity;
 use crate::exec::payload_sweep::{PayloadVariants, VariantEnvelopes};
 use crate::exec::sink::{ChunkSink, RowBuilder, SinkError};
-use crate::exec::stripes::{StripeEnvelope, StripeReducer};
+use crate::exec::stripes::{StripeEnvelope, StripeReducer, STRIPE_SAMPLES};
 use crate::kinematics::robot_geometry_into;
 
 use crate::kernel::KernelModel;
@@ -311,10 +311,10 @@ struct Work<'a> {
     len: usize,
 }
 
-/// Most payload variants computed together: their running statistics
-/// and a chunk's envelopes of each stay small, and a source's variants
-/// still spread across threads.
-const VARIANT_GROUP: usize = 64;
+/// Most payload variants computed together: the shared part is computed
+/// once a group, and a piece's results (an envelope per variant and case)
+/// stay small.
+const VARIANT_GROUP: usize = 256;
 
 /// Sample ranges of `ranges`, each with the jobs computed with it: the
 /// ranges of the payload variants of one source over the same samples
@@ -381,12 +381,16 @@ fn group_ranges(
         .collect()
 }
 
-/// The same chunk of every job of a variant group: the samples are made
-/// once, and per case and block of [`REDUCTION_BLOCK`] samples the
-/// payload sweep gives every variant's envelope (`tau_0 + J_p^T Y pi_v`,
+/// The same samples of every job of a variant group, at most a stripe:
+/// the samples are made once, and per case the payload sweep gives every
+/// variant's envelope over them (`tau_0 + J_p^T Y pi_v`,
 /// `exec::payload_sweep`), equal to each job's own through the kernel to
 /// rounding (some 1e-13 relative), its statuses, rates and strokes the
-/// same.
+/// same. Each job's result is one envelope for the whole piece, which is
+/// what its blocks' envelopes merged in order make bit for bit (the sums
+/// of squares are taken block by block, [`VariantEnvelopes::end_block`]):
+/// the extremes run over the piece, so that few samples need the
+/// variants' comparisons.
 fn variant_chunk(
     workload: &Workload,
     plan: &Plan,
@@ -420,7 +424,6 @@ fn variant_chunk(
             Some(&sweep.loads)
         }
     };
-    let blocks = n.div_ceil(REDUCTION_BLOCK);
     let mut results: Vec<ChunkResult> = work
         .jobs
         .iter()
@@ -435,7 +438,7 @@ fn variant_chunk(
             condition: Vec::new(),
             status: Vec::new(),
             demand: Vec::new(),
-            blocks: vec![Vec::with_capacity(first.cases); blocks],
+            blocks: vec![Vec::with_capacity(first.cases)],
             capacity: None,
         })
         .collect();
@@ -449,21 +452,22 @@ fn variant_chunk(
             }
         }
         let columns = batch.columns();
-        for b in 0..blocks {
-            let rows = b * REDUCTION_BLOCK..((b + 1) * REDUCTION_BLOCK).min(n);
+        acc.reset(variants.len());
+        for rows in (0..n).step_by(REDUCTION_BLOCK) {
+            let rows = rows..(rows + REDUCTION_BLOCK).min(n);
             let k0 = work.start + rows.start as u64;
-            acc.reset(variants.len());
             acc.add_columns(variants, ws, k0, columns.map(|x| &x[rows.clone()]));
-            let place = |k: u64| {
-                let row = (k - work.start) as usize;
-                Place {
-                    t: time.get(row).copied().unwrap_or(Real::NAN),
-                    pose: std::array::from_fn(|j| columns[j][row]),
-                }
-            };
-            for (v, r) in results.iter_mut().enumerate() {
-                r.blocks[b].push(acc.envelope(variants, v, place));
+            acc.end_block(variants);
+        }
+        let place = |k: u64| {
+            let row = (k - work.start) as usize;
+            Place {
+                t: time.get(row).copied().unwrap_or(Real::NAN),
+                pose: std::array::from_fn(|j| columns[j][row]),
             }
+        };
+        for (v, r) in results.iter_mut().enumerate() {
+            r.blocks[0].push(acc.envelope(variants, v, place));
         }
     }
     results
@@ -773,11 +777,21 @@ pub fn run_ranges<B: RowBuilder, S: ChunkSink<Rows = B::Rows>>(
             Some(g) => (g.jobs.as_slice(), Some(&g.variants)),
             None => (std::slice::from_ref(&r.job), None),
         };
-        (r.start..r.end).step_by(chunk).map(move |start| Work {
+        // A group's pieces end at the stripes' ends.
+        let grouped = variants.is_some();
+        let piece = move |start: u64| match grouped {
+            true => (start / STRIPE_SAMPLES + 1) * STRIPE_SAMPLES,
+            false => start + chunk as u64,
+        };
+        std::iter::successors(Some(r.start), move |&s| {
+            Some(piece(s)).filter(|&e| e < r.end)
+        })
+        .filter(move |&s| s < r.end)
+        .map(move |start| Work {
             jobs,
             variants,
             start,
-            len: (chunk as u64).min(r.end - start) as usize,
+            len: (piece(start).min(r.end) - start) as usize,
         })
     });
     let capacity_models = &capacity_models;
@@ -826,11 +840,8 @@ pub fn run_ranges<B: RowBuilder, S: ChunkSink<Rows = B::Rows>>(
             .collect::<Result<_, _>>()?;
         Ok(done.into_iter().flatten().collect())
     };
-    let total: u64 = groups
-        .iter()
-        .map(|(r, _)| (r.end - r.start).div_ceil(chunk as u64))
-        .sum();
-    if total <= window as u64 {
+    let total = works.clone().count();
+    if total <= window {
         // One window (a small run, a design variant's duty): computed, then
         // consumed here, without a consumer thread to start.
         if stopped(options) {
