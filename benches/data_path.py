@@ -132,7 +132,7 @@ def pyarrow_seconds(states: Path, output: pa.Table, layout: dict, out: Path,
     start = time.perf_counter()
     options = dict(layout)
     if options["compression"] == "zstd":
-        options["compression_level"] = 3  # pardyn's default level
+        options["compression_level"] = 1  # pardyn's default level
     pq.write_table(output, out, **options)
     return read + time.perf_counter() - start
 

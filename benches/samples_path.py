@@ -43,7 +43,7 @@ def pyarrow_write_seconds(table: pa.Table, layout: dict, out: Path, threads: int
     pa.set_io_thread_count(threads)
     options = dict(layout)
     if options["compression"] == "zstd":
-        options["compression_level"] = 3  # pardyn's default level
+        options["compression_level"] = 1  # pardyn's default level
     start = time.perf_counter()
     pq.write_table(table, out, **options)
     return time.perf_counter() - start

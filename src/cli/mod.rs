@@ -70,7 +70,7 @@ struct RunOptions {
 /// How a state-file command writes its table.
 #[derive(clap::Args, Debug)]
 struct OutputOptions {
-    /// Parquet compression: zstd (level 3), zstd:LEVEL (1 to 22), lz4,
+    /// Parquet compression: zstd (level 1), zstd:LEVEL (1 to 22), lz4,
     /// snappy or none (CSV output ignores it).
     #[arg(long, default_value = "zstd", value_parser = |s: &str| s.parse::<pardyn::io::Codec>())]
     compression: pardyn::io::Codec,

@@ -33,8 +33,10 @@ pub const UNIT_KEY: &str = "unit";
 /// The provenance key whose value becomes part of Parquet's `created_by`.
 const VERSION_KEY: &str = "pardyn.version";
 
-/// Zstandard level of Parquet output.
-const ZSTD_LEVEL: i32 = 3;
+/// Zstandard level of Parquet output: level 1 compresses pardyn's tables
+/// (columns of doubles) within 0.1 % of level 3, in about 60 % of its time
+/// (`docs/performance.md`, "The default codec").
+const ZSTD_LEVEL: i32 = 1;
 
 /// Most rows in one Parquet row group.
 const MAX_ROW_GROUP_ROWS: usize = 131_072;
@@ -162,7 +164,7 @@ pub struct TableOptions {
 }
 
 impl Default for TableOptions {
-    /// zstd level 3, row groups of 131,072 rows.
+    /// zstd level 1, row groups of 131,072 rows.
     fn default() -> Self {
         Self {
             codec: Codec::Zstd(ZSTD_LEVEL),
@@ -313,7 +315,7 @@ fn encode_column(
 /// any error the temporary is removed and nothing is left under `path` (an
 /// existing file at `path` is left untouched until the rename succeeds).
 ///
-/// Parquet: the codec and row groups of [`TableOptions`] (zstd level 3 and
+/// Parquet: the codec and row groups of [`TableOptions`] (zstd level 1 and
 /// 131,072 rows by default), each row group's column chunks encoded and
 /// compressed in parallel on rayon's current pool (the bytes do not depend
 /// on it), the Arrow schema embedded (so field metadata like units
