@@ -17,23 +17,37 @@ use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 /// two payloads, a trajectory of 80 001 samples, a sweep of 100 000
 /// poses with a static and a worst-case load.
 fn workload(dir: &Path, samples: bool) -> PathBuf {
+    stripes_workload(
+        dir,
+        "stripes",
+        &format!(
+            "[output]\nsamples = {samples}\n\
+             [[payloads]]\nname = \"empty\"\nmass = 0.0\n\
+             [[payloads]]\nname = \"tool\"\nmass = 0.2\ncom = [0.0, 0.0, 0.02]\n"
+        ),
+        "[[workspaces.loads]]\nname = \"any\"\nkind = \"worst_acceleration\"\n\
+         linear = 2.0\nangular = 5.0\n",
+    )
+}
+
+/// `NAME.toml` in `dir`: the seed robot with `head` (output and payloads),
+/// a trajectory of 80 001 samples and a sweep of 100 000 poses with a
+/// static load and `loads`.
+fn stripes_workload(dir: &Path, name: &str, head: &str, loads: &str) -> PathBuf {
     let robot = Path::new(env!("CARGO_MANIFEST_DIR")).join("workloads/robots/seed.toml");
     let text = format!(
-        "name = \"stripes\"\n\
+        "name = \"{name}\"\n\
          robot = {robot:?}\n\
-         [output]\n\
-         samples = {samples}\n\
-         [[payloads]]\nname = \"empty\"\nmass = 0.0\n\
-         [[payloads]]\nname = \"tool\"\nmass = 0.2\ncom = [0.0, 0.0, 0.02]\n\
+         {head}\
          [[trajectories]]\nname = \"paper\"\nkind = \"segments\"\nrate = 20000.0\n\
          start = [0.0, 0.0, 0.533, 0.0, 0.0, 0.0]\n\
          [[trajectories.segments]]\nduration = 4.0\nacceleration = [0.01, 0.05, 0.0, 0.0, 0.0, 0.0]\n\
          [[workspaces]]\nname = \"grid\"\nx = [-0.1, 0.1, 40]\ny = [-0.1, 0.1, 50]\n\
          z = [0.45, 0.62, 5]\nyaw = [-0.3, 0.3, 10]\n\
          [[workspaces.loads]]\nname = \"static\"\nkind = \"static\"\n\
-         [[workspaces.loads]]\nname = \"any\"\nkind = \"worst_acceleration\"\nlinear = 2.0\nangular = 5.0\n"
+         {loads}"
     );
-    let path = dir.join("stripes.toml");
+    let path = dir.join(format!("{name}.toml"));
     std::fs::write(&path, text).expect("write the workload");
     path
 }
@@ -163,23 +177,14 @@ fn n_shards_as_local_processes_merge_into_the_unsharded_outputs() {
 #[test]
 fn shards_that_cut_between_payload_variants_merge_into_the_unsharded_envelopes() {
     let dir = tmp();
-    let robot = Path::new(env!("CARGO_MANIFEST_DIR")).join("workloads/robots/seed.toml");
-    let text = format!(
-        "name = \"variants\"\n\
-         robot = {robot:?}\n\
-         [payload_range]\nmass = [0.0, 0.4]\nsteps = 3\ncom = [0.0, 0.0, 0.02]\n\
-         gyration = [0.05, 0.05, 0.05]\n\
-         [[trajectories]]\nname = \"paper\"\nkind = \"segments\"\nrate = 20000.0\n\
-         start = [0.0, 0.0, 0.533, 0.0, 0.0, 0.0]\n\
-         [[trajectories.segments]]\nduration = 4.0\nacceleration = [0.01, 0.05, 0.0, 0.0, 0.0, 0.0]\n\
-         [[workspaces]]\nname = \"grid\"\nx = [-0.1, 0.1, 40]\ny = [-0.1, 0.1, 50]\n\
-         z = [0.45, 0.62, 5]\nyaw = [-0.3, 0.3, 10]\n\
-         [[workspaces.loads]]\nname = \"static\"\nkind = \"static\"\n\
-         [[workspaces.loads]]\nname = \"cruise\"\nkind = \"motion\"\n\
-         twist = [0.1, 0.0, 0.0, 0.0, 0.0, 0.2]\nacceleration = [1.0, 0.0, 0.0, 0.0, 0.5, 0.0]\n"
+    let w = stripes_workload(
+        dir.path(),
+        "variants",
+        "[payload_range]\nmass = [0.0, 0.4]\nsteps = 3\ncom = [0.0, 0.0, 0.02]\n\
+         gyration = [0.05, 0.05, 0.05]\n",
+        "[[workspaces.loads]]\nname = \"cruise\"\nkind = \"motion\"\n\
+         twist = [0.1, 0.0, 0.0, 0.0, 0.0, 0.2]\nacceleration = [1.0, 0.0, 0.0, 0.0, 0.5, 0.0]\n",
     );
-    let w = dir.path().join("variants.toml");
-    std::fs::write(&w, text).expect("write the workload");
     let plain = reference(&w, dir.path());
     for n in [3, 5] {
         let out = dir.path().join(format!("shards-{n}"));

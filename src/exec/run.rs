@@ -227,6 +227,40 @@ fn compute_chunk(
     r
 }
 
+/// Samples `start..start + n` of `source` into the batch's columns: a
+/// trajectory's states, with their times; a sweep's grid poses, with its
+/// loads (whose twist and acceleration each case fills in).
+fn gather_samples<'w>(
+    workload: &'w Workload,
+    source: Source,
+    start: u64,
+    n: usize,
+    batch: &mut BatchScratch,
+) -> (Vec<Real>, Option<&'w Vec<LoadCase>>) {
+    batch.resize(n);
+    match source {
+        Source::Trajectory(i) => {
+            let trajectory = &workload.trajectories[i];
+            let mut time = Vec::with_capacity(n);
+            for (row, k) in (start..start + n as u64).enumerate() {
+                let (t, state) = trajectory.sample(k as usize);
+                time.push(t);
+                batch.set(row, &state);
+            }
+            (time, None)
+        }
+        Source::Workspace(i) => {
+            let sweep = &workload.workspaces[i];
+            let mut cursor = sweep.cursor(start);
+            for row in 0..n {
+                batch.set_pose(row, cursor.pose());
+                cursor.advance();
+            }
+            (Vec::new(), Some(&sweep.loads))
+        }
+    }
+}
+
 /// A chunk whose every case the kernel computes, without records: the
 /// samples go straight into the kernel's columns and each case's block
 /// envelopes come from its lanes ([`KernelModel::inverse_envelopes`]), equal
@@ -240,29 +274,7 @@ fn chunk_envelopes(
 ) -> ChunkResult {
     let job = &plan.jobs[chunk.job];
     let n = chunk.len;
-    batch.resize(n);
-    let mut time = Vec::new();
-    let loads = match job.source {
-        Source::Trajectory(i) => {
-            let trajectory = &workload.trajectories[i];
-            time.reserve(n);
-            for (row, k) in (chunk.start..chunk.start + n as u64).enumerate() {
-                let (t, state) = trajectory.sample(k as usize);
-                time.push(t);
-                batch.set(row, &state);
-            }
-            None
-        }
-        Source::Workspace(i) => {
-            let sweep = &workload.workspaces[i];
-            let mut cursor = sweep.cursor(chunk.start);
-            for row in 0..n {
-                batch.set_pose(row, cursor.pose());
-                cursor.advance();
-            }
-            Some(&sweep.loads)
-        }
-    };
+    let (time, loads) = gather_samples(workload, job.source, chunk.start, n, batch);
     let mut cases: Vec<Vec<CaseEnvelope>> = Vec::with_capacity(job.cases);
     for c in 0..job.cases {
         if let Some(loads) = loads {
@@ -401,29 +413,7 @@ fn variant_chunk(
     let first = &plan.jobs[work.jobs[0]];
     let n = work.len;
     let Scratch { ws, batch, .. } = scratch;
-    batch.resize(n);
-    let mut time = Vec::new();
-    let loads = match first.source {
-        Source::Trajectory(i) => {
-            let trajectory = &workload.trajectories[i];
-            time.reserve(n);
-            for (row, k) in (work.start..work.start + n as u64).enumerate() {
-                let (t, state) = trajectory.sample(k as usize);
-                time.push(t);
-                batch.set(row, &state);
-            }
-            None
-        }
-        Source::Workspace(i) => {
-            let sweep = &workload.workspaces[i];
-            let mut cursor = sweep.cursor(work.start);
-            for row in 0..n {
-                batch.set_pose(row, cursor.pose());
-                cursor.advance();
-            }
-            Some(&sweep.loads)
-        }
-    };
+    let (time, loads) = gather_samples(workload, first.source, work.start, n, batch);
     let mut results: Vec<ChunkResult> = work
         .jobs
         .iter()
