@@ -157,11 +157,11 @@ impl BatchScratch {
         self.columns[k].fill(value);
     }
 
-    /// Puts the pose `pose` (the first six state columns) at `row`.
-    pub fn set_pose(&mut self, row: usize, pose: &[Real; 6]) {
-        for (column, x) in self.columns.iter_mut().zip(pose) {
-            column[row] = *x;
-        }
+    /// Puts the grid poses `start..start + n` of `sweep` (the first six
+    /// state columns) in rows `0..n`.
+    pub fn set_poses(&mut self, sweep: &crate::workload::WorkspaceSweep, start: u64, n: usize) {
+        let [x, y, z, roll, pitch, yaw, ..] = &mut self.columns;
+        sweep.fill_poses(start, n, [x, y, z, roll, pitch, yaw]);
     }
 
     /// Puts `state` at `row`.

@@ -251,11 +251,7 @@ fn gather_samples<'w>(
         }
         Source::Workspace(i) => {
             let sweep = &workload.workspaces[i];
-            let mut cursor = sweep.cursor(start);
-            for row in 0..n {
-                batch.set_pose(row, cursor.pose());
-                cursor.advance();
-            }
+            batch.set_poses(sweep, start, n);
             (Vec::new(), Some(&sweep.loads))
         }
     }

@@ -160,6 +160,40 @@ impl WorkspaceSweep {
         digits
     }
 
+    /// Poses `start..start + n` into `columns` (`x` .. `yaw`, the first
+    /// `n` entries of each): the values a cursor walks, a column at a time.
+    /// Axis `k` keeps its value over runs of `stride` poses (the product of
+    /// the faster axes' steps), so a column is a few fills and only the
+    /// fastest varying axis computes a value per pose.
+    pub fn fill_poses(&self, start: u64, n: usize, columns: [&mut [Real]; 6]) {
+        let mut stride = 1u64;
+        for (k, column) in columns.into_iter().enumerate().rev() {
+            let axis = &self.axes[k];
+            let steps = axis.steps as u64;
+            let column = &mut column[..n];
+            let mut digit = (start / stride) % steps;
+            if stride == 1 && steps > 1 {
+                // The fastest varying axis: a value per pose.
+                for x in column.iter_mut() {
+                    *x = axis.value(digit as usize);
+                    digit = if digit + 1 == steps { 0 } else { digit + 1 };
+                }
+                stride = steps;
+                continue;
+            }
+            let mut left = stride - start % stride;
+            let mut row = 0;
+            while row < n {
+                let run = (left as usize).min(n - row);
+                column[row..row + run].fill(axis.value(digit as usize));
+                row += run;
+                left = stride;
+                digit = if digit + 1 == steps { 0 } else { digit + 1 };
+            }
+            stride *= steps;
+        }
+    }
+
     /// A cursor at grid pose `index`, to walk the grid in order.
     pub fn cursor(&self, index: u64) -> GridCursor<'_> {
         let digits = self.grid_index(index);
@@ -346,5 +380,43 @@ mod tests {
         assert_eq!(last.position.x, 1.0);
         assert_eq!(last.orientation.y, 0.1);
         assert_eq!(sweep.pose(0).position.z, 0.5);
+    }
+
+    #[test]
+    fn filling_columns_gives_the_poses_a_cursor_walks() {
+        let axis = |lo, hi, steps| Axis { lo, hi, steps };
+        let sweep = WorkspaceSweep {
+            name: "g".into(),
+            axes: [
+                axis(-1.0, 1.0, 3),
+                axis(0.0, 0.0, 1),
+                axis(0.5, 0.7, 4),
+                axis(0.2, 0.2, 1),
+                axis(-0.1, 0.1, 5),
+                axis(-0.3, 0.3, 7),
+            ],
+            loads: vec![],
+        };
+        let poses = sweep.poses() as usize;
+        for (start, n) in [(0, poses), (1, 34), (34, 35), (139, 1), (200, poses - 200)] {
+            let mut columns = vec![vec![Real::NAN; n + 2]; 6];
+            let [a, b, c, d, e, f] = &mut columns[..] else {
+                unreachable!("six columns")
+            };
+            sweep.fill_poses(start as u64, n, [a, b, c, d, e, f]);
+            let mut cursor = sweep.cursor(start as u64);
+            for row in 0..n {
+                for (k, column) in columns.iter().enumerate() {
+                    assert_eq!(
+                        column[row].to_bits(),
+                        cursor.pose()[k].to_bits(),
+                        "pose {} axis {k}",
+                        start + row
+                    );
+                }
+                cursor.advance();
+            }
+            assert!(columns.iter().all(|c| c[n].is_nan()), "past the poses");
+        }
     }
 }
