@@ -171,8 +171,12 @@ impl WorkspaceSweep {
             let axis = &self.axes[k];
             let steps = axis.steps as u64;
             let column = &mut column[..n];
+            if steps == 1 {
+                column.fill(axis.value(0));
+                continue;
+            }
             let mut digit = (start / stride) % steps;
-            if stride == 1 && steps > 1 {
+            if stride == 1 {
                 // The fastest varying axis: a value per pose.
                 for x in column.iter_mut() {
                     *x = axis.value(digit as usize);
@@ -397,26 +401,38 @@ mod tests {
             ],
             loads: vec![],
         };
-        let poses = sweep.poses() as usize;
-        for (start, n) in [(0, poses), (1, 34), (34, 35), (139, 1), (200, poses - 200)] {
-            let mut columns = vec![vec![Real::NAN; n + 2]; 6];
-            let [a, b, c, d, e, f] = &mut columns[..] else {
-                unreachable!("six columns")
-            };
-            sweep.fill_poses(start as u64, n, [a, b, c, d, e, f]);
-            let mut cursor = sweep.cursor(start as u64);
-            for row in 0..n {
-                for (k, column) in columns.iter().enumerate() {
-                    assert_eq!(
-                        column[row].to_bits(),
-                        cursor.pose()[k].to_bits(),
-                        "pose {} axis {k}",
-                        start + row
-                    );
+        // And with the fastest axes fixed (one step), as a planar sweep has.
+        let mut planar = sweep.clone();
+        planar.axes[4].steps = 1;
+        planar.axes[5].steps = 1;
+        for sweep in [&sweep, &planar] {
+            let poses = sweep.poses() as usize;
+            let cases = [
+                (0, poses),
+                (1, poses / 2),
+                (poses / 3, poses / 3 + 1),
+                (poses - 1, 1),
+            ];
+            for (start, n) in cases {
+                let mut columns = vec![vec![Real::NAN; n + 2]; 6];
+                let [a, b, c, d, e, f] = &mut columns[..] else {
+                    unreachable!("six columns")
+                };
+                sweep.fill_poses(start as u64, n, [a, b, c, d, e, f]);
+                let mut cursor = sweep.cursor(start as u64);
+                for row in 0..n {
+                    for (k, column) in columns.iter().enumerate() {
+                        assert_eq!(
+                            column[row].to_bits(),
+                            cursor.pose()[k].to_bits(),
+                            "pose {} axis {k}",
+                            start + row
+                        );
+                    }
+                    cursor.advance();
                 }
-                cursor.advance();
+                assert!(columns.iter().all(|c| c[n].is_nan()), "past the poses");
             }
-            assert!(columns.iter().all(|c| c[n].is_nan()), "past the poses");
         }
     }
 }
