@@ -358,21 +358,25 @@ fn axis(t: &mut TableReader<'_>, key: &'static str, default: Real) -> Result<Axi
 mod tests {
     use super::*;
 
+    /// A sweep over axes `(lo, hi, steps)`, x to yaw.
+    fn grid(axes: [(Real, Real, usize); 6]) -> WorkspaceSweep {
+        WorkspaceSweep {
+            name: "g".into(),
+            axes: axes.map(|(lo, hi, steps)| Axis { lo, hi, steps }),
+            loads: vec![],
+        }
+    }
+
     #[test]
     fn walking_the_grid_visits_the_poses_that_indexing_gives() {
-        let axis = |lo, hi, steps| Axis { lo, hi, steps };
-        let sweep = WorkspaceSweep {
-            name: "g".into(),
-            axes: [
-                axis(-1.0, 1.0, 3),
-                axis(0.0, 0.0, 1),
-                axis(0.5, 0.7, 2),
-                axis(0.0, 0.0, 1),
-                axis(-0.1, 0.1, 5),
-                axis(0.3, 0.3, 1),
-            ],
-            loads: vec![],
-        };
+        let sweep = grid([
+            (-1.0, 1.0, 3),
+            (0.0, 0.0, 1),
+            (0.5, 0.7, 2),
+            (0.0, 0.0, 1),
+            (-0.1, 0.1, 5),
+            (0.3, 0.3, 1),
+        ]);
         assert_eq!(sweep.poses(), 30);
         let mut cursor = sweep.cursor(7);
         for index in 7..30 {
@@ -388,19 +392,14 @@ mod tests {
 
     #[test]
     fn filling_columns_gives_the_poses_a_cursor_walks() {
-        let axis = |lo, hi, steps| Axis { lo, hi, steps };
-        let sweep = WorkspaceSweep {
-            name: "g".into(),
-            axes: [
-                axis(-1.0, 1.0, 3),
-                axis(0.0, 0.0, 1),
-                axis(0.5, 0.7, 4),
-                axis(0.2, 0.2, 1),
-                axis(-0.1, 0.1, 5),
-                axis(-0.3, 0.3, 7),
-            ],
-            loads: vec![],
-        };
+        let sweep = grid([
+            (-1.0, 1.0, 3),
+            (0.0, 0.0, 1),
+            (0.5, 0.7, 4),
+            (0.2, 0.2, 1),
+            (-0.1, 0.1, 5),
+            (-0.3, 0.3, 7),
+        ]);
         // And with the fastest axes fixed (one step), as a planar sweep has.
         let mut planar = sweep.clone();
         planar.axes[4].steps = 1;
