@@ -72,7 +72,9 @@ pub struct ChunkResult {
     /// Demands per sample and case of the job, sample-major.
     pub demand: Vec<[Demand; LEGS]>,
     /// Partial envelopes of the chunk's blocks of [`REDUCTION_BLOCK`]
-    /// samples, in order, one per case of the job in each.
+    /// samples, in order, one per case of the job in each; for a payload
+    /// variant's piece, one entry for the whole piece (within a stripe,
+    /// what its blocks merged give, bit for bit).
     pub blocks: Vec<Vec<CaseEnvelope>>,
     /// Per grid pose and `capacity` load of a sweep chunk, pose-major,
     /// when the sink wants them.
@@ -190,11 +192,16 @@ struct Needs {
 /// trajectory) goes through the batched kernel: every load but worst-case
 /// accelerations, where the robot has a kernel.
 fn batched_case(kernel: Option<&KernelModel>, loads: Option<&[LoadCase]>, c: usize) -> bool {
-    kernel.is_some()
-        && !matches!(
-            loads.map(|l| &l[c].kind),
-            Some(LoadKind::WorstAcceleration { .. })
-        )
+    kernel.is_some() && kernel_load(loads, c)
+}
+
+/// Whether the kernel computes case `c`'s load (every load but worst-case
+/// accelerations; a trajectory's motion too).
+fn kernel_load(loads: Option<&[LoadCase]>, c: usize) -> bool {
+    !matches!(
+        loads.map(|l| &l[c].kind),
+        Some(LoadKind::WorstAcceleration { .. })
+    )
 }
 
 /// Computes one chunk: its samples (trajectory samples or grid poses) are
@@ -345,12 +352,7 @@ fn group_ranges(
             Source::Trajectory(_) => None,
             Source::Workspace(i) => Some(workload.workspaces[i].loads.as_slice()),
         };
-        let batched = (0..job.cases).all(|c| {
-            !matches!(
-                loads.map(|l| &l[c].kind),
-                Some(LoadKind::WorstAcceleration { .. })
-            )
-        });
+        let batched = (0..job.cases).all(|c| kernel_load(loads, c));
         if all.is_none() || !batched {
             order.push((false, alone.len()));
             alone.push(*r);
@@ -393,8 +395,8 @@ fn group_ranges(
 /// the samples are made once, and per case the payload sweep gives every
 /// variant's envelope over them (`tau_0 + J_p^T Y pi_v`,
 /// `exec::payload_sweep`), equal to each job's own through the kernel to
-/// rounding (some 1e-13 relative), its statuses, rates and strokes the
-/// same. Each job's result is one envelope for the whole piece, which is
+/// rounding (within 1e-12 of the peak), its statuses, rates and strokes
+/// the same. Each job's result is one envelope for the whole piece, which is
 /// what its blocks' envelopes merged in order make bit for bit (the sums
 /// of squares are taken block by block, [`VariantEnvelopes::end_block`]):
 /// the extremes run over the piece, so that few samples need the
