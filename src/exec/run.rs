@@ -343,50 +343,39 @@ fn group_ranges(
     ranges: &[SampleRange],
     all: Option<&PayloadVariants>,
 ) -> Vec<(SampleRange, Option<VariantGroup>)> {
-    let mut grouped: Vec<(SampleRange, Vec<usize>)> = Vec::new();
-    let mut alone = Vec::new();
-    let mut order = Vec::new();
+    // In order of their first job: a range alone (`None`), or a group's
+    // range and its jobs.
+    let mut out: Vec<(SampleRange, Option<Vec<usize>>)> = Vec::new();
     for r in ranges {
         let job = &plan.jobs[r.job];
         let loads = match job.source {
             Source::Trajectory(_) => None,
             Source::Workspace(i) => Some(workload.workspaces[i].loads.as_slice()),
         };
-        let batched = (0..job.cases).all(|c| kernel_load(loads, c));
-        if all.is_none() || !batched {
-            order.push((false, alone.len()));
-            alone.push(*r);
+        if all.is_none() || !(0..job.cases).all(|c| kernel_load(loads, c)) {
+            out.push((*r, None));
             continue;
         }
-        let same = |(g, jobs): &(SampleRange, Vec<usize>)| {
-            plan.jobs[g.job].source == job.source
+        let joins = |(g, jobs): &(SampleRange, Option<Vec<usize>>)| {
+            jobs.as_ref().is_some_and(|jobs| jobs.len() < VARIANT_GROUP)
+                && plan.jobs[g.job].source == job.source
                 && (g.start, g.end) == (r.start, r.end)
-                && jobs.len() < VARIANT_GROUP
         };
-        match grouped.iter().position(same) {
-            Some(g) => grouped[g].1.push(r.job),
-            None => {
-                order.push((true, grouped.len()));
-                grouped.push((*r, vec![r.job]));
-            }
+        match out.iter_mut().find(|entry| joins(entry)) {
+            Some((_, Some(jobs))) => jobs.push(r.job),
+            _ => out.push((*r, Some(vec![r.job]))),
         }
     }
-    order
-        .into_iter()
-        .map(|(is_group, i)| match (is_group, all) {
-            (true, Some(all)) => {
-                let (range, jobs) = &grouped[i];
+    out.into_iter()
+        .map(|(range, jobs)| {
+            let group = jobs.zip(all).map(|(jobs, all)| {
                 let payloads: Vec<usize> = jobs.iter().map(|&j| plan.jobs[j].payload).collect();
-                let variants = all.subset(&payloads);
-                (
-                    *range,
-                    Some(VariantGroup {
-                        jobs: jobs.clone(),
-                        variants,
-                    }),
-                )
-            }
-            _ => (alone[i], None),
+                VariantGroup {
+                    variants: all.subset(&payloads),
+                    jobs,
+                }
+            });
+            (range, group)
         })
         .collect()
 }
@@ -714,11 +703,10 @@ thread_local! {
 
 /// Computes the samples of `ranges` (in order) chunk by chunk, hands their
 /// rows (from `rows`, built on the workers) to `sink` in sample order and
-/// every completed stripe of envelopes to `on_stripe`, each job's in
-/// stripe order (the jobs of a source's payload variants, computed
-/// together, interleave; a job's stripe is complete when its next one
-/// begins or the run ends). Ranges must start on a block boundary, so that
-/// blocks, and so sums, are those of the whole run.
+/// every stripe of envelopes to `on_stripe` as soon as its last block is
+/// in, each job's in stripe order (the jobs of a source's payload
+/// variants, computed together, interleave). Ranges must start on a block
+/// boundary, so that blocks, and so sums, are those of the whole run.
 #[allow(clippy::too_many_arguments)]
 pub fn run_ranges<B: RowBuilder, S: ChunkSink<Rows = B::Rows>>(
     workload: &Workload,
@@ -836,12 +824,12 @@ pub fn run_ranges<B: RowBuilder, S: ChunkSink<Rows = B::Rows>>(
             return Err(RunError::Interrupted);
         }
         let results = compute(works.collect()).map_err(RunError::Output)?;
-        return consume(std::iter::once(results), sink, on_stripe);
+        return consume(plan, std::iter::once(results), sink, on_stripe);
     }
 
     std::thread::scope(|scope| -> Result<(), RunError> {
         let (tx, rx) = sync_channel::<Vec<Computed<B::Rows>>>(1);
-        let consumer = scope.spawn(move || consume(rx.into_iter(), sink, on_stripe));
+        let consumer = scope.spawn(move || consume(plan, rx.into_iter(), sink, on_stripe));
         let mut failure: Option<SinkError> = None;
         let mut interrupted = false;
         loop {
@@ -881,17 +869,25 @@ type Computed<R> = (ChunkResult, Option<R>);
 /// Reduces windows of computed chunks in order: blocks into stripes (to
 /// `on_stripe`), rows into `sink`.
 fn consume<S: ChunkSink>(
+    plan: &Plan,
     windows: impl Iterator<Item = Vec<Computed<S::Rows>>>,
     sink: &mut S,
     on_stripe: &mut (dyn FnMut(StripeEnvelope) + Send),
 ) -> Result<(), RunError> {
-    let mut reducer = StripeReducer::new();
+    let mut reducer = StripeReducer::new(plan);
     for results in windows {
         for (result, chunk_rows) in results {
             let chunk = result.chunk;
+            let chunk_end = chunk.start + chunk.len as u64;
             for (b, block) in result.blocks.iter().enumerate() {
                 let start = chunk.start + (b * REDUCTION_BLOCK) as u64;
-                if let Some(stripe) = reducer.add_block(chunk.job, start, block) {
+                // The last entry reaches the chunk's end (a variant piece's
+                // one entry is the whole piece).
+                let end = match b + 1 == result.blocks.len() {
+                    true => chunk_end,
+                    false => start + REDUCTION_BLOCK as u64,
+                };
+                if let Some(stripe) = reducer.add_block(chunk.job, start, end, block) {
                     on_stripe(stripe);
                 }
             }

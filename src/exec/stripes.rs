@@ -30,52 +30,61 @@ pub struct StripeEnvelope {
     pub cases: Vec<CaseEnvelope>,
 }
 
-/// Folds block envelopes into stripes and hands back each stripe once it
-/// is complete. Blocks of one job must arrive in sample order; blocks of
-/// different jobs may interleave (the payload variants of one source are
-/// computed together), so each job has its stripe open.
-#[derive(Debug, Default)]
+/// Folds block envelopes into stripes and hands back each stripe as soon
+/// as its last block is in. Blocks of one job must arrive in sample order;
+/// blocks of different jobs may interleave (the payload variants of one
+/// source are computed together), so each job has its stripe open.
+#[derive(Debug)]
 pub struct StripeReducer {
-    /// The open stripe of each job that has one (a handful: one job, or
-    /// the jobs of one source's payload variants).
+    /// The open stripe of each job that has one: one, or the jobs of one
+    /// group of payload variants.
     open: Vec<StripeEnvelope>,
+    /// Samples of each job of the plan, where its last stripe ends.
+    samples: Vec<u64>,
 }
 
 impl StripeReducer {
-    /// A reducer with no open stripe.
-    pub fn new() -> Self {
-        Self::default()
+    /// A reducer for the jobs of `plan`, with no open stripe.
+    pub fn new(plan: &Plan) -> Self {
+        Self {
+            open: Vec::new(),
+            samples: plan.jobs.iter().map(|j| j.samples).collect(),
+        }
     }
 
-    /// Adds the block that starts at sample `start` of `job`; returns the
-    /// job's previous stripe if this block begins a new one.
+    /// Adds the block of samples `start..end` of `job`; returns the job's
+    /// stripe if this block completes it (reaches the stripe's or the
+    /// job's end).
     pub fn add_block(
         &mut self,
         job: usize,
         start: u64,
+        end: u64,
         block: &[CaseEnvelope],
     ) -> Option<StripeEnvelope> {
         let stripe = start / STRIPE_SAMPLES;
-        let fresh = || StripeEnvelope {
-            job,
-            stripe,
-            cases: vec![CaseEnvelope::default(); block.len()],
-        };
-        let (slot, closed) = match self.open.iter().position(|s| s.job == job) {
-            Some(i) if self.open[i].stripe == stripe => (i, None),
-            Some(i) => (i, Some(std::mem::replace(&mut self.open[i], fresh()))),
+        let slot = match self.open.iter().position(|s| s.job == job) {
+            Some(i) => i,
             None => {
-                self.open.push(fresh());
-                (self.open.len() - 1, None)
+                self.open.push(StripeEnvelope {
+                    job,
+                    stripe,
+                    cases: vec![CaseEnvelope::default(); block.len()],
+                });
+                self.open.len() - 1
             }
         };
-        for (e, b) in self.open[slot].cases.iter_mut().zip(block) {
+        let open = &mut self.open[slot];
+        debug_assert_eq!(open.stripe, stripe, "job {job}: a stripe left incomplete");
+        for (e, b) in open.cases.iter_mut().zip(block) {
             e.merge(b);
         }
-        closed
+        let last = ((stripe + 1) * STRIPE_SAMPLES).min(self.samples[job]);
+        (end >= last).then(|| self.open.swap_remove(slot))
     }
 
-    /// The stripes still open, in job order.
+    /// The stripes still open (of ranges that end inside a stripe), in job
+    /// order.
     pub fn finish(mut self) -> Vec<StripeEnvelope> {
         self.open.sort_by_key(|s| s.job);
         self.open
@@ -137,29 +146,48 @@ mod tests {
     }
 
     #[test]
-    fn a_stripe_closes_when_the_next_of_its_job_begins() {
-        let mut r = StripeReducer::new();
+    fn a_stripe_closes_with_its_last_block_whatever_other_jobs_interleave() {
+        let job = |samples| crate::plan::Job {
+            payload: 0,
+            source: crate::plan::Source::Trajectory(0),
+            samples,
+            first_case: 0,
+            cases: 1,
+        };
+        let plan = Plan {
+            jobs: vec![job(STRIPE_SAMPLES + 300), job(500), job(2 * STRIPE_SAMPLES)],
+            cases: Vec::new(),
+            total_samples: 0,
+        };
+        let mut r = StripeReducer::new(&plan);
         let b = REDUCTION_BLOCK as u64;
-        assert!(r.add_block(0, 0, &block(1.0)).is_none());
-        assert!(r.add_block(0, b, &block(2.0)).is_none());
-        let first = r.add_block(0, STRIPE_SAMPLES, &block(3.0)).expect("closed");
-        assert_eq!((first.job, first.stripe), (0, 0));
-        assert_eq!(first.cases[0].samples(), 2);
-        // Another job's blocks, interleaved, leave job 0's stripe open.
-        assert!(r.add_block(2, 0, &block(4.0)).is_none());
-        assert!(r.add_block(1, 0, &block(5.0)).is_none());
-        assert!(r.add_block(0, STRIPE_SAMPLES + b, &block(6.0)).is_none());
-        let second = r.add_block(2, STRIPE_SAMPLES, &block(7.0)).expect("closed");
+        assert!(r.add_block(0, 0, b, &block(1.0)).is_none());
+        // Another job's blocks between job 0's.
+        assert!(r.add_block(2, 0, STRIPE_SAMPLES - 1, &block(4.0)).is_none());
+        assert!(r.add_block(1, 0, b, &block(5.0)).is_none());
+        let first = r
+            .add_block(0, b, STRIPE_SAMPLES, &block(2.0))
+            .expect("job 0's first stripe is complete");
         assert_eq!(
-            (second.job, second.stripe, second.cases[0].samples()),
-            (2, 0, 1)
+            (first.job, first.stripe, first.cases[0].samples()),
+            (0, 0, 2)
         );
+        let short = r.add_block(1, b, 500, &block(6.0)).expect("job 1 ends");
+        assert_eq!(
+            (short.job, short.stripe, short.cases[0].samples()),
+            (1, 0, 2)
+        );
+        let tail = r
+            .add_block(0, STRIPE_SAMPLES, STRIPE_SAMPLES + 300, &block(3.0))
+            .expect("job 0 ends");
+        assert_eq!((tail.job, tail.stripe, tail.cases[0].samples()), (0, 1, 1));
+        // A range that ends inside a stripe leaves it to `finish`.
         let open: Vec<_> = r
             .finish()
             .iter()
             .map(|s| (s.job, s.stripe, s.cases[0].samples()))
             .collect();
-        assert_eq!(open, [(0, 1, 2), (1, 0, 1), (2, 1, 1)]);
+        assert_eq!(open, [(2, 0, 1)]);
     }
 
     #[test]
