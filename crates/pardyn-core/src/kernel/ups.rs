@@ -40,7 +40,7 @@ use super::rod_leg::rod_leg_dynamics;
 use super::vec3::{inertia_mul, Rot, V3};
 use super::{KernelLeg, KernelLegKind, KernelModel, UpsLeg};
 use crate::lanes::{trig::sin_cos, Lanes};
-use crate::math::Real;
+use crate::math::{Real, LEGS};
 
 /// One lane group's results.
 pub struct LaneResults<L: Lanes> {
@@ -384,8 +384,12 @@ pub fn ups_inverse_with<L: Lanes, const EXACT: bool, E: WithFactors<L>>(
     // Each leg whole, geometry then dynamics, one after the other: its
     // values die with it, so that few stay live beyond the platform's
     // motion and wrench (with the six legs' geometry first, 84 values
-    // crossed the dynamics and were spilled). (Arrays built whole, so that
-    // they are not first zeroed.)
+    // crossed the dynamics and were spilled). A loop whose body is one
+    // leg's, so that the kernel's hot loop fits the processor's decoded
+    // instruction cache: unrolled, with both leg kinds' code six times
+    // over, it did not, and was 8 % slower (Zen 3). Neither the six legs'
+    // geometry first nor a leg's geometry pipelined with the previous leg's
+    // dynamics gained anything on top.
     let mut failed = [zero.lt(zero); 4];
     let motion = PlatformMotion {
         r: &r,
@@ -396,14 +400,16 @@ pub fn ups_inverse_with<L: Lanes, const EXACT: bool, E: WithFactors<L>>(
         turning,
         gravity,
     };
-    // (A macro, not a closure: a closure is not inlined into the entry
-    // points, and the lanes' intrinsics would be called out of line.)
-    macro_rules! leg {
-        ($i:expr) => {
-            leg_dynamics(m, $i, &motion, &mut failed, &mut force, &mut moment)
-        };
+    let mut legs = [LegResult {
+        q: zero,
+        qd: zero,
+        h_actuated: zero,
+        row: [zero; 6],
+        row_bound: zero,
+    }; LEGS];
+    for (i, leg) in legs.iter_mut().enumerate() {
+        *leg = leg_dynamics(m, i, &motion, &mut failed, &mut force, &mut moment);
     }
-    let legs = [leg!(0), leg!(1), leg!(2), leg!(3), leg!(4), leg!(5)];
     let [unreachable, out_of_stroke, singular_ujoint, singular_leg] = failed;
     let q = [
         legs[0].q, legs[1].q, legs[2].q, legs[3].q, legs[4].q, legs[5].q,
