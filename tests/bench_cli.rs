@@ -30,6 +30,8 @@ fn bench_json_has_every_figure_and_the_leg_kind() {
         "20000",
         "--threads",
         "2",
+        "--rounds",
+        "3",
         "--json",
     ]);
     let stderr = String::from_utf8_lossy(&o.stderr);
@@ -41,6 +43,7 @@ fn bench_json_has_every_figure_and_the_leg_kind() {
     assert_eq!(json.matches('{').count(), 1, "one flat object: {json}");
     assert_eq!(number(json, "samples"), 20000.0);
     assert_eq!(number(json, "threads"), 2.0);
+    assert_eq!(number(json, "rounds"), 3.0);
     for key in [
         "scalar_ns_per_sample",
         "batched_ns_per_sample",
@@ -89,4 +92,12 @@ fn bench_needs_a_home_pose() {
 fn bench_rejects_zero_samples() {
     let o = pardyn(&["bench", "--robot", SEED, "--samples", "0"]);
     assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn bench_rejects_zero_rounds() {
+    let o = pardyn(&["bench", "--robot", SEED, "--rounds", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("--rounds"), "{stderr}");
 }

@@ -33,7 +33,8 @@
 //!
 //! The samples are random states around the robot's `home`, generated
 //! before any timing into 18 columns, so that the loops stream distinct
-//! samples from memory.
+//! samples from memory. Each figure is the median of `--rounds` timings
+//! of it, one after the other.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -67,6 +68,10 @@ pub struct BenchArgs {
     /// core); the scalar one always runs on one thread.
     #[arg(long, short = 'j', default_value_t = 0)]
     threads: usize,
+    /// Times each figure this many times and reports the median (the
+    /// machine's noise shows in the spread between runs of one round).
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..=1000))]
+    rounds: u64,
     /// Print one JSON object on stdout instead of a table.
     #[arg(long)]
     json: bool,
@@ -182,8 +187,9 @@ fn time_kernel(model: &KernelModel, isa: Isa, columns: &[Vec<f64>; 18]) -> Durat
 }
 
 /// One thread, the batched kernel with `isa` on each shipped robot of
-/// [`LEG_KIND_ROBOTS`], `n` random states around its home: ns per sample.
-fn time_leg_kinds(isa: Isa, n: usize) -> anyhow::Result<[f64; 3]> {
+/// [`LEG_KIND_ROBOTS`], `n` random states around its home: ns per sample,
+/// the median of `rounds`.
+fn time_leg_kinds(isa: Isa, n: usize, rounds: u64) -> anyhow::Result<[f64; 3]> {
     let mut figures = [0.0; 3];
     for (figure, (kind, path, text)) in figures.iter_mut().zip(LEG_KIND_ROBOTS) {
         let robot = Robot::from_toml_str(text, Path::new(path))
@@ -194,7 +200,8 @@ fn time_leg_kinds(isa: Isa, n: usize) -> anyhow::Result<[f64; 3]> {
             );
         };
         let columns = random_states(&home, n, &robot.dof);
-        *figure = ns_per_sample(time_kernel(&model, isa, &columns), n as u64);
+        let elapsed = median(rounds, || time_kernel(&model, isa, &columns));
+        *figure = ns_per_sample(elapsed, n as u64);
     }
     Ok(figures)
 }
@@ -374,13 +381,15 @@ fn sweep_workload(robot_path: &Path, home: &[f64; 6], n: u64, dof: &Dof) -> Stri
     )
 }
 
-/// Times the sweep end to end inside `pool`: time and grid poses.
+/// Times the sweep end to end inside `pool`, `rounds` times: the median
+/// time and the grid poses.
 fn time_sweep(
     pool: &rayon::ThreadPool,
     robot_path: &Path,
     home: &[f64; 6],
     n: u64,
     dof: &Dof,
+    rounds: u64,
 ) -> anyhow::Result<(Duration, u64)> {
     let absolute = std::fs::canonicalize(robot_path)
         .with_context(|| format!("cannot resolve the robot file {}", robot_path.display()))?;
@@ -400,13 +409,29 @@ fn time_sweep(
         simulations: false,
         stop: None,
     };
-    let start = Instant::now();
-    let summary = pool
-        .install(|| pipeline::run_workload(&workload, &options, &|_| {}))
-        .context("running the workspace sweep")?;
-    let elapsed = start.elapsed();
-    std::hint::black_box(&summary.envelopes);
+    let mut times = Vec::new();
+    for _ in 0..rounds.max(1) {
+        let start = Instant::now();
+        let summary = pool
+            .install(|| pipeline::run_workload(&workload, &options, &|_| {}))
+            .context("running the workspace sweep")?;
+        times.push(start.elapsed());
+        std::hint::black_box(&summary.envelopes);
+    }
+    let elapsed = median_of(times);
     Ok((elapsed, poses))
+}
+
+/// The median of `rounds` timings by `time`.
+fn median(rounds: u64, mut time: impl FnMut() -> Duration) -> Duration {
+    median_of((0..rounds.max(1)).map(|_| time()).collect())
+}
+
+/// The median of `times` (the upper of the middle two for an even count;
+/// zero for none).
+fn median_of(mut times: Vec<Duration>) -> Duration {
+    times.sort_unstable();
+    times.get(times.len() / 2).copied().unwrap_or_default()
 }
 
 fn ns_per_sample(elapsed: Duration, samples: u64) -> f64 {
@@ -435,18 +460,24 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         t => format!("{t} threads"),
     };
 
-    let (reference, failed) = time_reference(robot, states);
+    let rounds = args.rounds;
+    let mut failed = 0;
+    let reference = median(rounds, || {
+        let (elapsed, not_ok) = time_reference(robot, states);
+        failed = not_ok;
+        elapsed
+    });
     let model = KernelModel::new(robot);
     let isa = Isa::detect();
     let (scalar, lanes) = match &model {
         Some(m) => (
-            time_kernel(m, Isa::Scalar, &columns),
-            time_kernel(m, isa, &columns),
+            median(rounds, || time_kernel(m, Isa::Scalar, &columns)),
+            median(rounds, || time_kernel(m, isa, &columns)),
         ),
         None => (reference, reference),
     };
 
-    let batched = match &model {
+    let batched = median(rounds, || match &model {
         Some(m) => pool.install(|| time_kernel_parallel(m, isa, &columns)),
         None => {
             let start = Instant::now();
@@ -455,11 +486,11 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
             std::hint::black_box(&results);
             start.elapsed()
         }
-    };
+    });
 
-    let (sweep, poses) = time_sweep(&pool, &args.robot, &home, args.samples, &robot.dof)?;
-    let variants = time_payload_variants(robot, states);
-    let kinds = time_leg_kinds(isa, n.min(LEG_KIND_SAMPLES))?;
+    let (sweep, poses) = time_sweep(&pool, &args.robot, &home, args.samples, &robot.dof, rounds)?;
+    let variants = median(rounds, || time_payload_variants(robot, states));
+    let kinds = time_leg_kinds(isa, n.min(LEG_KIND_SAMPLES), rounds)?;
 
     let figures = [
         ns_per_sample(reference, args.samples),
@@ -495,7 +526,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
              \"payload_variants_ns_per_sample\": {:.3}, \
              \"batched_one_thread_ns_per_sample_ups\": {:.3}, \
              \"batched_one_thread_ns_per_sample_rus\": {:.3}, \
-             \"batched_one_thread_ns_per_sample_pus\": {:.3}}}",
+             \"batched_one_thread_ns_per_sample_pus\": {:.3}, \"rounds\": {rounds}}}",
             args.samples,
             figures[0],
             figures[1],
@@ -510,7 +541,8 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
         );
     } else {
         println!(
-            "pardyn bench: {} ({}), {} random states around home, {threads_text}",
+            "pardyn bench: {} ({}), {} random states around home, {threads_text}, \
+             median of {rounds} rounds",
             robot.name,
             args.robot.display(),
             args.samples
