@@ -270,14 +270,21 @@ pub fn rod_leg_dynamics<L: Lanes>(
     let al_t = (-qd).mul_add(dc_f.x, v_b.x) * inv_l;
     let al_s = (-qd).mul_add(dc_f.y, v_b.y) * inv_l;
     // `a . nu` for the crank's turning of the U-joint's first axis.
+    // Where the U-joint's first axis is the motor axis (`s1 = a`), `a` is
+    // `(-n, 0, s1.w)` in the frame and `a . nu = 0` exactly; `a_nu` is
+    // `None` where it vanishes (that, or the slider).
     let (a_f, a_nu) = match leg.drive {
+        Drive::Crank { u_axis: None, .. } => (Some(V3::new(-n, zero, s1_w)), None),
         Drive::Crank { axis, .. } => {
             let a_f = frame.apply_transpose(V3::splat(&axis));
-            (Some(a_f), -(s1_w.mul_add(a_f.x, n * a_f.z)))
+            (Some(a_f), Some(-(s1_w.mul_add(a_f.x, n * a_f.z))))
         }
-        Drive::Slider { .. } => (None, zero),
+        Drive::Slider { .. } => (None, None),
     };
-    let lambda = (-qd).mul_add(a_nu, al_s * s1_w) * inv_n;
+    let lambda = match a_nu {
+        Some(a_nu) => (-qd).mul_add(a_nu, al_s * s1_w) * inv_n,
+        None => al_s * s1_w * inv_n,
+    };
     let ww = al_t.mul_add(al_t, al_s * al_s);
 
     // Accelerations: `a_B` less gravity and gravity, in the frame.
@@ -321,7 +328,10 @@ pub fn rod_leg_dynamics<L: Lanes>(
         let a_s1 = frame.apply_transpose(V3::splat(&axis).cross(s1));
         rel_nu_dot = qd.mul_add(rel_w * a_s1.x - rel_t * a_s1.z, rel_nu_dot);
     }
-    let mu = (-qdd).mul_add(a_nu, be_s.mul_add(s1_w, rel_nu_dot)) * inv_n;
+    let mu = match a_nu {
+        Some(a_nu) => (-qdd).mul_add(a_nu, be_s.mul_add(s1_w, rel_nu_dot)),
+        None => be_s.mul_add(s1_w, rel_nu_dot),
+    } * inv_n;
 
     // The rod about C_i in frame 3 `(w, t, s2)`: `w_rod = (lambda, -a_s,
     // a_t)`, `dw_rod = (mu, -b_s, b_t)`.
