@@ -98,9 +98,10 @@ pub struct KernelModel {
     condition_limit: Real,
     /// `order[j]`: the robot's leg that is row `j` of the kernel's
     /// `J_r^{-1}`, in the order partial pivoting takes at `home` (see
-    /// `lu`). The kernel computes the legs in this order, so that every
-    /// index into its lanes is a constant and they can stay in registers;
-    /// the results go back to the robot's order as they are stored.
+    /// `lu`). The kernel computes the legs in this order, so that the
+    /// factorisation's indices into its lanes are constants (its matrix
+    /// is the legs' rows as they come); the results go back to the
+    /// robot's order as they are stored.
     order: [usize; LEGS],
 }
 
