@@ -384,12 +384,14 @@ pub fn ups_inverse_with<L: Lanes, const EXACT: bool, E: WithFactors<L>>(
     // Each leg whole, geometry then dynamics, one after the other: its
     // values die with it, so that few stay live beyond the platform's
     // motion and wrench (with the six legs' geometry first, 84 values
-    // crossed the dynamics and were spilled). A loop whose body is one
-    // leg's, so that the kernel's hot loop fits the processor's decoded
+    // crossed the dynamics and were spilled). A loop whose body is two
+    // legs', so that the kernel's hot loop fits the processor's decoded
     // instruction cache: unrolled, with both leg kinds' code six times
-    // over, it did not, and was 8 % slower (Zen 3). Neither the six legs'
-    // geometry first nor a leg's geometry pipelined with the previous leg's
-    // dynamics gained anything on top.
+    // over, it did not, and was 8 % slower (Zen 3); two legs an iteration
+    // store and reload the accumulators half as often as one (2 % fewer
+    // instructions). Neither the six legs' geometry first nor a leg's
+    // geometry pipelined with the previous leg's dynamics gained anything
+    // on top.
     let mut failed = [zero.lt(zero); 4];
     let motion = PlatformMotion {
         r: &r,
@@ -407,8 +409,16 @@ pub fn ups_inverse_with<L: Lanes, const EXACT: bool, E: WithFactors<L>>(
         row: [zero; 6],
         row_bound: zero,
     }; LEGS];
-    for (i, leg) in legs.iter_mut().enumerate() {
-        *leg = leg_dynamics(m, i, &motion, &mut failed, &mut force, &mut moment);
+    for (pair, two) in legs.chunks_exact_mut(2).enumerate() {
+        two[0] = leg_dynamics(m, 2 * pair, &motion, &mut failed, &mut force, &mut moment);
+        two[1] = leg_dynamics(
+            m,
+            2 * pair + 1,
+            &motion,
+            &mut failed,
+            &mut force,
+            &mut moment,
+        );
     }
     let [unreachable, out_of_stroke, singular_ujoint, singular_leg] = failed;
     let q = [
