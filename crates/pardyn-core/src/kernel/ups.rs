@@ -389,9 +389,9 @@ pub fn ups_inverse_with<L: Lanes, const EXACT: bool, E: WithFactors<L>>(
     // instruction cache: unrolled, with both leg kinds' code six times
     // over, it did not, and was 8 % slower (Zen 3); two legs an iteration
     // store and reload the accumulators half as often as one (2 % fewer
-    // instructions). Neither the six legs' geometry first nor a leg's
-    // geometry pipelined with the previous leg's dynamics gained anything
-    // on top.
+    // instructions; three, 0.5 % fewer again, were slower by the clock).
+    // Neither the six legs' geometry first nor a leg's geometry pipelined
+    // with the previous leg's dynamics gained anything on top.
     let mut failed = [zero.lt(zero); 4];
     let motion = PlatformMotion {
         r: &r,
@@ -409,16 +409,16 @@ pub fn ups_inverse_with<L: Lanes, const EXACT: bool, E: WithFactors<L>>(
         row: [zero; 6],
         row_bound: zero,
     }; LEGS];
+    // (A macro, not a closure: a closure is not inlined into the entry
+    // points, and the lanes' intrinsics would be called out of line.)
+    macro_rules! leg {
+        ($i:expr) => {
+            leg_dynamics(m, $i, &motion, &mut failed, &mut force, &mut moment)
+        };
+    }
     for (pair, two) in legs.chunks_exact_mut(2).enumerate() {
-        two[0] = leg_dynamics(m, 2 * pair, &motion, &mut failed, &mut force, &mut moment);
-        two[1] = leg_dynamics(
-            m,
-            2 * pair + 1,
-            &motion,
-            &mut failed,
-            &mut force,
-            &mut moment,
-        );
+        two[0] = leg!(2 * pair);
+        two[1] = leg!(2 * pair + 1);
     }
     let [unreachable, out_of_stroke, singular_ujoint, singular_leg] = failed;
     let q = [
