@@ -883,9 +883,10 @@ fn consume<S: ChunkSink>(
                 let start = chunk.start + (b * REDUCTION_BLOCK) as u64;
                 // The last entry reaches the chunk's end (a variant piece's
                 // one entry is the whole piece).
-                let end = match b + 1 == result.blocks.len() {
-                    true => chunk_end,
-                    false => start + REDUCTION_BLOCK as u64,
+                let end = if b + 1 == result.blocks.len() {
+                    chunk_end
+                } else {
+                    start + REDUCTION_BLOCK as u64
                 };
                 if let Some(stripe) = reducer.add_block(chunk.job, start, end, block) {
                     on_stripe(stripe);
