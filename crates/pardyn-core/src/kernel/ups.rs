@@ -41,6 +41,7 @@ use super::vec3::{inertia_mul, Rot, V3};
 use super::{KernelLeg, KernelLegKind, KernelModel, UpsLeg};
 use crate::lanes::{trig::sin_cos, Lanes};
 use crate::math::{Real, LEGS};
+use std::mem::MaybeUninit;
 
 /// One lane group's results.
 pub struct LaneResults<L: Lanes> {
@@ -402,13 +403,9 @@ pub fn ups_inverse_with<L: Lanes, const EXACT: bool, E: WithFactors<L>>(
         turning,
         gravity,
     };
-    let mut legs = [LegResult {
-        q: zero,
-        qd: zero,
-        h_actuated: zero,
-        row: [zero; 6],
-        row_bound: zero,
-    }; LEGS];
+    // Not zeroed first: that was a `memset` of the six results (1,920
+    // bytes with AVX2) every batch, which the loop overwrites.
+    let mut legs = [MaybeUninit::<LegResult<L>>::uninit(); LEGS];
     // (A macro, not a closure: a closure is not inlined into the entry
     // points, and the lanes' intrinsics would be called out of line.)
     macro_rules! leg {
@@ -417,9 +414,12 @@ pub fn ups_inverse_with<L: Lanes, const EXACT: bool, E: WithFactors<L>>(
         };
     }
     for (pair, two) in legs.chunks_exact_mut(2).enumerate() {
-        two[0] = leg!(2 * pair);
-        two[1] = leg!(2 * pair + 1);
+        two[0].write(leg!(2 * pair));
+        two[1].write(leg!(2 * pair + 1));
     }
+    // SAFETY: the loop wrote every leg, and `MaybeUninit<T>` has the
+    // layout of `T`.
+    let legs: &[LegResult<L>; LEGS] = unsafe { &*legs.as_ptr().cast() };
     let [unreachable, out_of_stroke, singular_ujoint, singular_leg] = failed;
     let q = [
         legs[0].q, legs[1].q, legs[2].q, legs[3].q, legs[4].q, legs[5].q,
@@ -444,7 +444,7 @@ pub fn ups_inverse_with<L: Lanes, const EXACT: bool, E: WithFactors<L>>(
     let non_finite = L::not(finite);
     let limit = L::splat(m.condition_limit);
     let exact = || {
-        let condition = rows_norm(&legs, inv_rho) * lu.inverse_norm(rho);
+        let condition = rows_norm(legs, inv_rho) * lu.inverse_norm(rho);
         let singular = L::or(lu.singular, L::not(condition.le(limit)));
         (condition, singular)
     };
