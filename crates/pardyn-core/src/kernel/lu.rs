@@ -9,6 +9,17 @@
 //! masks lane by lane, then happen only far from home. Each column is its
 //! own instantiation, so every loop has constant bounds and unrolls.
 //!
+//! The columns are eliminated left-looking (Golub & Van Loan 3.2.9, the
+//! "gaxpy" form): column `K` comes from the rows, takes the updates of the
+//! `K` columns before it, in their order, in registers, and is stored
+//! once, its multipliers read from memory by the next columns. The
+//! right-looking form stored every entry of the trailing matrix at every
+//! step (some 100 stores a batch of lanes against 36). Each entry sees
+//! the same fused operations in the same order in both, so the factors
+//! are the same bit for bit; at the first column where a lane must swap
+//! rows, the columns after it are brought to the same point and the
+//! elimination goes on right-looking, where the swaps are done.
+//!
 //! From the factors: the solve with `A^T` that projects the platform
 //! wrench (eq. 16), the exact 1-norm of the (scaled) inverse, and a cheap
 //! upper bound on it that spares the inverse where the condition number is
@@ -44,6 +55,9 @@ pub struct Lu<'a, L: Lanes> {
     /// `k`, per lane; meaningful where `swapped[k]`.
     row: [L; 6],
     swapped: [bool; 6],
+    /// Some lane has swapped rows: the elimination is right-looking from
+    /// that column on.
+    pivoting: bool,
     /// Lanes where a pivot was zero or not finite, or its reciprocal
     /// overflowed (their factors are meaningless).
     pub singular: L::Mask,
@@ -60,14 +74,15 @@ impl<'a, L: Lanes> Lu<'a, L> {
             inv_pivot: [zero; 6],
             row: [zero; 6],
             swapped: [false; 6],
+            pivoting: false,
             singular: no,
         };
-        lu.step::<0>();
-        lu.step::<1>();
-        lu.step::<2>();
-        lu.step::<3>();
-        lu.step::<4>();
-        lu.step::<5>();
+        lu.column::<0>();
+        lu.column::<1>();
+        lu.column::<2>();
+        lu.column::<3>();
+        lu.column::<4>();
+        lu.column::<5>();
         // `p (1 / p)` is 1 within rounding where the pivot `p` is finite
         // and not zero, NaN where it is zero, infinite or NaN, infinite
         // where `1 / p` overflows (a subnormal pivot, whose condition number
@@ -80,7 +95,61 @@ impl<'a, L: Lanes> Lu<'a, L> {
         lu
     }
 
-    /// Elimination below the diagonal of column `K`.
+    /// Column `K` of the factors, left-looking while no lane swaps rows.
+    #[inline(always)]
+    fn column<const K: usize>(&mut self) {
+        if self.pivoting {
+            self.step::<K>();
+            return;
+        }
+        // Entry `(r, K)` takes the updates of steps `k < min(r, K)`, with
+        // `U`'s entries `(k, K)` of the rows above it, final by then.
+        let a = &mut *self.a;
+        let mut column: [L; 6] = std::array::from_fn(|r| a[r][K]);
+        for r in 1..6 {
+            let mut s = column[r];
+            for k in 0..r.min(K) {
+                s = (-a[r][k]).mul_add(column[k], s);
+            }
+            column[r] = s;
+        }
+        let limit = column[K].abs() * L::splat(PIVOT_THRESHOLD);
+        let zero = L::splat(0.0);
+        let mut swap = zero.lt(zero);
+        for v in &column[K + 1..] {
+            swap = L::or(swap, v.abs().gt(limit));
+        }
+        if L::bits(swap) != 0 {
+            // The columns after `K` brought to step `K` as the
+            // right-looking form has them, which then goes on.
+            for r in 0..6 {
+                a[r][K] = column[r];
+            }
+            for c in K + 1..6 {
+                for r in 0..6 {
+                    let mut s = a[r][c];
+                    for k in 0..r.min(K) {
+                        s = (-a[r][k]).mul_add(a[k][c], s);
+                    }
+                    a[r][c] = s;
+                }
+            }
+            self.pivoting = true;
+            self.step::<K>();
+            return;
+        }
+        let inv_p = L::splat(1.0) / column[K];
+        self.inv_pivot[K] = inv_p;
+        for r in K + 1..6 {
+            column[r] = column[r] * inv_p;
+        }
+        for r in 0..6 {
+            a[r][K] = column[r];
+        }
+    }
+
+    /// Right-looking elimination below the diagonal of column `K`, rows
+    /// swapped where a lane needs it, on factors brought to step `K`.
     #[inline(always)]
     fn step<const K: usize>(&mut self) {
         let zero = L::splat(0.0);
@@ -371,5 +440,64 @@ mod tests {
         let z = Lu::new(&mut z);
         assert!(z.singular);
         assert!(!z.inverse_norm_bound(1.0).is_finite());
+    }
+
+    /// The right-looking elimination with the threshold rule, written
+    /// plainly: every step updates the whole trailing matrix, and a
+    /// column whose diagonal some entry below beats by the threshold
+    /// takes the first of its largest entries as pivot, rows swapped
+    /// whole. Returns the factors and whether any step swapped.
+    fn right_looking(mut a: Mat6<f64>) -> (Mat6<f64>, bool) {
+        let mut swapped = false;
+        for k in 0..6 {
+            let limit = a[k][k].abs() * PIVOT_THRESHOLD;
+            if (k + 1..6).any(|r| a[r][k].abs() > limit) {
+                let mut p = k;
+                for r in k + 1..6 {
+                    if a[r][k].abs() > a[p][k].abs() {
+                        p = r;
+                    }
+                }
+                a.swap(k, p);
+                swapped = true;
+            }
+            let inv_p = 1.0 / a[k][k];
+            for r in k + 1..6 {
+                let m = a[r][k] * inv_p;
+                a[r][k] = m;
+                for c in k + 1..6 {
+                    a[r][c] = Lanes::mul_add(-m, a[k][c], a[r][c]);
+                }
+            }
+        }
+        (a, swapped)
+    }
+
+    /// The left-looking factors are the right-looking ones bit for bit,
+    /// whichever column first needs a swap (none, the first, a later
+    /// one): the partial-pivoting order of the test matrix with one pair
+    /// of its rows exchanged in turn.
+    #[test]
+    fn left_looking_factors_are_right_looking_bit_for_bit() {
+        let m = rows(&test_matrix());
+        let order = partial_pivoting_order(&m);
+        let mut first_swaps = std::collections::BTreeSet::new();
+        for i in 0..6 {
+            for j in i..6 {
+                let mut o = order;
+                o.swap(i, j);
+                let a: Mat6<f64> = std::array::from_fn(|r| m[o[r]]);
+                let (expected, swapped) = right_looking(a);
+                let mut factors = a;
+                let lu = Lu::new(&mut factors);
+                assert_eq!(*lu.a, expected, "rows {o:?}");
+                assert_eq!(lu.swapped.iter().any(|s| *s), swapped);
+                first_swaps.insert(lu.swapped.iter().position(|s| *s));
+            }
+        }
+        // Exchanges that need no swap, one at the first column, and one
+        // at a later column were all met.
+        assert!(first_swaps.contains(&None) && first_swaps.contains(&Some(0)));
+        assert!(first_swaps.iter().any(|k| matches!(k, Some(k) if *k > 0)));
     }
 }
