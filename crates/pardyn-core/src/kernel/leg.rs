@@ -19,7 +19,8 @@ pub struct PlatformMotion<'a, L> {
     pub gravity: V3<L>,
 }
 
-/// What a leg gives beyond its efforts on the platform.
+/// What a leg gives beyond its efforts on the platform and its row of
+/// `J_r^{-1}`.
 #[derive(Clone, Copy)]
 pub struct LegResult<L> {
     pub q: L,
@@ -27,9 +28,8 @@ pub struct LegResult<L> {
     /// The actuated row of `H^a` (eq. 16): the effort the leg's own
     /// bodies need of the actuator.
     pub h_actuated: L,
-    /// Its row of `J_r^{-1}`, `[L_i, R b_i x L_i]` (eq. 26).
-    pub row: [L; 6],
-    /// An upper bound on every entry of the row scaled as the condition
+    /// An upper bound on every entry of its row of `J_r^{-1}`, `[L_i, R
+    /// b_i x L_i]` (eq. 26, returned beside this), scaled as the condition
     /// number scales it (angular entries over `rho`): `|L_i| max(1, |b_i|
     /// / rho)`.
     pub row_bound: L,

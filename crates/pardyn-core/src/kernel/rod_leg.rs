@@ -151,7 +151,7 @@ pub fn rod_leg_dynamics<L: Lanes>(
     failed: &mut [L::Mask; 4],
     force: &mut V3<L>,
     moment: &mut V3<L>,
-) -> LegResult<L> {
+) -> (LegResult<L>, [L; 6]) {
     let PlatformMotion {
         r,
         p,
@@ -388,12 +388,14 @@ pub fn rod_leg_dynamics<L: Lanes>(
 
     let l_row = w_dir.scale(inv_jw);
     let angular = arm.cross(l_row);
-    LegResult {
-        q,
-        qd,
-        h_actuated,
-        row: [l_row.x, l_row.y, l_row.z, angular.x, angular.y, angular.z],
-        // `|L_i| = 1 / |j_a . w|`.
-        row_bound: inv_jw.abs() * L::splat(common.row_scale),
-    }
+    (
+        LegResult {
+            q,
+            qd,
+            h_actuated,
+            // `|L_i| = 1 / |j_a . w|`.
+            row_bound: inv_jw.abs() * L::splat(common.row_scale),
+        },
+        [l_row.x, l_row.y, l_row.z, angular.x, angular.y, angular.z],
+    )
 }

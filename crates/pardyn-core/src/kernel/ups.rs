@@ -35,7 +35,7 @@
 //!   (see the loop).
 
 use super::leg::{LegResult, PlatformMotion};
-use super::lu::{max, Lu};
+use super::lu::{max, Lu, Mat6};
 use super::rod_leg::rod_leg_dynamics;
 use super::vec3::{inertia_mul, Rot, V3};
 use super::{KernelLeg, KernelLegKind, KernelModel, UpsLeg};
@@ -76,7 +76,7 @@ fn leg_dynamics<L: Lanes>(
     failed: &mut [L::Mask; 4],
     force: &mut V3<L>,
     moment: &mut V3<L>,
-) -> LegResult<L> {
+) -> (LegResult<L>, [L; 6]) {
     let common = &m.legs[i];
     match &common.kind {
         KernelLegKind::Ups(leg) => ups_leg_dynamics(m, common, leg, motion, failed, force, moment),
@@ -96,7 +96,7 @@ fn ups_leg_dynamics<L: Lanes>(
     failed: &mut [L::Mask; 4],
     force: &mut V3<L>,
     moment: &mut V3<L>,
-) -> LegResult<L> {
+) -> (LegResult<L>, [L; 6]) {
     let PlatformMotion {
         r,
         p,
@@ -194,24 +194,26 @@ fn ups_leg_dynamics<L: Lanes>(
     // The rod's force along `u`: `m_r ((a_B - g) . u + r |w x u|^2)`.
     let h_actuated = L::splat(leg.rod_mass).mul_add(a_bg.z, L::splat(leg.rod_first) * ww);
     let angular = arm.cross(u);
-    LegResult {
-        q: qi,
-        qd: qdi,
-        h_actuated,
-        row: [u.x, u.y, u.z, angular.x, angular.y, angular.z],
-        row_bound: L::splat(common.row_scale),
-    }
+    (
+        LegResult {
+            q: qi,
+            qd: qdi,
+            h_actuated,
+            row_bound: L::splat(common.row_scale),
+        },
+        [u.x, u.y, u.z, angular.x, angular.y, angular.z],
+    )
 }
 
 /// The 1-norm of the scaled `J_r^{-1}` (angular columns over `rho`) from
 /// its rows. (A function, not a closure, so that it is inlined.)
 #[inline(always)]
-fn rows_norm<L: Lanes>(legs: &[LegResult<L>; 6], inv_rho: L) -> L {
+fn rows_norm<L: Lanes>(rows: &Mat6<L>, inv_rho: L) -> L {
     let mut norm = L::splat(0.0);
     for k in 0..6 {
         let mut column = L::splat(0.0);
-        for leg in legs {
-            column = column + leg.row[k].abs();
+        for row in rows {
+            column = column + row[k].abs();
         }
         norm = max(norm, if k < 3 { column } else { column * inv_rho });
     }
@@ -404,8 +406,10 @@ pub fn ups_inverse_with<L: Lanes, const EXACT: bool, E: WithFactors<L>>(
         gravity,
     };
     // Not zeroed first: that was a `memset` of the six results (1,920
-    // bytes with AVX2) every batch, which the loop overwrites.
+    // bytes with AVX2) every batch, which the loop overwrites. The rows of
+    // `J_r^{-1}` go where the factorisation works on them.
     let mut legs = [MaybeUninit::<LegResult<L>>::uninit(); LEGS];
+    let mut rows = [MaybeUninit::<[L; 6]>::uninit(); LEGS];
     // (A macro, not a closure: a closure is not inlined into the entry
     // points, and the lanes' intrinsics would be called out of line.)
     macro_rules! leg {
@@ -413,13 +417,22 @@ pub fn ups_inverse_with<L: Lanes, const EXACT: bool, E: WithFactors<L>>(
             leg_dynamics(m, $i, &motion, &mut failed, &mut force, &mut moment)
         };
     }
-    for (pair, two) in legs.chunks_exact_mut(2).enumerate() {
-        two[0].write(leg!(2 * pair));
-        two[1].write(leg!(2 * pair + 1));
+    for (pair, (two, two_rows)) in legs
+        .chunks_exact_mut(2)
+        .zip(rows.chunks_exact_mut(2))
+        .enumerate()
+    {
+        let (leg, row) = leg!(2 * pair);
+        two[0].write(leg);
+        two_rows[0].write(row);
+        let (leg, row) = leg!(2 * pair + 1);
+        two[1].write(leg);
+        two_rows[1].write(row);
     }
-    // SAFETY: the loop wrote every leg, and `MaybeUninit<T>` has the
-    // layout of `T`.
+    // SAFETY: the loop wrote every leg and row, and `MaybeUninit<T>` has
+    // the layout of `T`.
     let legs: &[LegResult<L>; LEGS] = unsafe { &*legs.as_ptr().cast() };
+    let jr_inv: &mut Mat6<L> = unsafe { &mut *rows.as_mut_ptr().cast() };
     let [unreachable, out_of_stroke, singular_ujoint, singular_leg] = failed;
     let q = [
         legs[0].q, legs[1].q, legs[2].q, legs[3].q, legs[4].q, legs[5].q,
@@ -427,29 +440,20 @@ pub fn ups_inverse_with<L: Lanes, const EXACT: bool, E: WithFactors<L>>(
     let qd = [
         legs[0].qd, legs[1].qd, legs[2].qd, legs[3].qd, legs[4].qd, legs[5].qd,
     ];
-    let mut jr_inv = [
-        legs[0].row,
-        legs[1].row,
-        legs[2].row,
-        legs[3].row,
-        legs[4].row,
-        legs[5].row,
-    ];
 
     // Condition number of the scaled J_r^{-1} (angular columns over rho):
-    // its 1-norm from the rows, its inverse's from the factors below.
+    // its 1-norm from the rows, its inverse's from the factors below
+    // (which take the rows' place).
     let rho = L::splat(m.platform_radius);
-    let inv_rho = L::splat(1.0 / m.platform_radius);
-    let lu = Lu::new(&mut jr_inv);
+    let rows_norm = EXACT.then(|| rows_norm(jr_inv, L::splat(1.0 / m.platform_radius)));
+    let lu = Lu::new(jr_inv);
     let non_finite = L::not(finite);
-    let limit = L::splat(m.condition_limit);
-    let exact = || {
-        let condition = rows_norm(legs, inv_rho) * lu.inverse_norm(rho);
-        let singular = L::or(lu.singular, L::not(condition.le(limit)));
-        (condition, singular)
-    };
-    let (condition, singular_jacobian) = if EXACT {
-        let (condition, singular) = exact();
+    let (condition, singular_jacobian) = if let Some(rows_norm) = rows_norm {
+        let condition = rows_norm * lu.inverse_norm(rho);
+        let singular = L::or(
+            lu.singular,
+            L::not(condition.le(L::splat(m.condition_limit))),
+        );
         (Some(condition), singular)
     } else {
         // The exact figure only where the bound does not clear a lane that
@@ -472,10 +476,13 @@ pub fn ups_inverse_with<L: Lanes, const EXACT: bool, E: WithFactors<L>>(
         let cleared = bound.le(L::splat(m.condition_limit * BOUND_MARGIN));
         let unsure = L::and(L::not(cleared), L::not(failed));
         if L::bits(unsure) != 0 {
-            (None, exact().1)
-        } else {
-            (None, zero.lt(zero))
+            // The rows are gone: the batch again, with the exact figure
+            // (rarely: only near the limit), without it.
+            let mut exact = ups_inverse_with::<L, true, E>(m, x, extra);
+            exact.condition = None;
+            return exact;
         }
+        (None, zero.lt(zero))
     };
 
     // Eq. (16): Gamma = H^a + J_p^T W, plus friction; J_p^T W solves
