@@ -445,7 +445,11 @@ pub fn ups_inverse_with<L: Lanes, const EXACT: bool, E: WithFactors<L>>(
     // its 1-norm from the rows, its inverse's from the factors below
     // (which take the rows' place).
     let rho = L::splat(m.platform_radius);
-    let rows_norm = EXACT.then(|| rows_norm(jr_inv, L::splat(1.0 / m.platform_radius)));
+    let rows_norm = if EXACT {
+        Some(rows_norm(jr_inv, L::splat(1.0 / m.platform_radius)))
+    } else {
+        None
+    };
     let lu = Lu::new(jr_inv);
     let non_finite = L::not(finite);
     let (condition, singular_jacobian) = if let Some(rows_norm) = rows_norm {
