@@ -15,11 +15,11 @@
 //! once, its multipliers read from memory by the next columns. The
 //! right-looking form stored every entry of the trailing matrix at every
 //! step (some 100 stores a batch of lanes against 36; 6 % faster for the
-//! kernel on a Zen 3). Each entry sees
-//! the same fused operations in the same order in both, so the factors
-//! are the same bit for bit; at the first column where a lane must swap
-//! rows, the columns after it are brought to the same point and the
-//! elimination goes on right-looking, where the swaps are done.
+//! kernel on a Zen 3). Each entry sees the same fused operations in the
+//! same order in both, so the factors are the same bit for bit; at the
+//! first column where a lane must swap rows, the columns after it are
+//! brought to the same point and the elimination goes on right-looking,
+//! where the swaps are done.
 //!
 //! From the factors: the solve with `A^T` that projects the platform
 //! wrench (eq. 16), the exact 1-norm of the (scaled) inverse, and a cheap
@@ -103,36 +103,18 @@ impl<'a, L: Lanes> Lu<'a, L> {
             self.step::<K>();
             return;
         }
-        // Entry `(r, K)` takes the updates of steps `k < min(r, K)`, with
-        // `U`'s entries `(k, K)` of the rows above it, final by then.
         let a = &mut *self.a;
-        let mut column: [L; 6] = std::array::from_fn(|r| a[r][K]);
-        for r in 1..6 {
-            let mut s = column[r];
-            for k in 0..r.min(K) {
-                s = (-a[r][k]).mul_add(column[k], s);
-            }
-            column[r] = s;
-        }
-        let limit = column[K].abs() * L::splat(PIVOT_THRESHOLD);
-        let zero = L::splat(0.0);
-        let mut swap = zero.lt(zero);
-        for v in &column[K + 1..] {
-            swap = L::or(swap, v.abs().gt(limit));
-        }
-        if L::bits(swap) != 0 {
+        let mut column = column_at_step::<L, K>(a, K);
+        if L::bits(swap_lanes::<L, K>(&column)) != 0 {
             // The columns after `K` brought to step `K` as the
             // right-looking form has them, which then goes on.
             for r in 0..6 {
                 a[r][K] = column[r];
             }
             for c in K + 1..6 {
+                let column = column_at_step::<L, K>(a, c);
                 for r in 0..6 {
-                    let mut s = a[r][c];
-                    for k in 0..r.min(K) {
-                        s = (-a[r][k]).mul_add(a[k][c], s);
-                    }
-                    a[r][c] = s;
+                    a[r][c] = column[r];
                 }
             }
             self.pivoting = true;
@@ -153,14 +135,8 @@ impl<'a, L: Lanes> Lu<'a, L> {
     /// swapped where a lane needs it, on factors brought to step `K`.
     #[inline(always)]
     fn step<const K: usize>(&mut self) {
-        let zero = L::splat(0.0);
-        let no = zero.lt(zero);
         let a = &mut *self.a;
-        let limit = a[K][K].abs() * L::splat(PIVOT_THRESHOLD);
-        let mut swap = no;
-        for row in a.iter().skip(K + 1) {
-            swap = L::or(swap, row[K].abs().gt(limit));
-        }
+        let swap = swap_lanes::<L, K>(&std::array::from_fn(|r| a[r][K]));
         if L::bits(swap) != 0 {
             let chosen = pivot::<L, K>(a, swap);
             let mut row = L::splat(K as f64);
@@ -288,6 +264,36 @@ impl<'a, L: Lanes> Lu<'a, L> {
         }
         upper * L::splat(LOWER_INVERSE_BOUND)
     }
+}
+
+/// Column `c` of `a` as step `K` of the elimination finds it, where the
+/// columns before `K` hold the factors and column `c` is untouched: entry
+/// `(r, c)` takes the updates of steps `k < min(r, K)`, in their order,
+/// with `U`'s entries `(k, c)` of the rows above it, final by then.
+#[inline(always)]
+fn column_at_step<L: Lanes, const K: usize>(a: &Mat6<L>, c: usize) -> [L; 6] {
+    let mut column: [L; 6] = std::array::from_fn(|r| a[r][c]);
+    for r in 1..6 {
+        let mut s = column[r];
+        for k in 0..r.min(K) {
+            s = (-a[r][k]).mul_add(column[k], s);
+        }
+        column[r] = s;
+    }
+    column
+}
+
+/// The lanes where an entry of `column` below row `K` beats the diagonal
+/// by more than [`PIVOT_THRESHOLD`], so that step `K` swaps rows.
+#[inline(always)]
+fn swap_lanes<L: Lanes, const K: usize>(column: &[L; 6]) -> L::Mask {
+    let limit = column[K].abs() * L::splat(PIVOT_THRESHOLD);
+    let zero = L::splat(0.0);
+    let mut swap = zero.lt(zero);
+    for v in &column[K + 1..] {
+        swap = L::or(swap, v.abs().gt(limit));
+    }
+    swap
 }
 
 /// The larger of `a` and `b`, `a` if `b` is NaN.

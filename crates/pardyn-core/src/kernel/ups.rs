@@ -442,17 +442,14 @@ pub fn ups_inverse_with<L: Lanes, const EXACT: bool, E: WithFactors<L>>(
     ];
 
     // Condition number of the scaled J_r^{-1} (angular columns over rho):
-    // its 1-norm from the rows, its inverse's from the factors below
-    // (which take the rows' place).
+    // its 1-norm from the rows (taken before the factors below take their
+    // place; unused, and so not computed, without `EXACT`), its inverse's
+    // from the factors.
     let rho = L::splat(m.platform_radius);
-    let rows_norm = if EXACT {
-        Some(rows_norm(jr_inv, L::splat(1.0 / m.platform_radius)))
-    } else {
-        None
-    };
+    let rows_norm = rows_norm(jr_inv, L::splat(1.0 / m.platform_radius));
     let lu = Lu::new(jr_inv);
     let non_finite = L::not(finite);
-    let (condition, singular_jacobian) = if let Some(rows_norm) = rows_norm {
+    let (condition, singular_jacobian) = if EXACT {
         let condition = rows_norm * lu.inverse_norm(rho);
         let singular = L::or(
             lu.singular,
