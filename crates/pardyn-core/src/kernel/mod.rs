@@ -161,7 +161,7 @@ impl KernelModel {
                         inertia_diagonal: vec3::is_diagonal(&inertia),
                     })
                 }
-                kind => KernelLegKind::Rod(RodLeg::new(kind, &leg.chain)?),
+                kind => KernelLegKind::Rod(RodLeg::new(kind, &leg.chain, leg.stroke)?),
             };
             legs.push(KernelLeg {
                 platform_point: array3(&leg.platform_point),

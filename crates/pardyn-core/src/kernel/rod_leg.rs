@@ -7,8 +7,9 @@
 //! - The actuated variable by the robot file's closed forms (crank: `P
 //!   cos q + Q sin q = K`, whose `cos q`, `sin q` are rational in `P`,
 //!   `Q`, `K` and `sqrt(P^2 + Q^2 - K^2)`, so that the crank's direction
-//!   needs no trigonometry and `q = atan2(sin q, cos q)` only for the
-//!   output; slider: `q = d.e + branch sqrt((d.e)^2 - |d|^2 + l^2)`), the
+//!   needs no trigonometry and `q` itself only for the stroke and the
+//!   output, from a half-angle tangent where the stroke allows (see
+//!   [`CrankReference`]); slider: `q = d.e + branch sqrt((d.e)^2 - |d|^2 + l^2)`), the
 //!   rod direction `w = (d - (C_i - A_i)) / l` and the leg frame `(t, s2,
 //!   w)`, `s2 = s1 x w / n`, `n = |s1 x w|`, `t = s2 x w`, in which `s1 =
 //!   (-n, 0, s1.w)` and `nu = s1 x s2 = (-s1.w, 0, -n)`.
@@ -33,7 +34,8 @@
 use super::leg::{LegResult, PlatformMotion};
 use super::vec3::{inertia_mul, Rot, V3};
 use super::{array3, array9, KernelLeg, KernelModel};
-use crate::lanes::{trig::atan2, Lanes};
+use crate::lanes::trig::{atan2, atan_reduced, ATAN_REDUCED_RANGE};
+use crate::lanes::Lanes;
 use crate::math::Real;
 use crate::model::{Chain, LegKind};
 
@@ -43,9 +45,11 @@ pub enum Drive {
     /// A crank turning about `axis` through `A_i`.
     Crank {
         axis: [Real; 3],
-        /// The crank's direction at angle 0 and `axis x` it.
+        /// The crank's direction at angle `reference.angle` and `axis x`
+        /// it.
         zero: [Real; 3],
         across: [Real; 3],
+        reference: CrankReference,
         radius: Real,
         /// The U-joint's first axis in the crank frame; `None` where it is
         /// the motor axis (the default), so that it does not turn.
@@ -62,6 +66,44 @@ pub enum Drive {
         s1: [Real; 3],
         mass: Real,
     },
+}
+
+/// The angle a crank's `q` is measured from in the kernel. Where the
+/// stroke lies within `2 atan(ATAN_REDUCED_RANGE)` of its middle (and that range
+/// within `(-pi, pi)`), the reference is the middle and `q - reference =
+/// 2 atan(sin / (1 + cos))` of the angle from it takes the rational
+/// approximation of `atan` alone, without `atan2`'s octant reduction;
+/// otherwise the reference is 0 and `q = atan2(sin q, cos q)`.
+#[derive(Clone, Copy, Debug)]
+pub struct CrankReference {
+    pub angle: Real,
+    pub cos_sin: [Real; 2],
+    pub half_angle: bool,
+}
+
+impl CrankReference {
+    fn new(stroke: Option<[Real; 2]>) -> Self {
+        // How far from the reference the half-angle rational holds.
+        let half_angle_range = 2.0 * ATAN_REDUCED_RANGE.atan();
+        match stroke {
+            Some([lo, hi])
+                if 0.5 * (hi - lo) < half_angle_range
+                    && (0.5 * (lo + hi)).abs() + half_angle_range < std::f64::consts::PI =>
+            {
+                let angle = 0.5 * (lo + hi);
+                Self {
+                    angle,
+                    cos_sin: [angle.cos(), angle.sin()],
+                    half_angle: true,
+                }
+            }
+            _ => Self {
+                angle: 0.0,
+                cos_sin: [1.0, 0.0],
+                half_angle: false,
+            },
+        }
+    }
 }
 
 /// A RUS or PUS leg's constants, flattened for broadcasting into lanes.
@@ -82,7 +124,7 @@ pub struct RodLeg {
 
 impl RodLeg {
     /// The leg's constants, or `None` for a UPS leg.
-    pub fn new(kind: &LegKind, chain: &Chain) -> Option<Self> {
+    pub fn new(kind: &LegKind, chain: &Chain, stroke: Option<[Real; 2]>) -> Option<Self> {
         let rod = &chain.links[2];
         let rod_inertia = array9(&rod.inertia);
         let (base, drive, branch, length) = match *kind {
@@ -98,10 +140,14 @@ impl RodLeg {
             } => {
                 let crank = &chain.links[0];
                 let tilted = u_axis != crate::math::Vec3::z();
+                let reference = CrankReference::new(stroke);
+                let [c, s] = reference.cos_sin;
+                let across = axis.cross(&crank_zero);
                 let drive = Drive::Crank {
                     axis: array3(&axis),
-                    zero: array3(&crank_zero),
-                    across: array3(&axis.cross(&crank_zero)),
+                    zero: array3(&(crank_zero * c + across * s)),
+                    across: array3(&(across * c - crank_zero * s)),
+                    reference,
                     radius: crank_length,
                     u_axis: tilted.then(|| array3(&u_axis)),
                     inertia: crank.inertia[(2, 2)],
@@ -136,6 +182,28 @@ impl RodLeg {
             rod_inertia_diagonal: super::vec3::is_diagonal(&rod_inertia),
         })
     }
+}
+
+/// The crank's `q` from the cosine and sine of `q - reference.angle`
+/// (see [`CrankReference`]). A reachable lane beyond the half-angle range
+/// (out of stroke then) takes `atan2` of the angle itself, so that every
+/// lane's `q` is the scalar engine's, in `(-pi, pi]`.
+#[inline(always)]
+fn crank_angle<L: Lanes>(reference: &CrankReference, sin_q: L, cos_q: L, reachable: L::Mask) -> L {
+    if reference.half_angle {
+        let t = sin_q / (L::splat(1.0) + cos_q);
+        let beyond = L::and(reachable, L::not(t.abs().le(L::splat(ATAN_REDUCED_RANGE))));
+        let q = L::splat(2.0).mul_add(atan_reduced(t), L::splat(reference.angle));
+        if L::bits(beyond) == 0 {
+            return q;
+        }
+        // Lane by lane, so that a lane's `q` does not depend on the
+        // others in its batch.
+        let [c, s] = reference.cos_sin.map(L::splat);
+        let far = atan2(sin_q.mul_add(c, cos_q * s), cos_q.mul_add(c, -(sin_q * s)));
+        return L::select(beyond, far, q);
+    }
+    atan2(sin_q, cos_q)
 }
 
 /// A RUS or PUS leg at the platform's `motion` (see the module's header):
@@ -175,6 +243,7 @@ pub fn rod_leg_dynamics<L: Lanes>(
             axis,
             zero: e0,
             across: e1,
+            reference,
             radius,
             u_axis,
             ..
@@ -190,8 +259,8 @@ pub fn rod_leg_dynamics<L: Lanes>(
             let radicand = (-k).mul_add(k, rho2);
             let reachable = L::and(zero.le(radicand), zero.lt(rho2));
             let root = radicand.sqrt() * L::splat(leg.branch);
-            // `q = atan2(Q, P) + branch acos(K / rho)`: its cosine and sine
-            // times `rho^2`.
+            // `q - reference = atan2(Q, P) + branch acos(K / rho)`: its
+            // cosine and sine.
             let inv_rho2 = L::splat(1.0) / rho2;
             let cos_q = pc.mul_add(k, -(qc * root)) * inv_rho2;
             let sin_q = qc.mul_add(k, pc * root) * inv_rho2;
@@ -208,7 +277,7 @@ pub fn rod_leg_dynamics<L: Lanes>(
             // `|a x d|^2 = |d|^2 - (a . d)^2`.
             let ad = a.dot(d);
             (
-                atan2(sin_q, cos_q),
+                crank_angle(&reference, sin_q, cos_q, reachable),
                 d.sub(c.scale(rad)),
                 e_y.scale(rad),
                 Some(c.scale(-rad)),

@@ -97,6 +97,26 @@ const TAN_3PI_8: f64 = 2.414_213_562_373_095;
 /// The part of pi/2 below `FRAC_PI_2`'s last bit.
 const PIO2_LOW: f64 = 6.123233995736766e-17;
 
+/// Largest `|r|` that [`atan_reduced`] takes (Cephes' reduction
+/// threshold).
+pub const ATAN_REDUCED_RANGE: f64 = 0.66;
+
+/// `atan(r)` per lane for `|r| <= ATAN_REDUCED_RANGE`, by the rational
+/// approximation alone (no reduction); beyond that range its error grows.
+#[inline(always)]
+pub fn atan_reduced<L: Lanes>(r: L) -> L {
+    let z = r * r;
+    let mut p = L::splat(ATAN_P[0]);
+    for &k in &ATAN_P[1..] {
+        p = p.mul_add(z, L::splat(k));
+    }
+    let mut q = z + L::splat(ATAN_Q[0]);
+    for &k in &ATAN_Q[1..] {
+        q = q.mul_add(z, L::splat(k));
+    }
+    (r * z).mul_add(p / q, r)
+}
+
 /// `atan2(y, x)` per lane, in `(-pi, pi]`, within a few ulp of libm.
 /// Lanes where both are zero, or either is NaN, give NaN; infinite lanes
 /// are not handled (the kernel's arguments are finite or NaN).
@@ -124,17 +144,7 @@ pub fn atan2<L: Lanes>(y: L, x: L) -> L {
         L::splat(PIO2_LOW),
         L::select(mid, L::splat(0.5 * PIO2_LOW), zero),
     );
-    let r = num / den;
-    let z = r * r;
-    let mut p = L::splat(ATAN_P[0]);
-    for &k in &ATAN_P[1..] {
-        p = p.mul_add(z, L::splat(k));
-    }
-    let mut q = z + L::splat(ATAN_Q[0]);
-    for &k in &ATAN_Q[1..] {
-        q = q.mul_add(z, L::splat(k));
-    }
-    let a = base + (r * z).mul_add(p / q, r) + low;
+    let a = base + atan_reduced(num / den) + low;
     // The other quadrants: `pi - a` left of the y axis (pi in two parts),
     // and the sign of `y`.
     let left = x.lt(zero);
@@ -218,5 +228,23 @@ mod tests {
         assert!(worst <= 2.0, "worst error {worst} ulp");
         assert!(atan2(f64::NAN, 1.0).is_nan() && atan2(1.0, f64::NAN).is_nan());
         assert!(atan2(0.0, 0.0).is_nan());
+    }
+
+    /// Over its whole range, without the reduction of `atan2`.
+    #[test]
+    fn atan_reduced_is_within_two_ulp_of_libm_up_to_its_range() {
+        let mut worst: f64 = 0.0;
+        let steps = 20_000;
+        for i in 0..=steps {
+            let r = ATAN_REDUCED_RANGE * (2.0 * i as f64 / steps as f64 - 1.0);
+            if r != 0.0 {
+                worst = worst.max(ulps(atan_reduced(r), r.atan()));
+            }
+        }
+        for r in [1e-300, 1e-9, 0.414, ATAN_REDUCED_RANGE, -ATAN_REDUCED_RANGE] {
+            worst = worst.max(ulps(atan_reduced(r), r.atan()));
+        }
+        assert!(worst <= 2.0, "worst error {worst} ulp");
+        assert_eq!(atan_reduced(0.0), 0.0);
     }
 }
