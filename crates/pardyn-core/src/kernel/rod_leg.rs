@@ -46,13 +46,15 @@ pub enum Drive {
     Crank {
         axis: [Real; 3],
         /// The crank's direction at angle `reference.angle` and `axis x`
-        /// it.
+        /// it, times `radius`: `C_i - A_i` and `dC/dq` at that angle.
         zero: [Real; 3],
         across: [Real; 3],
         reference: CrankReference,
         radius: Real,
-        /// The U-joint's first axis in the crank frame; `None` where it is
-        /// the motor axis (the default), so that it does not turn.
+        /// The U-joint's first axis in the crank frame, its first two
+        /// components over `radius` (for the scaled `zero` and `across`);
+        /// `None` where it is the motor axis (the default), so that it does
+        /// not turn.
         u_axis: Option<[Real; 3]>,
         /// The crank's moment of inertia about the motor axis through
         /// `A_i`, and its first moment of mass along the crank.
@@ -143,13 +145,14 @@ impl RodLeg {
                 let reference = CrankReference::new(stroke);
                 let [c, s] = reference.cos_sin;
                 let across = axis.cross(&crank_zero);
+                let r = crank_length;
                 let drive = Drive::Crank {
                     axis: array3(&axis),
-                    zero: array3(&(crank_zero * c + across * s)),
-                    across: array3(&(across * c - crank_zero * s)),
+                    zero: array3(&((crank_zero * c + across * s) * r)),
+                    across: array3(&((across * c - crank_zero * s) * r)),
                     reference,
-                    radius: crank_length,
-                    u_axis: tilted.then(|| array3(&u_axis)),
+                    radius: r,
+                    u_axis: tilted.then(|| [u_axis.x / r, u_axis.y / r, u_axis.z]),
                     inertia: crank.inertia[(2, 2)],
                     first: crank.first_moment.x,
                 };
@@ -234,11 +237,11 @@ pub fn rod_leg_dynamics<L: Lanes>(
     let d = p.sub(V3::splat(&leg.base)).add(arm);
     let inv_l = L::splat(leg.inv_length);
 
-    // The actuated variable, `C_i - A_i`, its derivatives per `q` (`dc`,
-    // and `dc2` for the crank), `|j_a|^2` of the actuated column of `J_i`
-    // and the U-joint's first axis.
+    // The actuated variable, `C_i - A_i`, its derivative per `q` (`dc`;
+    // for the crank also `crank = C_i - A_i = -d2C/dq2`), `|j_a|^2` of the
+    // actuated column of `J_i` and the U-joint's first axis.
     let dd = d.dot(d);
-    let (q, rod, dc, dc2, ja2, s1, reachable) = match leg.drive {
+    let (q, rod, dc, crank, ja2, s1, reachable) = match leg.drive {
         Drive::Crank {
             axis,
             zero: e0,
@@ -248,14 +251,13 @@ pub fn rod_leg_dynamics<L: Lanes>(
             u_axis,
             ..
         } => {
+            // `P`, `Q`, `K` times the radius (`e0`, `e1` are scaled): the
+            // cosine and sine below are of degree 0 in them.
             let (e0, e1, a) = (V3::splat(&e0), V3::splat(&e1), V3::splat(&axis));
             let (pc, qc) = (d.dot(e0), d.dot(e1));
             let rho2 = pc.mul_add(pc, qc * qc);
             let l = leg.length;
-            let k = dd.mul_add(
-                L::splat(0.5 / radius),
-                L::splat((radius * radius - l * l) * 0.5 / radius),
-            );
+            let k = dd.mul_add(L::splat(0.5), L::splat(0.5 * (radius * radius - l * l)));
             let radicand = (-k).mul_add(k, rho2);
             let reachable = L::and(zero.le(radicand), zero.lt(rho2));
             let root = radicand.sqrt() * L::splat(leg.branch);
@@ -264,23 +266,23 @@ pub fn rod_leg_dynamics<L: Lanes>(
             let inv_rho2 = L::splat(1.0) / rho2;
             let cos_q = pc.mul_add(k, -(qc * root)) * inv_rho2;
             let sin_q = qc.mul_add(k, pc * root) * inv_rho2;
-            let c = e0.scale_add(cos_q, e1.scale(sin_q));
-            let e_y = e1.scale_add(cos_q, e0.scale(-sin_q));
-            let rad = L::splat(radius);
+            // `C_i - A_i = r c` and `dC/dq = r e_y`, `e_y = a x c`.
+            let crank = e0.scale_add(cos_q, e1.scale(sin_q));
+            let dc = e1.scale_add(cos_q, e0.scale(-sin_q));
             let s1 = match u_axis {
                 None => a,
-                Some(u) => c.scale_add(
+                Some(u) => crank.scale_add(
                     L::splat(u[0]),
-                    e_y.scale_add(L::splat(u[1]), a.scale(L::splat(u[2]))),
+                    dc.scale_add(L::splat(u[1]), a.scale(L::splat(u[2]))),
                 ),
             };
             // `|a x d|^2 = |d|^2 - (a . d)^2`.
             let ad = a.dot(d);
             (
                 crank_angle(&reference, sin_q, cos_q, reachable),
-                d.sub(c.scale(rad)),
-                e_y.scale(rad),
-                Some(c.scale(-rad)),
+                d.sub(crank),
+                dc,
+                Some(crank),
                 (-ad).mul_add(ad, dd),
                 s1,
                 reachable,
@@ -335,7 +337,8 @@ pub fn rod_leg_dynamics<L: Lanes>(
     // Velocities: qd from the part of v_B along w, then `w_rod x w`.
     let v_b = frame.apply_transpose(v.add(w.cross(arm)));
     let qd = v_b.z * inv_jw;
-    let dc_f = frame.apply_transpose(dc);
+    // `dc . w` is `j_w`.
+    let dc_f = V3::new(dc.dot(t), dc.dot(s2), j_w);
     let al_t = (-qd).mul_add(dc_f.x, v_b.x) * inv_l;
     let al_s = (-qd).mul_add(dc_f.y, v_b.y) * inv_l;
     // `a . nu` for the crank's turning of the U-joint's first axis.
@@ -362,11 +365,11 @@ pub fn rod_leg_dynamics<L: Lanes>(
     let a_b = a_bg.add(g_f);
     let qd2 = qd * qd;
     let l_ww = L::splat(leg.length) * ww;
-    let (qdd, a_c) = match dc2 {
-        Some(dc2) => {
-            let dc2_f = frame.apply_transpose(dc2);
-            let qdd = (-qd2).mul_add(dc2_f.z, a_b.z + l_ww) * inv_jw;
-            (qdd, dc_f.scale_add(qdd, dc2_f.scale(qd2)))
+    let (qdd, a_c) = match crank {
+        Some(crank) => {
+            let crank_f = frame.apply_transpose(crank);
+            let qdd = qd2.mul_add(crank_f.z, a_b.z + l_ww) * inv_jw;
+            (qdd, crank_f.scale_add(-qd2, dc_f.scale(qdd)))
         }
         None => {
             let qdd = (a_b.z + l_ww) * inv_jw;
