@@ -11,7 +11,9 @@ use arrow::compute::concat;
 use arrow::datatypes::{DataType, Field, SchemaRef};
 use arrow::record_batch::RecordBatch;
 use arrow::util::display::{ArrayFormatter, FormatOptions};
-use parquet::arrow::arrow_writer::{compute_leaves, ArrowColumnWriter, ArrowRowGroupWriterFactory};
+use parquet::arrow::arrow_writer::{
+    compute_leaves, ArrowColumnChunk, ArrowColumnWriter, ArrowRowGroupWriterFactory,
+};
 use parquet::arrow::ArrowWriter;
 use parquet::basic::{Compression, ZstdLevel};
 use parquet::errors::ParquetError;
@@ -178,12 +180,9 @@ impl Default for TableOptions {
 /// unsharded run), nor on threads.
 const ENCODER_RUN_ROWS: usize = 8192;
 
-/// A Parquet file written a row group at a time, each row group's column
-/// writers fed as rows arrive (whole encoder runs, the columns in parallel
-/// on rayon's current pool), so that what it holds is the encoded row
-/// group and less than a run of rows, not the row group's rows as well;
-/// the closed column chunks are appended in column order: the bytes are
-/// those of one thread.
+/// A Parquet file written a row group at a time, the row group's column
+/// chunks encoded and compressed in parallel (on rayon's current pool), then
+/// appended in column order: the bytes are those of one thread.
 struct ParquetSink {
     file: SerializedFileWriter<File>,
     /// Makes each row group's column writers (with the embedded Arrow
@@ -193,13 +192,7 @@ struct ParquetSink {
     /// For each Parquet leaf column, the Arrow field it belongs to.
     leaf_field: Vec<usize>,
     row_group_rows: usize,
-    /// The current row group's leaf writers, field by field, once it has
-    /// rows.
-    group: Option<Vec<Vec<ArrowColumnWriter>>>,
-    /// Rows of the current row group through its writers.
-    encoded_rows: usize,
-    /// The rows after those, not yet encoded: short of the next run's end
-    /// (and of the row group's).
+    /// The current row group's rows so far, fewer than `row_group_rows`.
     pending: Vec<RecordBatch>,
     pending_rows: usize,
     /// Rows of the file in the row groups already written.
@@ -223,8 +216,6 @@ impl ParquetSink {
             schema,
             leaf_field,
             row_group_rows: row_group_rows.max(1),
-            group: None,
-            encoded_rows: 0,
             pending: Vec::new(),
             pending_rows: 0,
             written_rows: 0,
@@ -234,92 +225,38 @@ impl ParquetSink {
     fn write(&mut self, batch: &RecordBatch) -> Result<(), ParquetError> {
         let mut offset = 0;
         while offset < batch.num_rows() {
-            let room = self.row_group_rows - self.encoded_rows - self.pending_rows;
-            let take = (batch.num_rows() - offset).min(room);
+            let take = (batch.num_rows() - offset).min(self.row_group_rows - self.pending_rows);
             self.pending.push(batch.slice(offset, take));
             self.pending_rows += take;
             offset += take;
-            if take == room {
+            if self.pending_rows == self.row_group_rows {
                 self.flush()?;
-            } else {
-                self.encode_whole_runs()?;
             }
         }
         Ok(())
     }
 
-    /// Encodes the pending rows up to the last run's end among them.
-    fn encode_whole_runs(&mut self) -> Result<(), ParquetError> {
-        let first = self.written_rows + self.encoded_rows;
-        let end = (first + self.pending_rows) / ENCODER_RUN_ROWS * ENCODER_RUN_ROWS;
-        if end > first {
-            self.encode(end - first)?;
-        }
-        Ok(())
-    }
-
-    /// Encodes the first `rows` pending rows, which end where a run ends
-    /// (or where the row group does).
-    fn encode(&mut self, rows: usize) -> Result<(), ParquetError> {
-        let mut head = Vec::new();
-        let mut rest = Vec::new();
-        let mut left = rows;
-        for batch in self.pending.drain(..) {
-            if left >= batch.num_rows() {
-                left -= batch.num_rows();
-                head.push(batch);
-            } else if left > 0 {
-                head.push(batch.slice(0, left));
-                rest.push(batch.slice(left, batch.num_rows() - left));
-                left = 0;
-            } else {
-                rest.push(batch);
-            }
-        }
-        self.pending = rest;
-        self.pending_rows -= rows;
-        let first_row = self.written_rows + self.encoded_rows;
-        let group = match &mut self.group {
-            Some(group) => group,
-            None => {
-                let writers = self
-                    .columns
-                    .create_column_writers(self.file.flushed_row_groups().len())?;
-                // The leaf writers of each field (one, for a flat column).
-                let mut per_field: Vec<Vec<ArrowColumnWriter>> = (0..self.schema.fields().len())
-                    .map(|_| Vec::new())
-                    .collect();
-                for (writer, &field) in writers.into_iter().zip(&self.leaf_field) {
-                    per_field[field].push(writer);
-                }
-                self.group.insert(per_field)
-            }
-        };
-        let fields = self.schema.fields();
-        group
-            .par_iter_mut()
-            .enumerate()
-            .try_for_each(|(c, writers)| encode_runs(&fields[c], &head, c, first_row, writers))?;
-        self.encoded_rows += rows;
-        Ok(())
-    }
-
-    /// Encodes the pending rows and writes the row group.
+    /// Writes the pending rows as one row group.
     fn flush(&mut self) -> Result<(), ParquetError> {
-        if self.pending_rows > 0 {
-            self.encode(self.pending_rows)?;
-        }
-        let Some(group) = self.group.take() else {
+        if self.pending_rows == 0 {
             return Ok(());
-        };
-        // Closing compresses each chunk's last page: on the pool too.
-        let chunks = group
+        }
+        let writers = self
+            .columns
+            .create_column_writers(self.file.flushed_row_groups().len())?;
+        // The leaf writers of each field (one, for a flat column).
+        let mut per_field: Vec<Vec<ArrowColumnWriter>> = (0..self.schema.fields().len())
+            .map(|_| Vec::new())
+            .collect();
+        for (writer, &field) in writers.into_iter().zip(&self.leaf_field) {
+            per_field[field].push(writer);
+        }
+        let (pending, first_row) = (&self.pending, self.written_rows);
+        let chunks = per_field
             .into_par_iter()
-            .map(|writers| {
-                writers
-                    .into_iter()
-                    .map(ArrowColumnWriter::close)
-                    .collect::<Result<Vec<_>, _>>()
+            .enumerate()
+            .map(|(c, writers)| {
+                encode_column(&self.schema.fields()[c], pending, c, first_row, writers)
             })
             .collect::<Result<Vec<_>, ParquetError>>()?;
         let mut row_group = self.file.next_row_group()?;
@@ -327,8 +264,9 @@ impl ParquetSink {
             chunk.append_to_row_group(&mut row_group)?;
         }
         row_group.close()?;
-        self.written_rows += self.encoded_rows;
-        self.encoded_rows = 0;
+        self.written_rows += self.pending_rows;
+        self.pending.clear();
+        self.pending_rows = 0;
         Ok(())
     }
 
@@ -338,15 +276,15 @@ impl ParquetSink {
     }
 }
 
-/// Column `c` of `batches` (rows from the file's row `first_row` on)
-/// through its leaf writers, in encoder runs.
-fn encode_runs(
+/// Column `c` of a row group's batches (the row group starting at the
+/// file's row `first_row`) through its leaf writers, in encoder runs.
+fn encode_column(
     field: &Field,
     batches: &[RecordBatch],
     c: usize,
     first_row: usize,
-    writers: &mut [ArrowColumnWriter],
-) -> Result<(), ParquetError> {
+    mut writers: Vec<ArrowColumnWriter>,
+) -> Result<Vec<ArrowColumnChunk>, ParquetError> {
     let column = match batches {
         [one] => Arc::clone(one.column(c)),
         _ => concat(
@@ -366,7 +304,7 @@ fn encode_runs(
         }
         offset += run;
     }
-    Ok(())
+    writers.into_iter().map(ArrowColumnWriter::close).collect()
 }
 
 /// Writes one RecordBatch (or several, streamed) to CSV or Parquet chosen by
