@@ -17,13 +17,15 @@ fn main() -> ExitCode {
     // them on free: a chunk's buffers (a few hundred KiB, made and dropped
     // thousands of times a second, and anew for each variant of a design
     // study) then cost a system call and page faults each time. Keep them
-    // on the heap, where freed memory is reused; peak memory is unchanged.
+    // on the heap, where freed memory is reused, but give back more than
+    // 16 MiB free at a heap's top: at 128 MiB a streamed `pardyn inverse`
+    // peaked 15-20 MB higher at 10^7 rows, for no speed.
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     // SAFETY: called before any thread exists or any allocation is large;
     // both are documented mallopt parameters.
     unsafe {
         libc::mallopt(libc::M_MMAP_THRESHOLD, 64 << 20);
-        libc::mallopt(libc::M_TRIM_THRESHOLD, 128 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 16 << 20);
     }
     match cli::run() {
         Ok(code) => code,
