@@ -9,10 +9,11 @@
 //!   `Q`, `K` and `sqrt(P^2 + Q^2 - K^2)`, so that the crank's direction
 //!   needs no trigonometry and `q` itself only for the stroke and the
 //!   output, from a half-angle tangent where the stroke allows (see
-//!   [`CrankReference`]); slider: `q = d.e + branch sqrt((d.e)^2 - |d|^2 + l^2)`), the
-//!   rod direction `w = (d - (C_i - A_i)) / l` and the leg frame `(t, s2,
-//!   w)`, `s2 = s1 x w / n`, `n = |s1 x w|`, `t = s2 x w`, in which `s1 =
-//!   (-n, 0, s1.w)` and `nu = s1 x s2 = (-s1.w, 0, -n)`.
+//!   [`CrankReference`]); slider: `q = d.e + branch
+//!   sqrt((d.e)^2 - |d|^2 + l^2)`), the rod direction `w = (d - (C_i -
+//!   A_i)) / l` and the leg frame `(t, s2, w)`, `s2 = s1 x w / n`, `n = |s1
+//!   x w|`, `t = s2 x w`, in which `s1 = (-n, 0, s1.w)` and `nu = s1 x s2 =
+//!   (-s1.w, 0, -n)`.
 //! - The leg Jacobian (eq. 13) has columns `j_a` (the actuated joint's:
 //!   `a x d` for the crank, `e` for the slider), `l n s2` and `l t`, so
 //!   `det J_i = -l^2 n (j_a . w)`, the actuated row of `J_i^{-1}` (eq.
@@ -71,11 +72,11 @@ pub enum Drive {
 }
 
 /// The angle a crank's `q` is measured from in the kernel. Where the
-/// stroke lies within `2 atan(ATAN_REDUCED_RANGE)` of its middle (and that range
-/// within `(-pi, pi)`), the reference is the middle and `q - reference =
-/// 2 atan(sin / (1 + cos))` of the angle from it takes the rational
-/// approximation of `atan` alone, without `atan2`'s octant reduction;
-/// otherwise the reference is 0 and `q = atan2(sin q, cos q)`.
+/// stroke lies within `2 atan(ATAN_REDUCED_RANGE)` of its middle (and
+/// that range within `(-pi, pi)`), the reference is the middle and `q -
+/// reference = 2 atan(sin / (1 + cos))` of the angle from it takes the
+/// rational approximation of `atan` alone, without `atan2`'s octant
+/// reduction; otherwise the reference is 0 and `q = atan2(sin q, cos q)`.
 #[derive(Clone, Copy, Debug)]
 pub struct CrankReference {
     pub angle: Real,
