@@ -18,8 +18,9 @@ fn main() -> ExitCode {
     // thousands of times a second, and anew for each variant of a design
     // study) then cost a system call and page faults each time. Keep them
     // on the heap, where freed memory is reused, but give back more than
-    // 16 MiB free at a heap's top: at 128 MiB a streamed `pardyn inverse`
-    // peaked 15-20 MB higher at 10^7 rows, for no speed.
+    // 16 MiB free at a heap's top: trimming at 128 MiB, a streamed `pardyn
+    // inverse` peaked about 15 MB higher at 10^7 and 10^8 rows, and was no
+    // faster.
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     // SAFETY: called before any thread exists or any allocation is large;
     // both are documented mallopt parameters.

@@ -46,11 +46,12 @@ pub enum Drive {
     /// A crank turning about `axis` through `A_i`.
     Crank {
         axis: [Real; 3],
-        /// The crank's direction at angle `reference.angle` and `axis x`
-        /// it, times `radius`: `C_i - A_i` and `dC/dq` at that angle.
+        /// The crank's direction at the reference's angle (0 without one)
+        /// and `axis x` it, times `radius`: `C_i - A_i` and `dC/dq` at that
+        /// angle.
         zero: [Real; 3],
         across: [Real; 3],
-        reference: CrankReference,
+        reference: Option<CrankReference>,
         radius: Real,
         /// The U-joint's first axis in the crank frame, its first two
         /// components over `radius` (for the scaled `zero` and `across`);
@@ -71,41 +72,30 @@ pub enum Drive {
     },
 }
 
-/// The angle a crank's `q` is measured from in the kernel. Where the
+/// The angle a crank's `q` is measured from in the kernel, where the
 /// stroke lies within `2 atan(ATAN_REDUCED_RANGE)` of its middle (and
-/// that range within `(-pi, pi)`), the reference is the middle and `q -
-/// reference = 2 atan(sin / (1 + cos))` of the angle from it takes the
-/// rational approximation of `atan` alone, without `atan2`'s octant
-/// reduction; otherwise the reference is 0 and `q = atan2(sin q, cos q)`.
+/// that range within `(-pi, pi)`): the middle, so that `q - angle = 2
+/// atan(sin / (1 + cos))` of the angle from it takes the rational
+/// approximation of `atan` alone, without `atan2`'s octant reduction.
+/// Without one, `q = atan2(sin q, cos q)` from the crank's zero.
 #[derive(Clone, Copy, Debug)]
 pub struct CrankReference {
     pub angle: Real,
     pub cos_sin: [Real; 2],
-    pub half_angle: bool,
 }
 
 impl CrankReference {
-    fn new(stroke: Option<[Real; 2]>) -> Self {
+    fn new(stroke: Option<[Real; 2]>) -> Option<Self> {
         // How far from the reference the half-angle rational holds.
         let half_angle_range = 2.0 * ATAN_REDUCED_RANGE.atan();
-        match stroke {
-            Some([lo, hi])
-                if 0.5 * (hi - lo) < half_angle_range
-                    && (0.5 * (lo + hi)).abs() + half_angle_range < std::f64::consts::PI =>
-            {
-                let angle = 0.5 * (lo + hi);
-                Self {
-                    angle,
-                    cos_sin: [angle.cos(), angle.sin()],
-                    half_angle: true,
-                }
-            }
-            _ => Self {
-                angle: 0.0,
-                cos_sin: [1.0, 0.0],
-                half_angle: false,
-            },
-        }
+        let [lo, hi] = stroke?;
+        let angle = 0.5 * (lo + hi);
+        (0.5 * (hi - lo) < half_angle_range
+            && angle.abs() + half_angle_range < std::f64::consts::PI)
+            .then(|| Self {
+                angle,
+                cos_sin: [angle.cos(), angle.sin()],
+            })
     }
 }
 
@@ -144,7 +134,7 @@ impl RodLeg {
                 let crank = &chain.links[0];
                 let tilted = u_axis != crate::math::Vec3::z();
                 let reference = CrankReference::new(stroke);
-                let [c, s] = reference.cos_sin;
+                let [c, s] = reference.map_or([1.0, 0.0], |r| r.cos_sin);
                 let across = axis.cross(&crank_zero);
                 let r = crank_length;
                 let drive = Drive::Crank {
@@ -188,13 +178,18 @@ impl RodLeg {
     }
 }
 
-/// The crank's `q` from the cosine and sine of `q - reference.angle`
-/// (see [`CrankReference`]). A reachable lane beyond the half-angle range
+/// The crank's `q` from the cosine and sine of `q` less the reference's
+/// angle (see [`CrankReference`]). A reachable lane beyond the half-angle range
 /// (out of stroke then) takes `atan2` of the angle itself, so that every
 /// lane's `q` is the scalar engine's, in `(-pi, pi]`.
 #[inline(always)]
-fn crank_angle<L: Lanes>(reference: &CrankReference, sin_q: L, cos_q: L, reachable: L::Mask) -> L {
-    if reference.half_angle {
+fn crank_angle<L: Lanes>(
+    reference: Option<CrankReference>,
+    sin_q: L,
+    cos_q: L,
+    reachable: L::Mask,
+) -> L {
+    if let Some(reference) = reference {
         let t = sin_q / (L::splat(1.0) + cos_q);
         let beyond = L::and(reachable, L::not(t.abs().le(L::splat(ATAN_REDUCED_RANGE))));
         let q = L::splat(2.0).mul_add(atan_reduced(t), L::splat(reference.angle));
@@ -262,8 +257,8 @@ pub fn rod_leg_dynamics<L: Lanes>(
             let radicand = (-k).mul_add(k, rho2);
             let reachable = L::and(zero.le(radicand), zero.lt(rho2));
             let root = radicand.sqrt() * L::splat(leg.branch);
-            // `q - reference = atan2(Q, P) + branch acos(K / rho)`: its
-            // cosine and sine.
+            // `q` less the reference's angle is `atan2(Q, P) + branch
+            // acos(K / rho)`: its cosine and sine.
             let inv_rho2 = L::splat(1.0) / rho2;
             let cos_q = pc.mul_add(k, -(qc * root)) * inv_rho2;
             let sin_q = qc.mul_add(k, pc * root) * inv_rho2;
@@ -280,7 +275,7 @@ pub fn rod_leg_dynamics<L: Lanes>(
             // `|a x d|^2 = |d|^2 - (a . d)^2`.
             let ad = a.dot(d);
             (
-                crank_angle(&reference, sin_q, cos_q, reachable),
+                crank_angle(reference, sin_q, cos_q, reachable),
                 d.sub(crank),
                 dc,
                 Some(crank),
