@@ -362,6 +362,99 @@ fn output_options_choose_codec_row_groups_and_columns() {
     assert!(stderr(&o).contains("snappy"), "{}", stderr(&o));
 }
 
+/// `--part-rows` writes a folder of Parquet parts: every part but the last
+/// full, each with the provenance, and read back in order (by pardyn
+/// itself, as a state file) they are the single file's rows. A `.csv`
+/// output, or a file where the folder would go, is refused and left as it
+/// was.
+#[test]
+fn part_rows_write_a_folder_of_parts_that_reads_as_the_one_file() {
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    let dir = tmp();
+    let input = dir.path().join("s.parquet");
+    write_parquet(&input, &state_columns(), None);
+    let (whole, parts) = (dir.path().join("whole.parquet"), dir.path().join("parts"));
+    let o = seed_inverse(&input, &whole, &["-q"]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let part_rows = 60_000;
+    let o = seed_inverse(
+        &input,
+        &parts,
+        &["-q", "--part-rows", &part_rows.to_string()],
+    );
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let mut names: Vec<String> = std::fs::read_dir(&parts)
+        .expect("a folder")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    let expected: Vec<String> = (0..ROWS.div_ceil(part_rows))
+        .map(|k| format!("part-{k:06}.parquet"))
+        .collect();
+    assert_eq!(names, expected);
+    for (k, name) in names.iter().enumerate() {
+        let file = std::fs::File::open(parts.join(name)).expect("open");
+        let meta = SerializedFileReader::new(file)
+            .expect("read")
+            .metadata()
+            .clone();
+        let rows = meta.file_metadata().num_rows() as usize;
+        assert_eq!(rows, part_rows.min(ROWS - k * part_rows), "{name}");
+        let keys = meta
+            .file_metadata()
+            .key_value_metadata()
+            .cloned()
+            .unwrap_or_default();
+        assert!(
+            keys.iter().any(|kv| kv.key == "pardyn.robot_sha256"),
+            "{name}"
+        );
+    }
+    let batches: Vec<RecordBatch> = names.iter().map(|n| read_parquet(&parts.join(n))).collect();
+    let joined = arrow::compute::concat_batches(&batches[0].schema(), &batches).expect("concat");
+    let a = read_parquet(&whole);
+    assert_eq!(joined.num_columns(), a.num_columns());
+    for (c, field) in a.schema().fields().iter().enumerate() {
+        assert_eq!(
+            joined.column(c).as_ref(),
+            a.column(c).as_ref(),
+            "{}",
+            field.name()
+        );
+    }
+    // Parts of the state columns, read back by pardyn as one state file,
+    // give the single file's rows in order.
+    let states = dir.path().join("states");
+    let columns = format!("{},id", STATE_COLUMNS.join(","));
+    let o = seed_inverse(
+        &input,
+        &states,
+        &["-q", "--part-rows", "50000", "--columns", &columns],
+    );
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let again = dir.path().join("again.parquet");
+    let o = seed_inverse(&states, &again, &["-q"]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let b = read_parquet(&again);
+    for name in ["id", "tau_1", "q_6", "status"] {
+        assert_eq!(
+            a.column_by_name(name).expect("whole").as_ref(),
+            b.column_by_name(name).expect("from the parts").as_ref(),
+            "{name}"
+        );
+    }
+
+    let csv = dir.path().join("out.csv");
+    let o = seed_inverse(&input, &csv, &["--part-rows", "10"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("--part-rows"), "{}", stderr(&o));
+    assert!(!csv.exists());
+    let o = seed_inverse(&input, &whole, &["-q", "--part-rows", "10"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("folder"), "{}", stderr(&o));
+    assert!(whole.is_file(), "the file there is left as it was");
+}
+
 /// `pardyn direct` reads its two row-aligned files in step, whatever
 /// pieces each comes in: the efforts of `pardyn inverse` (Parquet, small
 /// row groups) give back the states' accelerations beside the states as

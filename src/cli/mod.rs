@@ -81,6 +81,14 @@ struct OutputOptions {
     /// e.g. `tau_1,tau_2,status`); every row is still computed.
     #[arg(long, value_delimiter = ',')]
     columns: Option<Vec<String>>,
+    /// Write the output as a folder of Parquet parts of at most this many
+    /// rows each (`part-000000.parquet`, ...; `--out` names the folder),
+    /// which pardyn, pyarrow, polars and DuckDB read as one table. One
+    /// Parquet file keeps about half a byte a row of metadata in memory
+    /// until its footer is written; parts keep memory bounded whatever the
+    /// row count (for outputs beyond about 10^8 rows).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    part_rows: Option<u64>,
 }
 
 impl OutputOptions {
@@ -89,6 +97,15 @@ impl OutputOptions {
             codec: self.compression,
             row_group_rows: usize::try_from(self.row_group_rows).unwrap_or(usize::MAX),
         }
+    }
+
+    /// `--part-rows`, if given.
+    fn part_rows(&self) -> anyhow::Result<Option<usize>> {
+        self.part_rows
+            .map(|rows| {
+                usize::try_from(rows).context("--part-rows: too many rows for this machine")
+            })
+            .transpose()
     }
 
     /// `batch` with the columns of `--columns`, in its order; an unknown

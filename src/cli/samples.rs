@@ -134,13 +134,53 @@ enum ToWrite {
     Finish,
 }
 
+/// Where a streamed command's rows go: one file, or a folder of parts.
+enum OutputWriter {
+    File(io::TableWriter),
+    Parts(io::PartWriter),
+}
+
+impl OutputWriter {
+    fn create(
+        out: &Path,
+        schema: arrow::datatypes::SchemaRef,
+        provenance: &Provenance,
+        options: &io::TableOptions,
+        part_rows: Option<usize>,
+    ) -> Result<Self, io::IoError> {
+        Ok(match part_rows {
+            None => Self::File(io::TableWriter::create_with(
+                out, schema, provenance, options,
+            )?),
+            Some(rows) => Self::Parts(io::PartWriter::create(
+                out, schema, provenance, options, rows,
+            )?),
+        })
+    }
+
+    fn write(&mut self, batch: &RecordBatch) -> Result<(), io::IoError> {
+        match self {
+            Self::File(writer) => writer.write(batch),
+            Self::Parts(writer) => writer.write(batch),
+        }
+    }
+
+    fn finish(self) -> Result<(), io::IoError> {
+        match self {
+            Self::File(writer) => writer.finish(),
+            Self::Parts(writer) => writer.finish(),
+        }
+    }
+}
+
 /// Writes `pieces` of input (`total` rows, where known) through `compute`
 /// into `out`, piece by piece: memory is bounded by a few pieces whatever
 /// the input's size, rows stay in input order, and nothing is under `out`
 /// until every piece is written. Reading, computing and writing overlap:
-/// the next piece is read on a thread of its own while this one computes
-/// (on `pool`), and the previous piece is encoded by a writing thread (its
-/// column chunks on `pool` too), each hand-over a channel of one piece.
+/// a reading thread has the next piece decoded (its columns in parallel,
+/// on `pool`) while this one computes (on `pool`), and the previous piece
+/// is encoded by a writing thread (its column chunks on `pool` too), each
+/// hand-over a channel of one piece.
 /// Errors of `compute` name `input`. Returns what became of the rows.
 #[allow(clippy::too_many_arguments)]
 fn stream<P: Send>(
@@ -159,11 +199,21 @@ fn stream<P: Send>(
         None => progress_spinner(quiet),
     };
     let table_options = output.table_options();
+    let part_rows = output.part_rows()?;
+    if part_rows.is_some() && io::is_csv(out) {
+        anyhow::bail!(
+            "{}: --part-rows writes a folder of Parquet parts; give --out a folder name, not a .csv file",
+            out.display()
+        );
+    }
     let mut counts = vec![0; Status::ALL.len() + 1];
     std::thread::scope(|scope| {
         let (to_compute, read) = std::sync::mpsc::sync_channel(1);
         scope.spawn(move || {
-            for piece in pieces {
+            let mut pieces = pieces;
+            // On the pool, where a Parquet piece's columns decode in
+            // parallel, and where `--threads` counts the reading too.
+            while let Some(piece) = pool.install(|| pieces.next()) {
                 // The computing side stopped (an error): stop reading.
                 if to_compute.send(piece).is_err() {
                     return;
@@ -172,7 +222,7 @@ fn stream<P: Send>(
         });
         let (to_write, computed) = std::sync::mpsc::sync_channel::<ToWrite>(1);
         let writing = scope.spawn(move || -> anyhow::Result<()> {
-            let mut writer: Option<io::TableWriter> = None;
+            let mut writer: Option<OutputWriter> = None;
             for message in computed {
                 let batch = match message {
                     ToWrite::Rows(batch) => batch,
@@ -186,11 +236,12 @@ fn stream<P: Send>(
                 };
                 let writer = match &mut writer {
                     Some(w) => w,
-                    None => writer.insert(io::TableWriter::create_with(
+                    None => writer.insert(OutputWriter::create(
                         out,
                         batch.schema(),
                         provenance,
                         &table_options,
+                        part_rows,
                     )?),
                 };
                 pool.install(|| writer.write(&batch))?;

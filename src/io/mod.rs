@@ -8,17 +8,21 @@
 //!   (a temporary file in the same directory, renamed into place when complete)
 //!   and, for Parquet, with units in field metadata and [`Provenance`] in the
 //!   file's key-value metadata.
+//! - [`PartWriter`] writes them as a folder of Parquet part files of a
+//!   bounded number of rows, for tables too long for one file's footer.
 //!
 //! The format is chosen by the file's extension, `.csv` or `.parquet`
 //! (case-insensitive). Every error is an [`IoError`] whose message names the
 //! file and, for data errors, the row and the column.
 
 mod error;
+mod parts;
 mod states;
 mod writer;
 
 pub use error::IoError;
 pub use pardyn_core::files::NumericLayout;
+pub use parts::PartWriter;
 pub use states::{
     read_aligned_pieces, read_numeric, read_numeric_pieces, read_states, read_states_with,
     AlignedPieces, NumericPieces, NumericTable, StateTable, PIECE_ROWS, STATE_COLUMNS, STATE_UNITS,
@@ -51,6 +55,11 @@ impl DataFiles for TableFiles {
             time: table.time,
         })
     }
+}
+
+/// True if `path` names a CSV file (by its extension, case-insensitive).
+pub fn is_csv(path: &Path) -> bool {
+    Format::of(path) == Some(Format::Csv)
 }
 
 /// A table file format, chosen by extension.

@@ -10,8 +10,12 @@ use arrow::compute::{cast, concat_batches};
 use arrow::datatypes::{DataType, Field, Schema, SchemaRef};
 use arrow::error::ArrowError;
 use arrow::record_batch::RecordBatch;
-use parquet::arrow::arrow_reader::{ParquetRecordBatchReader, ParquetRecordBatchReaderBuilder};
+use parquet::arrow::arrow_reader::{
+    ArrowReaderMetadata, ParquetRecordBatchReader, ParquetRecordBatchReaderBuilder,
+};
+use parquet::arrow::ProjectionMask;
 use parquet::errors::ParquetError;
+use rayon::prelude::*;
 
 use super::error::IoError;
 use super::writer::{field_with_unit, UNIT_KEY};
@@ -782,7 +786,21 @@ fn open_parquet(
     batch_rows: Option<usize>,
 ) -> Result<(SchemaRef, Vec<Role>, ParquetRecordBatchReader), IoError> {
     let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(parquet_error(path))?;
-    let schema: SchemaRef = Arc::clone(builder.schema());
+    let (schema, roles) = checked_columns(path, builder.schema(), layout)?;
+    let builder = match batch_rows {
+        Some(rows) => builder.with_batch_size(rows.max(1)),
+        None => builder,
+    };
+    let reader = builder.build().map_err(parquet_error(path))?;
+    Ok((schema, roles, reader))
+}
+
+/// A Parquet state file's schema and its columns' roles, checked.
+fn checked_columns(
+    path: &Path,
+    schema: &SchemaRef,
+    layout: &NumericLayout,
+) -> Result<(SchemaRef, Vec<Role>), IoError> {
     let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
     let roles = assign_roles(path, &names, layout)?;
     for (field, role) in schema.fields().iter().zip(&roles) {
@@ -794,12 +812,38 @@ fn open_parquet(
             });
         }
     }
-    let builder = match batch_rows {
-        Some(rows) => builder.with_batch_size(rows.max(1)),
-        None => builder,
-    };
-    let reader = builder.build().map_err(parquet_error(path))?;
-    Ok((schema, roles, reader))
+    Ok((Arc::clone(schema), roles))
+}
+
+/// Opens a Parquet state file as one reader per column (batches of
+/// `batch_rows` rows), each on a handle of its own, so that the columns
+/// decode in parallel; its footer is read once.
+fn open_parquet_columns(
+    path: &Path,
+    file: File,
+    layout: &NumericLayout,
+    batch_rows: usize,
+) -> Result<(SchemaRef, Vec<Role>, Vec<ParquetRecordBatchReader>), IoError> {
+    let metadata =
+        ArrowReaderMetadata::load(&file, Default::default()).map_err(parquet_error(path))?;
+    let (schema, roles) = checked_columns(path, metadata.schema(), layout)?;
+    let readers = (0..schema.fields().len())
+        .map(|c| {
+            let file = if c == 0 {
+                file.try_clone()
+            } else {
+                File::open(path)
+            }
+            .map_err(io_error(path, "cannot open"))?;
+            let columns = ProjectionMask::roots(metadata.parquet_schema(), [c]);
+            ParquetRecordBatchReaderBuilder::new_with_metadata(file, metadata.clone())
+                .with_projection(columns)
+                .with_batch_size(batch_rows.max(1))
+                .build()
+                .map_err(parquet_error(path))
+        })
+        .collect::<Result<_, _>>()?;
+    Ok((schema, roles, readers))
 }
 
 /// One batch of a Parquet state file as a [`NumericTable`]; `first_row` is
@@ -816,7 +860,31 @@ fn parquet_piece(
     let mut time = None;
     let mut missing: Vec<bool> = Vec::new();
     let mut fields = Vec::with_capacity(schema.fields().len());
-    for ((field, role), array) in schema.fields().iter().zip(roles).zip(batch.columns()) {
+    // The state columns and `t` as doubles, in parallel (on the current
+    // rayon pool); an error is then taken in column order.
+    let converted: Vec<Result<Vec<f64>, IoError>> = (0..roles.len())
+        .into_par_iter()
+        .map(|c| {
+            let nan_allowed = matches!(roles[c], Role::State(_)) && layout.missing_as_nan;
+            match roles[c] {
+                Role::State(_) | Role::Time => to_f64(
+                    path,
+                    schema.field(c).name(),
+                    batch.column(c),
+                    nan_allowed,
+                    first_row,
+                ),
+                Role::Other => Ok(Vec::new()),
+            }
+        })
+        .collect();
+    for (((field, role), array), values) in schema
+        .fields()
+        .iter()
+        .zip(roles)
+        .zip(batch.columns())
+        .zip(converted)
+    {
         let unit = match *role {
             Role::State(k) => {
                 if layout.missing_as_nan && k < layout.required && array.null_count() > 0 {
@@ -825,11 +893,11 @@ fn parquet_piece(
                         *m |= array.is_null(r);
                     }
                 }
-                columns[k] = to_f64(path, field.name(), array, layout.missing_as_nan, first_row)?;
+                columns[k] = values?;
                 Some(layout.units[k].as_str())
             }
             Role::Time => {
-                time = Some(to_f64(path, field.name(), array, false, first_row)?);
+                time = Some(values?);
                 Some(TIME_UNIT)
             }
             Role::Other => None,
@@ -883,14 +951,45 @@ pub struct NumericPieces {
     first: Option<(SchemaRef, PathBuf)>,
 }
 
-/// An open Parquet file's remaining batches.
+/// An open Parquet file's remaining batches, a reader per column.
 struct ParquetPieces {
     path: PathBuf,
     schema: SchemaRef,
     roles: Vec<Role>,
-    reader: ParquetRecordBatchReader,
+    readers: Vec<ParquetRecordBatchReader>,
     next_row: u64,
     yielded: bool,
+}
+
+impl ParquetPieces {
+    /// The next batch, its columns decoded in parallel (on the current
+    /// rayon pool); `None` at the end.
+    fn next_batch(&mut self) -> Result<Option<RecordBatch>, IoError> {
+        let path = &self.path;
+        let columns = self
+            .readers
+            .par_iter_mut()
+            .map(|reader| {
+                decoding(path, || {
+                    reader.next().transpose().map_err(arrow_error(path))
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        if columns.iter().all(Option::is_none) {
+            return Ok(None);
+        }
+        let arrays = columns
+            .into_iter()
+            .map(|column| column.map(|batch| Arc::clone(batch.column(0))))
+            .collect::<Option<Vec<_>>>()
+            .ok_or_else(|| IoError::Damaged {
+                path: path.clone(),
+                detail: "its columns have different numbers of rows".into(),
+            })?;
+        RecordBatch::try_new(Arc::clone(&self.schema), arrays)
+            .map(Some)
+            .map_err(arrow_error(path))
+    }
 }
 
 /// Opens `path` (a CSV or Parquet file, or a folder of Parquet parts, by
@@ -975,15 +1074,15 @@ impl NumericPieces {
             .map_err(io_error(&path, "cannot open"))
             .and_then(|file| {
                 decoding(&path, || {
-                    open_parquet(&path, file, &self.layout, Some(self.rows))
+                    open_parquet_columns(&path, file, &self.layout, self.rows)
                 })
             });
-        Some(opened.map(|(schema, roles, reader)| {
+        Some(opened.map(|(schema, roles, readers)| {
             self.current = Some(ParquetPieces {
                 path,
                 schema,
                 roles,
-                reader,
+                readers,
                 next_row: 0,
                 yielded: false,
             });
@@ -993,12 +1092,7 @@ impl NumericPieces {
     /// The next piece of the current part, `None` when it has no more.
     fn next_of_part(&mut self) -> Option<Result<NumericTable, IoError>> {
         let part = self.current.as_mut()?;
-        let batch = decoding(&part.path, || {
-            part.reader
-                .next()
-                .transpose()
-                .map_err(arrow_error(&part.path))
-        });
+        let batch = part.next_batch();
         let batch = match batch {
             Ok(Some(batch)) => batch,
             Ok(None) if part.yielded => return None,

@@ -6,7 +6,7 @@ use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use arrow::array::new_empty_array;
+use arrow::array::{new_empty_array, ArrayRef};
 use arrow::compute::concat;
 use arrow::datatypes::{DataType, Field, SchemaRef};
 use arrow::record_batch::RecordBatch;
@@ -180,6 +180,11 @@ impl Default for TableOptions {
 /// unsharded run), nor on threads.
 const ENCODER_RUN_ROWS: usize = 8192;
 
+/// Columns a row group encodes at once, per thread: enough to keep the
+/// threads busy between windows, few enough that the window's encoded
+/// chunks (about a megabyte each) stay small beside the row group's rows.
+const COLUMNS_PER_THREAD: usize = 4;
+
 /// A Parquet file written a row group at a time, the row group's column
 /// chunks encoded and compressed in parallel (on rayon's current pool), then
 /// appended in column order: the bytes are those of one thread.
@@ -236,7 +241,12 @@ impl ParquetSink {
         Ok(())
     }
 
-    /// Writes the pending rows as one row group.
+    /// Writes the pending rows as one row group: its columns encoded a
+    /// window at a time (a few per thread, in parallel) while this thread
+    /// appends the window before, in column order. What the row group holds
+    /// at once is then its rows, which each column gives back as soon as it
+    /// is encoded, and two windows' encoded chunks, not every chunk of the
+    /// row group; and no thread waits for the appending.
     fn flush(&mut self) -> Result<(), ParquetError> {
         if self.pending_rows == 0 {
             return Ok(());
@@ -244,28 +254,50 @@ impl ParquetSink {
         let writers = self
             .columns
             .create_column_writers(self.file.flushed_row_groups().len())?;
-        // The leaf writers of each field (one, for a flat column).
-        let mut per_field: Vec<Vec<ArrowColumnWriter>> = (0..self.schema.fields().len())
-            .map(|_| Vec::new())
+        let fields = self.schema.fields();
+        // Each field's leaf writers (one, for a flat column) and arrays.
+        let mut per_field: Vec<(Vec<ArrowColumnWriter>, Vec<ArrayRef>)> = (0..fields.len())
+            .map(|_| (Vec::new(), Vec::with_capacity(self.pending.len())))
             .collect();
         for (writer, &field) in writers.into_iter().zip(&self.leaf_field) {
-            per_field[field].push(writer);
+            per_field[field].0.push(writer);
         }
-        let (pending, first_row) = (&self.pending, self.written_rows);
-        let chunks = per_field
-            .into_par_iter()
-            .enumerate()
-            .map(|(c, writers)| {
-                encode_column(&self.schema.fields()[c], pending, c, first_row, writers)
-            })
-            .collect::<Result<Vec<_>, ParquetError>>()?;
+        for batch in self.pending.drain(..) {
+            let (_, arrays, _) = batch.into_parts();
+            for (field, array) in per_field.iter_mut().zip(arrays) {
+                field.1.push(array);
+            }
+        }
+        let first_row = self.written_rows;
+        let window = COLUMNS_PER_THREAD * rayon::current_num_threads();
         let mut row_group = self.file.next_row_group()?;
-        for chunk in chunks.into_iter().flatten() {
-            chunk.append_to_row_group(&mut row_group)?;
+        let mut columns = per_field.into_iter().enumerate();
+        let mut encoded: Vec<ArrowColumnChunk> = Vec::new();
+        loop {
+            let next: Vec<_> = columns.by_ref().take(window).collect();
+            if next.is_empty() && encoded.is_empty() {
+                break;
+            }
+            let mut next_encoded = Ok(Vec::new());
+            let mut appended = Ok(());
+            rayon::in_place_scope(|scope| {
+                scope.spawn(|_| {
+                    next_encoded = next
+                        .into_par_iter()
+                        .map(|(c, (writers, arrays))| {
+                            encode_column(&fields[c], arrays, first_row, writers)
+                        })
+                        .collect::<Result<Vec<_>, ParquetError>>();
+                });
+                appended = encoded
+                    .drain(..)
+                    .try_for_each(|chunk| chunk.append_to_row_group(&mut row_group));
+            });
+            appended?;
+            encoded = next_encoded?.into_iter().flatten().collect();
         }
         row_group.close()?;
         self.written_rows += self.pending_rows;
-        self.pending.clear();
         self.pending_rows = 0;
         Ok(())
     }
@@ -276,24 +308,20 @@ impl ParquetSink {
     }
 }
 
-/// Column `c` of a row group's batches (the row group starting at the
-/// file's row `first_row`) through its leaf writers, in encoder runs.
+/// A column of a row group (its `arrays`, the row group starting at the
+/// file's row `first_row`) through its leaf writers, in encoder runs; the
+/// arrays are dropped once joined.
 fn encode_column(
     field: &Field,
-    batches: &[RecordBatch],
-    c: usize,
+    arrays: Vec<ArrayRef>,
     first_row: usize,
     mut writers: Vec<ArrowColumnWriter>,
 ) -> Result<Vec<ArrowColumnChunk>, ParquetError> {
-    let column = match batches {
-        [one] => Arc::clone(one.column(c)),
-        _ => concat(
-            &batches
-                .iter()
-                .map(|b| b.column(c).as_ref())
-                .collect::<Vec<_>>(),
-        )?,
+    let column = match arrays.as_slice() {
+        [one] => Arc::clone(one),
+        _ => concat(&arrays.iter().map(|a| a.as_ref()).collect::<Vec<_>>())?,
     };
+    drop(arrays);
     let mut offset = 0;
     while offset < column.len() {
         let row = first_row + offset;
