@@ -249,6 +249,17 @@ mod tests {
         names
     }
 
+    fn part_writer(dir: &Path, schema: SchemaRef, part_rows: usize) -> PartWriter {
+        PartWriter::create(
+            dir,
+            schema,
+            &Provenance::new(),
+            &TableOptions::default(),
+            part_rows,
+        )
+        .unwrap()
+    }
+
     fn x_column(dir: &Path) -> Vec<f64> {
         let layout = NumericLayout::new(&["x"], &["m"], 1, "a test table");
         read_numeric(dir, &layout).unwrap().columns.remove(0)
@@ -259,14 +270,7 @@ mod tests {
         let scratch = tempfile::tempdir().unwrap();
         let out = scratch.path().join("table");
         let schema = schema();
-        let mut writer = PartWriter::create(
-            &out,
-            schema.clone(),
-            &Provenance::new(),
-            &TableOptions::default(),
-            4,
-        )
-        .unwrap();
+        let mut writer = part_writer(&out, schema.clone(), 4);
         // Batches that straddle the parts' boundaries.
         for (from, rows) in [(0, 3), (3, 6), (9, 1)] {
             writer.write(&batch(&schema, from, rows)).unwrap();
@@ -294,14 +298,7 @@ mod tests {
         let out = scratch.path().join("table");
         std::fs::create_dir(&out).unwrap();
         std::fs::write(out.join("part-000007.parquet"), b"old").unwrap();
-        let writer = PartWriter::create(
-            &out,
-            schema(),
-            &Provenance::new(),
-            &TableOptions::default(),
-            4,
-        )
-        .unwrap();
+        let writer = part_writer(&out, schema(), 4);
         writer.finish().unwrap();
         assert_eq!(names(&out), ["part-000000.parquet"]);
         assert!(x_column(&out).is_empty());
@@ -313,14 +310,7 @@ mod tests {
         let scratch = tempfile::tempdir().unwrap();
         let out = scratch.path().join("table");
         let schema = schema();
-        let mut writer = PartWriter::create(
-            &out,
-            schema.clone(),
-            &Provenance::new(),
-            &TableOptions::default(),
-            2,
-        )
-        .unwrap();
+        let mut writer = part_writer(&out, schema.clone(), 2);
         writer.write(&batch(&schema, 0, 5)).unwrap();
         drop(writer);
         assert!(names(scratch.path()).is_empty());
