@@ -963,7 +963,7 @@ struct ParquetPieces {
 
 impl ParquetPieces {
     /// The next batch, its columns decoded in parallel (on the current
-    /// rayon pool); `None` at the end.
+    /// rayon pool); `None` at the end. An error is the first column's.
     fn next_batch(&mut self) -> Result<Option<RecordBatch>, IoError> {
         let path = &self.path;
         let columns = self
@@ -974,6 +974,8 @@ impl ParquetPieces {
                     reader.next().transpose().map_err(arrow_error(path))
                 })
             })
+            .collect::<Vec<_>>()
+            .into_iter()
             .collect::<Result<Vec<_>, _>>()?;
         if columns.iter().all(Option::is_none) {
             return Ok(None);
