@@ -330,7 +330,9 @@ fn python_mujoco_runs_the_exported_model_as_pardyn_computes_it() {
 /// page layout, float32 and integer columns, tiny row groups; pandas;
 /// polars; DuckDB, a file and a Hive-partitioned folder; Spark, a folder of
 /// part files), read by `pardyn inverse` with the efforts of the same
-/// values read from CSV, bit for bit (`tests/python/test_state_files.py`).
+/// values read from CSV, bit for bit; and the folder of parts `--part-rows`
+/// writes, read by pyarrow, polars and DuckDB as the single file
+/// (`tests/python/test_state_files.py`).
 #[test]
 fn python_tools_write_state_files_pardyn_inverse_reads() {
     if let Err(why) = python_has("numpy, pyarrow, pandas, polars, duckdb, pyspark") {
@@ -357,7 +359,7 @@ fn python_tools_write_state_files_pardyn_inverse_reads() {
     assert!(checks.status.success(), "{report}");
     let stdout = String::from_utf8_lossy(&checks.stdout);
     assert!(
-        stdout.lines().last() == Some("23 passed, 0 failed"),
+        stdout.lines().last() == Some("24 passed, 0 failed"),
         "{report}"
     );
 }

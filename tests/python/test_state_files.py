@@ -15,7 +15,9 @@ written as CSV (for float32 and integer columns: the CSV of the values
 widened to f64, which is exact). The states carry an `id` column, passed
 through, that identifies rows whatever order a dataset's parts give them;
 one row is out of reach and one has a null state cell, so statuses and
-`missing_input` are compared too (exit code 3).
+`missing_input` are compared too (exit code 3). Last, the folder of parts
+`PARDYN inverse --part-rows` writes must read, in pyarrow, polars and
+DuckDB, as the single file.
 The last line is `N passed, M failed`; the exit status is non-zero on failure.
 """
 
@@ -43,6 +45,7 @@ STATE_COLUMNS = ["x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz",
 ROWS = 1000
 OUT_OF_REACH_ROW = 17  # z far above the base: out_of_stroke
 NULL_ROW = 400          # a null in one state column: missing_input
+PART_ROWS = 300         # `--part-rows`: four parts, the last short
 HOME = {"x": 0.0, "y": 0.0, "z": 0.533, "roll": 0.0, "pitch": 0.0, "yaw": 0.0}
 
 CHECKS = Checks()
@@ -276,6 +279,37 @@ def main() -> int:
             got = inverse(pardyn, robot, path, folder / f"out-{n}.parquet")
             assert_same_efforts(got, references[kind])
         check(name, body)
+
+    def parts_read_as_the_single_file():
+        parts = folder / "out-parts"
+        done = subprocess.run(
+            [pardyn, "inverse", "--robot", robot, "--states", str(folder / "reference-f64.csv"),
+             "--out", str(parts), "-q", "--part-rows", str(PART_ROWS)],
+            capture_output=True, text=True)
+        assert done.returncode == 3, f"exit {done.returncode}\n{done.stderr}"
+        names = sorted(p.name for p in parts.iterdir())
+        assert names == [f"part-{k:06}.parquet" for k in range(math.ceil(ROWS / PART_ROWS))], names
+        single = pq.read_table(folder / "reference-f64.parquet")
+        glob = str(parts / "*.parquet")
+        read = {
+            "pyarrow": pq.read_table(parts),
+            "polars": pl.read_parquet(glob).to_arrow(),
+            # DuckDB keeps the files' and their rows' order by default.
+            "DuckDB": duckdb.sql(f"select * from read_parquet('{glob}')").to_arrow_table(),
+        }
+        for tool, table in read.items():
+            assert table.column_names == single.column_names, (tool, table.column_names)
+            for name in single.column_names:
+                got, want = table.column(name), single.column(name)
+                if pa.types.is_floating(want.type):
+                    # Bit for bit, NaN included.
+                    (gn, gv), (wn, wv) = bits(got), bits(want)
+                    assert (gn == wn).all() and (gv == wv).all(), f"{tool}: {name}"
+                else:
+                    assert got.to_pylist() == want.to_pylist(), f"{tool}: {name}"
+
+    check("pardyn inverse --part-rows: pyarrow, polars and DuckDB read the folder as the single "
+          "file", parts_read_as_the_single_file)
 
     if "session" in spark:
         spark["session"].stop()
