@@ -309,30 +309,63 @@ impl ParquetSink {
 }
 
 /// A column of a row group (its `arrays`, the row group starting at the
-/// file's row `first_row`) through its leaf writers, in encoder runs; the
-/// arrays are dropped once joined.
+/// file's row `first_row`) through its leaf writers, in encoder runs; each
+/// array is dropped once encoded. A run is a slice of one array, but for a
+/// run across arrays (pieces not a multiple of a run long), which is joined
+/// first: the row group is never copied whole.
 fn encode_column(
     field: &Field,
     arrays: Vec<ArrayRef>,
     first_row: usize,
     mut writers: Vec<ArrowColumnWriter>,
 ) -> Result<Vec<ArrowColumnChunk>, ParquetError> {
-    let column = match arrays.as_slice() {
-        [one] => Arc::clone(one),
-        _ => concat(&arrays.iter().map(|a| a.as_ref()).collect::<Vec<_>>())?,
-    };
-    drop(arrays);
-    let mut offset = 0;
-    while offset < column.len() {
-        let row = first_row + offset;
-        let run = (ENCODER_RUN_ROWS - row % ENCODER_RUN_ROWS).min(column.len() - offset);
-        let leaves = compute_leaves(field, &column.slice(offset, run))?;
-        for (writer, leaf) in writers.iter_mut().zip(&leaves) {
-            writer.write(leaf)?;
+    let mut row = first_row;
+    // The rows of a run begun in an array before the current one.
+    let mut carried: Vec<ArrayRef> = Vec::new();
+    let mut carried_rows = 0;
+    for array in arrays {
+        let mut offset = 0;
+        while offset < array.len() {
+            let run_left = ENCODER_RUN_ROWS - (row + carried_rows) % ENCODER_RUN_ROWS;
+            let take = run_left.min(array.len() - offset);
+            let part = array.slice(offset, take);
+            offset += take;
+            if take < run_left {
+                carried_rows += take;
+                carried.push(part);
+                continue;
+            }
+            let run = if carried.is_empty() {
+                part
+            } else {
+                carried.push(part);
+                let joined = concat(&carried.iter().map(|a| a.as_ref()).collect::<Vec<_>>())?;
+                carried.clear();
+                carried_rows = 0;
+                joined
+            };
+            row += run.len();
+            encode_run(field, &run, &mut writers)?;
         }
-        offset += run;
+    }
+    if !carried.is_empty() {
+        let run = concat(&carried.iter().map(|a| a.as_ref()).collect::<Vec<_>>())?;
+        encode_run(field, &run, &mut writers)?;
     }
     writers.into_iter().map(ArrowColumnWriter::close).collect()
+}
+
+/// One encoder run of a column through its leaf writers.
+fn encode_run(
+    field: &Field,
+    run: &ArrayRef,
+    writers: &mut [ArrowColumnWriter],
+) -> Result<(), ParquetError> {
+    let leaves = compute_leaves(field, run)?;
+    for (writer, leaf) in writers.iter_mut().zip(&leaves) {
+        writer.write(leaf)?;
+    }
+    Ok(())
 }
 
 /// Writes one RecordBatch (or several, streamed) to CSV or Parquet chosen by
@@ -705,6 +738,7 @@ mod tests {
     use arrow::array::{
         Array, ArrayRef, BooleanArray, Float32Array, Float64Array, Int32Array, StringArray,
     };
+    use arrow::compute::concat_batches;
     use arrow::datatypes::Schema;
     use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
     use std::sync::Arc;
@@ -813,6 +847,46 @@ mod tests {
         assert_eq!(f.metadata().get(UNIT_KEY).map(String::as_str), Some("m/s"));
         let f = field_with_unit("n", DataType::Int32, true, "");
         assert_eq!(f.metadata().get(UNIT_KEY).map(String::as_str), Some(""));
+    }
+
+    /// The same rows written in batches that cut encoder runs anywhere
+    /// (and row groups that do too) give the bytes of one batch: a run
+    /// across batches is joined before it is encoded.
+    #[test]
+    fn parquet_bytes_do_not_depend_on_batching() {
+        let dir = tempfile::tempdir().unwrap();
+        let schema = sample_schema();
+        // Row groups past a data page's megabyte, so that where a column
+        // writer is handed its rows decides where its pages end.
+        let rows = 40 * ENCODER_RUN_ROWS + 40;
+        let one = concat_batches(
+            &schema,
+            &(0..rows / 8)
+                .map(|k| sample_batch(&schema, 8 * k as i32))
+                .collect::<Vec<_>>(),
+        )
+        .unwrap();
+        let options = TableOptions {
+            row_group_rows: 30 * ENCODER_RUN_ROWS + 1000,
+            ..TableOptions::default()
+        };
+        let write = |name: &str, batch_rows: usize| {
+            let path = dir.path().join(name);
+            let mut writer =
+                TableWriter::create_with(&path, Arc::clone(&schema), &provenance(), &options)
+                    .unwrap();
+            for start in (0..one.num_rows()).step_by(batch_rows) {
+                let rows = batch_rows.min(one.num_rows() - start);
+                writer.write(&one.slice(start, rows)).unwrap();
+            }
+            writer.finish().unwrap();
+            std::fs::read(path).unwrap()
+        };
+        let whole = write("whole.parquet", rows);
+        for batch_rows in [7777, ENCODER_RUN_ROWS + 1] {
+            let cut = write("cut.parquet", batch_rows);
+            assert!(whole == cut, "batches of {batch_rows} rows: other bytes");
+        }
     }
 
     #[test]
