@@ -362,11 +362,14 @@ pub fn inverse(args: InverseArgs) -> anyhow::Result<ExitCode> {
         args.run.quiet,
         &pool,
         |table, states, progress| {
-            let results = pool.install(|| {
-                exec::inverse_columns(&loaded.robot, states, args.run.chunk as usize, progress)
+            // The output's columns on the pool too: with `--threads 1`, one thread.
+            let (results, batch) = pool.install(|| {
+                let results =
+                    exec::inverse_columns(&loaded.robot, states, args.run.chunk as usize, progress);
+                let batch = output::inverse_table(&loaded.robot, &table.passthrough, &results);
+                (results, batch)
             });
-            let batch = output::inverse_table(&loaded.robot, &table.passthrough, &results)?;
-            Ok((batch, results.status))
+            Ok((batch?, results.status))
         },
     )?;
     Ok(report(&args.out, &counts, args.run.quiet))
@@ -422,17 +425,18 @@ pub fn direct(args: DirectArgs) -> anyhow::Result<ExitCode> {
                     .get(i)
                     .map_or(none.as_slice(), Vec::as_slice)
             });
-            let results = pool.install(|| {
-                exec::direct_columns(
+            let (results, batch) = pool.install(|| {
+                let results = exec::direct_columns(
                     &loaded.robot,
                     states,
                     tau,
                     args.run.chunk as usize,
                     progress,
-                )
+                );
+                let batch = output::direct_table(&table.passthrough, &results);
+                (results, batch)
             });
-            let batch = output::direct_table(&table.passthrough, &results)?;
-            Ok((batch, results.status, table.missing))
+            Ok((batch?, results.status, table.missing))
         },
     )?;
     Ok(report(&args.out, &counts, args.run.quiet))
