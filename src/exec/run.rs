@@ -6,7 +6,6 @@
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::sync_channel;
 use std::sync::Arc;
 
 use crate::dynamics::{
@@ -827,40 +826,35 @@ pub fn run_ranges<B: RowBuilder, S: ChunkSink<Rows = B::Rows>>(
         return consume(plan, std::iter::once(results), sink, on_stripe);
     }
 
-    std::thread::scope(|scope| -> Result<(), RunError> {
-        let (tx, rx) = sync_channel::<Vec<Computed<B::Rows>>>(1);
-        let consumer = scope.spawn(move || consume(plan, rx.into_iter(), sink, on_stripe));
-        let mut failure: Option<SinkError> = None;
-        let mut interrupted = false;
-        loop {
-            if stopped(options) {
-                interrupted = true;
-                break;
+    // Each window is consumed (its rows written, their column chunks
+    // encoded) while the next computes, both on the caller's pool: one
+    // pool for all the work, so that `--threads` counts every thread.
+    let mut consumer = Consumer::new(plan);
+    let mut previous: Option<Vec<Computed<B::Rows>>> = None;
+    loop {
+        if stopped(options) {
+            // What was computed is kept (a checkpointed run's segments).
+            if let Some(results) = previous.take() {
+                consumer.window(results, sink, on_stripe)?;
             }
-            let batch: Vec<Work<'_>> = works.by_ref().take(window).collect();
-            if batch.is_empty() {
-                break;
-            }
-            let results = match compute(batch) {
-                Ok(r) => r,
-                Err(e) => {
-                    failure = Some(e);
-                    break;
-                }
-            };
-            if tx.send(results).is_err() {
-                break;
-            }
-        }
-        drop(tx);
-        consumer
-            .join()
-            .unwrap_or_else(|panic| std::panic::resume_unwind(panic))?;
-        if interrupted {
             return Err(RunError::Interrupted);
         }
-        failure.map_or(Ok(()), |e| Err(RunError::Output(e)))
-    })
+        let batch: Vec<Work<'_>> = works.by_ref().take(window).collect();
+        let (computed, consumed) = rayon::join(
+            || (!batch.is_empty()).then(|| compute(batch)),
+            || match previous.take() {
+                Some(results) => consumer.window(results, sink, on_stripe),
+                None => Ok(()),
+            },
+        );
+        consumed?;
+        match computed {
+            Some(results) => previous = Some(results.map_err(RunError::Output)?),
+            None => break,
+        }
+    }
+    consumer.finish(on_stripe);
+    Ok(())
 }
 
 /// A chunk's results and the rows built from them.
@@ -874,8 +868,33 @@ fn consume<S: ChunkSink>(
     sink: &mut S,
     on_stripe: &mut (dyn FnMut(StripeEnvelope) + Send),
 ) -> Result<(), RunError> {
-    let mut reducer = StripeReducer::new(plan);
+    let mut consumer = Consumer::new(plan);
     for results in windows {
+        consumer.window(results, sink, on_stripe)?;
+    }
+    consumer.finish(on_stripe);
+    Ok(())
+}
+
+/// [`consume`] a window at a time.
+struct Consumer {
+    reducer: StripeReducer,
+}
+
+impl Consumer {
+    fn new(plan: &Plan) -> Self {
+        Self {
+            reducer: StripeReducer::new(plan),
+        }
+    }
+
+    /// The next window's blocks into stripes, its rows into `sink`.
+    fn window<S: ChunkSink>(
+        &mut self,
+        results: Vec<Computed<S::Rows>>,
+        sink: &mut S,
+        on_stripe: &mut (dyn FnMut(StripeEnvelope) + Send),
+    ) -> Result<(), RunError> {
         for (result, chunk_rows) in results {
             let chunk = result.chunk;
             let chunk_end = chunk.start + chunk.len as u64;
@@ -888,7 +907,7 @@ fn consume<S: ChunkSink>(
                 } else {
                     start + REDUCTION_BLOCK as u64
                 };
-                if let Some(stripe) = reducer.add_block(chunk.job, start, end, block) {
+                if let Some(stripe) = self.reducer.add_block(chunk.job, start, end, block) {
                     on_stripe(stripe);
                 }
             }
@@ -896,11 +915,15 @@ fn consume<S: ChunkSink>(
                 sink.write(r).map_err(RunError::Output)?;
             }
         }
+        Ok(())
     }
-    for stripe in reducer.finish() {
-        on_stripe(stripe);
+
+    /// The stripes still open, in order.
+    fn finish(self, on_stripe: &mut (dyn FnMut(StripeEnvelope) + Send)) {
+        for stripe in self.reducer.finish() {
+            on_stripe(stripe);
+        }
     }
-    Ok(())
 }
 
 fn stopped(options: &RunOptions) -> bool {
