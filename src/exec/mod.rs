@@ -13,8 +13,8 @@ pub mod stripes;
 use rayon::prelude::*;
 
 pub use run::{
-    create_out_dir, default_out_dir, load_state, run_ranges, ChunkResult, RunError, RunOptions,
-    RunSummary, SampleRange, REDUCTION_BLOCK,
+    create_out_dir, default_out_dir, load_motion, load_state, run_ranges, ChunkResult, RunError,
+    RunOptions, RunSummary, SampleRange, REDUCTION_BLOCK,
 };
 
 use crate::dynamics::{inverse_dynamics_with, RobotDynamics, Workspace};

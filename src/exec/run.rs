@@ -139,7 +139,7 @@ pub fn load_state(pose: &State, kind: &LoadKind) -> State {
 
 /// The 12 twist and acceleration columns (`vx` .. `dwz`) a load case puts
 /// on every grid pose.
-fn load_motion(kind: &LoadKind) -> [Real; 12] {
+pub fn load_motion(kind: &LoadKind) -> [Real; 12] {
     let mut m = [0.0; 12];
     match kind {
         LoadKind::Static => {}

@@ -9,10 +9,11 @@ use arrow::datatypes::{DataType, Field, Schema, SchemaRef};
 use arrow::record_batch::RecordBatch;
 
 use super::tables::{
-    joint_position_column, nullable_column, per_leg, robot_provenance, status_column, OutputError,
+    column_with_validity, nullable_column, per_leg, robot_provenance, status_column, validity,
+    OutputError,
 };
 use crate::envelope::{most_loaded, CaseEnvelope};
-use crate::exec::{load_state, ChunkResult};
+use crate::exec::{load_motion, ChunkResult};
 use crate::io::{field_with_unit, sha256_hex, Provenance};
 use crate::math::Real;
 use crate::model::{Actuator, Robot};
@@ -97,67 +98,77 @@ pub fn samples_schema(robot: &Robot) -> SchemaRef {
 
 /// The rows of one chunk: one per sample and case, except for worst-case
 /// load cases, which stand for a set of states and appear in
-/// `workspace.parquet` only.
+/// `workspace.parquet` only. `schema` is [`samples_schema`] of the
+/// workload's robot. Built column by column from the chunk's results,
+/// without a row in between: this runs for every sample of a run.
 pub fn samples_batch(
     workload: &Workload,
     plan: &Plan,
     result: &ChunkResult,
+    schema: &SchemaRef,
 ) -> Result<RecordBatch, OutputError> {
     let job = &plan.jobs[result.chunk.job];
-    let mut rows: Vec<(u32, Real, State, usize)> = Vec::with_capacity(result.status.len());
-    for (s, state) in result.states.iter().enumerate() {
-        let state = State::from_array(state);
-        for c in 0..job.cases {
-            let case = &plan.cases[job.first_case + c];
-            let state = match (job.source, case.load) {
-                (Source::Workspace(w), Some(l)) => {
-                    let kind = &workload.workspaces[w].loads[l].kind;
-                    if matches!(kind, LoadKind::WorstAcceleration { .. }) {
-                        continue;
-                    }
-                    load_state(&state, kind)
+    // Per case with rows: its id, and the twist and acceleration a sweep's
+    // load puts on every pose (`load_state`).
+    let mut cases: Vec<(usize, u32, Option<[Real; 12]>)> = Vec::with_capacity(job.cases);
+    for c in 0..job.cases {
+        let case = &plan.cases[job.first_case + c];
+        match (job.source, case.load) {
+            (Source::Workspace(w), Some(l)) => {
+                let kind = &workload.workspaces[w].loads[l].kind;
+                if !matches!(kind, LoadKind::WorstAcceleration { .. }) {
+                    cases.push((c, case.id, Some(load_motion(kind))));
                 }
-                _ => state,
-            };
-            rows.push((case.id, result.time[s], state, s * job.cases + c));
+            }
+            _ => cases.push((c, case.id, None)),
         }
     }
-    let mut columns: Vec<ArrayRef> = vec![
-        Arc::new(rows.iter().map(|r| r.0).collect::<UInt32Array>()),
-        floats(rows.iter().map(|r| r.1)),
-    ];
-    let arrays: Vec<[Real; 18]> = rows.iter().map(|r| r.2.to_array()).collect();
-    for k in 0..18 {
-        columns.push(Arc::new(Float64Array::from_iter_values(
-            arrays.iter().map(|a| a[k]),
-        )));
-    }
-    let status: Vec<Status> = rows.iter().map(|r| result.status[r.3]).collect();
-    let ok = |r: &(u32, Real, State, usize), x: Real| {
-        if result.status[r.3] == Status::Ok {
-            x
-        } else {
-            Real::NAN
-        }
+    // Each row's sample, its case among `cases`, and its results' index.
+    let rows: Vec<(usize, usize, usize)> = (0..result.states.len())
+        .flat_map(|s| {
+            cases
+                .iter()
+                .enumerate()
+                .map(move |(k, &(c, _, _))| (s, k, s * job.cases + c))
+        })
+        .collect();
+    let n = rows.len();
+    let status: Vec<Status> = rows.iter().map(|r| result.status[r.2]).collect();
+    let floats = |value: &dyn Fn(&(usize, usize, usize)) -> Real| -> Vec<Real> {
+        rows.iter().map(value).collect()
     };
+    let mut columns: Vec<ArrayRef> = Vec::with_capacity(schema.fields().len());
+    columns.push(Arc::new(UInt32Array::from_iter_values(
+        rows.iter().map(|r| cases[r.1].1),
+    )));
+    let t = floats(&|r| result.time[r.0]);
+    let valid = validity(n, |r| !t[r].is_nan());
+    columns.push(column_with_validity(t, valid));
+    for j in 0..18 {
+        let values = floats(&|r| match cases[r.1].2 {
+            Some(motion) if j >= 6 => motion[j - 6],
+            _ => result.states[r.0][j],
+        });
+        columns.push(Arc::new(Float64Array::from(values)));
+    }
     let actuators = workload.robot.legs.len();
     for i in 0..actuators {
-        let q: Vec<Real> = rows.iter().map(|r| result.demand[r.3][i].q).collect();
-        columns.push(joint_position_column(&q, &status));
+        let q = floats(&|r| result.demand[r.2][i].q);
+        let valid = validity(n, |r| status[r].has_joint_positions() && q[r].is_finite());
+        columns.push(column_with_validity(q, valid));
+    }
+    let ok_only = |value: Vec<Real>| {
+        let valid = validity(n, |r| status[r] == Status::Ok && !value[r].is_nan());
+        column_with_validity(value, valid)
+    };
+    for i in 0..actuators {
+        columns.push(ok_only(floats(&|r| result.demand[r.2][i].qd)));
     }
     for i in 0..actuators {
-        columns.push(floats(rows.iter().map(|r| ok(r, result.demand[r.3][i].qd))));
-    }
-    for i in 0..actuators {
-        columns.push(floats(
-            rows.iter().map(|r| ok(r, result.demand[r.3][i].tau_lo)),
-        ));
+        columns.push(ok_only(floats(&|r| result.demand[r.2][i].tau_lo)));
     }
     columns.push(status_column(&status));
-    Ok(RecordBatch::try_new(
-        samples_schema(&workload.robot),
-        columns,
-    )?)
+    Ok(RecordBatch::try_new(Arc::clone(schema), columns)?)
 }
 
 /// The columns of `workspace.parquet`: the union of every sweep's load

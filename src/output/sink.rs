@@ -40,6 +40,8 @@ pub struct TableRows<'a> {
     plan: &'a Plan,
     tables: Tables,
     workspace: WorkspaceColumns,
+    /// `samples`' schema, made once.
+    samples: SchemaRef,
 }
 
 impl<'a> TableRows<'a> {
@@ -50,6 +52,7 @@ impl<'a> TableRows<'a> {
             plan,
             tables,
             workspace: WorkspaceColumns::new(workload),
+            samples: super::samples_schema(&workload.robot),
         }
     }
 }
@@ -75,7 +78,7 @@ impl RowBuilder for TableRows<'_> {
         let sweep = matches!(self.plan.jobs[r.chunk.job].source, Source::Workspace(_));
         let mut rows = TableRowsOf::default();
         if self.tables.samples {
-            rows.samples = Some(samples_batch(self.workload, self.plan, r)?);
+            rows.samples = Some(samples_batch(self.workload, self.plan, r, &self.samples)?);
         }
         if self.tables.workspace && sweep {
             rows.workspace = Some(self.workspace.batch(self.workload, self.plan, r)?);

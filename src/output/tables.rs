@@ -35,28 +35,33 @@ pub fn per_leg(name: &str) -> [String; LEGS] {
 
 /// Which of `n` rows hold a value (`valid`), as an Arrow validity: `None`
 /// when every row does, as Arrow's builders leave it.
-fn validity(n: usize, valid: impl FnMut(usize) -> bool) -> Option<NullBuffer> {
+pub(super) fn validity(n: usize, valid: impl FnMut(usize) -> bool) -> Option<NullBuffer> {
     Some(NullBuffer::new(BooleanBuffer::collect_bool(n, valid))).filter(|v| v.null_count() > 0)
 }
 
 /// `values` as a float column with `validity`, the slots of its nulls
 /// zeroed (as Arrow's builders leave them). Built from a bitmap rather
 /// than from `Option`s: this runs for every output column of every piece.
-fn column_with_validity(values: &[Real], validity: Option<NullBuffer>) -> ArrayRef {
-    let values: Vec<Real> = match &validity {
-        None => values.to_vec(),
-        Some(v) => values
-            .iter()
-            .enumerate()
-            .map(|(r, x)| if v.is_valid(r) { *x } else { 0.0 })
-            .collect(),
-    };
+pub(super) fn column_with_validity(
+    mut values: Vec<Real>,
+    validity: Option<NullBuffer>,
+) -> ArrayRef {
+    if let Some(v) = &validity {
+        for (r, x) in values.iter_mut().enumerate() {
+            if v.is_null(r) {
+                *x = 0.0;
+            }
+        }
+    }
     Arc::new(Float64Array::new(values.into(), validity))
 }
 
 /// A float column where NaN means "not computed" and becomes null.
 pub fn nullable_column(values: &[Real]) -> ArrayRef {
-    column_with_validity(values, validity(values.len(), |r| !values[r].is_nan()))
+    column_with_validity(
+        values.to_vec(),
+        validity(values.len(), |r| !values[r].is_nan()),
+    )
 }
 
 /// The validity of the columns whose values exist only where the status
@@ -69,10 +74,10 @@ fn ok_rows(status: &[Status]) -> Option<NullBuffer> {
 /// [`ok_rows`] of `status`, shared by a table's columns.
 fn ok_only_column(values: &[Real], status: &[Status], ok: &Option<NullBuffer>) -> ArrayRef {
     if values.len() == status.len() {
-        column_with_validity(values, ok.clone())
+        column_with_validity(values.to_vec(), ok.clone())
     } else {
         let n = values.len().min(status.len());
-        column_with_validity(&values[..n], ok_rows(&status[..n]))
+        column_with_validity(values[..n].to_vec(), ok_rows(&status[..n]))
     }
 }
 
@@ -83,7 +88,7 @@ pub fn joint_position_column(values: &[Real], status: &[Status]) -> ArrayRef {
     let valid = validity(values.len(), |r| {
         status[r].has_joint_positions() && values[r].is_finite()
     });
-    column_with_validity(values, valid)
+    column_with_validity(values.to_vec(), valid)
 }
 
 /// The status column.
