@@ -134,18 +134,18 @@ pub fn samples_batch(
         .collect();
     let n = rows.len();
     let status: Vec<Status> = rows.iter().map(|r| result.status[r.2]).collect();
-    let floats = |value: &dyn Fn(&(usize, usize, usize)) -> Real| -> Vec<Real> {
+    fn gather(rows: &[(usize, usize, usize)], value: impl Fn(&(usize, usize, usize)) -> Real) -> Vec<Real> {
         rows.iter().map(value).collect()
-    };
+    }
     let mut columns: Vec<ArrayRef> = Vec::with_capacity(schema.fields().len());
     columns.push(Arc::new(UInt32Array::from_iter_values(
         rows.iter().map(|r| cases[r.1].1),
     )));
-    let t = floats(&|r| result.time[r.0]);
+    let t = gather(&rows, |r| result.time[r.0]);
     let valid = validity(n, |r| !t[r].is_nan());
     columns.push(column_with_validity(t, valid));
     for j in 0..18 {
-        let values = floats(&|r| match cases[r.1].2 {
+        let values = gather(&rows, |r| match cases[r.1].2 {
             Some(motion) if j >= 6 => motion[j - 6],
             _ => result.states[r.0][j],
         });
@@ -153,7 +153,7 @@ pub fn samples_batch(
     }
     let actuators = workload.robot.legs.len();
     for i in 0..actuators {
-        let q = floats(&|r| result.demand[r.2][i].q);
+        let q = gather(&rows, |r| result.demand[r.2][i].q);
         let valid = validity(n, |r| status[r].has_joint_positions() && q[r].is_finite());
         columns.push(column_with_validity(q, valid));
     }
@@ -162,10 +162,10 @@ pub fn samples_batch(
         column_with_validity(value, valid)
     };
     for i in 0..actuators {
-        columns.push(ok_only(floats(&|r| result.demand[r.2][i].qd)));
+        columns.push(ok_only(gather(&rows, |r| result.demand[r.2][i].qd)));
     }
     for i in 0..actuators {
-        columns.push(ok_only(floats(&|r| result.demand[r.2][i].tau_lo)));
+        columns.push(ok_only(gather(&rows, |r| result.demand[r.2][i].tau_lo)));
     }
     columns.push(status_column(&status));
     Ok(RecordBatch::try_new(Arc::clone(schema), columns)?)
