@@ -1,7 +1,8 @@
 //! The run engine: a workload's plan computed chunk by chunk across
-//! rayon's threads, reduced and handed to a sink in sample order by one
-//! consumer thread, so that memory stays flat however many samples there
-//! are and results are identical whatever the threads and chunk size.
+//! rayon's threads, reduced and handed to a sink in sample order a window
+//! of chunks at a time, each window while the next computes, so that
+//! memory stays flat however many samples there are and results are
+//! identical whatever the threads and chunk size.
 
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
@@ -815,17 +816,6 @@ pub fn run_ranges<B: RowBuilder, S: ChunkSink<Rows = B::Rows>>(
             .collect::<Result<_, _>>()?;
         Ok(done.into_iter().flatten().collect())
     };
-    let total = works.clone().count();
-    if total <= window {
-        // One window (a small run, a design variant's duty): computed, then
-        // consumed here, without a consumer thread to start.
-        if stopped(options) {
-            return Err(RunError::Interrupted);
-        }
-        let results = compute(works.collect()).map_err(RunError::Output)?;
-        return consume(plan, std::iter::once(results), sink, on_stripe);
-    }
-
     // Each window is consumed (its rows written, their column chunks
     // encoded) while the next computes, both on the caller's pool: one
     // pool for all the work, so that `--threads` counts every thread.
@@ -860,23 +850,8 @@ pub fn run_ranges<B: RowBuilder, S: ChunkSink<Rows = B::Rows>>(
 /// A chunk's results and the rows built from them.
 type Computed<R> = (ChunkResult, Option<R>);
 
-/// Reduces windows of computed chunks in order: blocks into stripes (to
-/// `on_stripe`), rows into `sink`.
-fn consume<S: ChunkSink>(
-    plan: &Plan,
-    windows: impl Iterator<Item = Vec<Computed<S::Rows>>>,
-    sink: &mut S,
-    on_stripe: &mut (dyn FnMut(StripeEnvelope) + Send),
-) -> Result<(), RunError> {
-    let mut consumer = Consumer::new(plan);
-    for results in windows {
-        consumer.window(results, sink, on_stripe)?;
-    }
-    consumer.finish(on_stripe);
-    Ok(())
-}
-
-/// [`consume`] a window at a time.
+/// Reduces windows of computed chunks in order, a window at a time:
+/// blocks into stripes (to `on_stripe`), rows into the sink.
 struct Consumer {
     reducer: StripeReducer,
 }

@@ -1,7 +1,7 @@
 //! Where the rows of computed chunks go. The engine knows no output
 //! format: a [`RowBuilder`] turns each chunk's results into rows on the
-//! worker threads (in parallel), and a [`ChunkSink`] takes them on one
-//! consumer thread in sample order. pardyn's Parquet tables
+//! worker threads (in parallel), and a [`ChunkSink`] takes them in sample
+//! order, one chunk after the other. pardyn's Parquet tables
 //! ([`crate::output::TableRows`], [`crate::output::TableSink`]) serve plain
 //! runs and the segments of sharded and resumable runs alike.
 
@@ -38,7 +38,8 @@ pub trait RowBuilder: Sync {
     fn rows(&self, result: &ChunkResult) -> Result<Option<Self::Rows>, SinkError>;
 }
 
-/// Takes the chunks' rows in sample order, on the consumer thread.
+/// Takes the chunks' rows in sample order, one chunk after the other
+/// (while the workers compute the next window of chunks).
 pub trait ChunkSink: Send {
     /// What it takes.
     type Rows: Send;

@@ -134,7 +134,10 @@ pub fn samples_batch(
         .collect();
     let n = rows.len();
     let status: Vec<Status> = rows.iter().map(|r| result.status[r.2]).collect();
-    fn gather(rows: &[(usize, usize, usize)], value: impl Fn(&(usize, usize, usize)) -> Real) -> Vec<Real> {
+    fn gather(
+        rows: &[(usize, usize, usize)],
+        value: impl Fn(&(usize, usize, usize)) -> Real,
+    ) -> Vec<Real> {
         rows.iter().map(value).collect()
     }
     let mut columns: Vec<ArrayRef> = Vec::with_capacity(schema.fields().len());
