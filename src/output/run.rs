@@ -123,32 +123,29 @@ pub fn samples_batch(
             _ => cases.push((c, case.id, None)),
         }
     }
-    // Each row's sample, its case among `cases`, and its results' index.
-    let rows: Vec<(usize, usize, usize)> = (0..result.states.len())
-        .flat_map(|s| {
-            cases
-                .iter()
-                .enumerate()
-                .map(move |(k, &(c, _, _))| (s, k, s * job.cases + c))
-        })
-        .collect();
+    let rows = if job.cases == 1 && cases.len() == 1 {
+        ChunkRows::OnePerSample(result.states.len())
+    } else {
+        ChunkRows::Listed(
+            (0..result.states.len())
+                .flat_map(|s| {
+                    cases
+                        .iter()
+                        .enumerate()
+                        .map(move |(k, &(c, _, _))| (s, k, s * job.cases + c))
+                })
+                .collect(),
+        )
+    };
     let n = rows.len();
-    let status: Vec<Status> = rows.iter().map(|r| result.status[r.2]).collect();
-    fn gather(
-        rows: &[(usize, usize, usize)],
-        value: impl Fn(&(usize, usize, usize)) -> Real,
-    ) -> Vec<Real> {
-        rows.iter().map(value).collect()
-    }
+    let status: Vec<Status> = rows.map(|r| result.status[r.2]);
     let mut columns: Vec<ArrayRef> = Vec::with_capacity(schema.fields().len());
-    columns.push(Arc::new(UInt32Array::from_iter_values(
-        rows.iter().map(|r| cases[r.1].1),
-    )));
-    let t = gather(&rows, |r| result.time[r.0]);
+    columns.push(Arc::new(UInt32Array::from(rows.map(|r| cases[r.1].1))));
+    let t = rows.map(|r| result.time[r.0]);
     let valid = validity(n, |r| !t[r].is_nan());
     columns.push(column_with_validity(t, valid));
     for j in 0..18 {
-        let values = gather(&rows, |r| match cases[r.1].2 {
+        let values = rows.map(|r| match cases[r.1].2 {
             Some(motion) if j >= 6 => motion[j - 6],
             _ => result.states[r.0][j],
         });
@@ -156,7 +153,7 @@ pub fn samples_batch(
     }
     let actuators = workload.robot.legs.len();
     for i in 0..actuators {
-        let q = gather(&rows, |r| result.demand[r.2][i].q);
+        let q = rows.map(|r| result.demand[r.2][i].q);
         let valid = validity(n, |r| status[r].has_joint_positions() && q[r].is_finite());
         columns.push(column_with_validity(q, valid));
     }
@@ -165,13 +162,39 @@ pub fn samples_batch(
         column_with_validity(value, valid)
     };
     for i in 0..actuators {
-        columns.push(ok_only(gather(&rows, |r| result.demand[r.2][i].qd)));
+        columns.push(ok_only(rows.map(|r| result.demand[r.2][i].qd)));
     }
     for i in 0..actuators {
-        columns.push(ok_only(gather(&rows, |r| result.demand[r.2][i].tau_lo)));
+        columns.push(ok_only(rows.map(|r| result.demand[r.2][i].tau_lo)));
     }
     columns.push(status_column(&status));
     Ok(RecordBatch::try_new(Arc::clone(schema), columns)?)
+}
+
+/// A chunk's rows of `samples.parquet`, each as its sample, its case among
+/// those with rows, and its results' index.
+enum ChunkRows {
+    /// A job of one case: row, sample and index alike (the common sweep
+    /// and every trajectory), without a list to read.
+    OnePerSample(usize),
+    Listed(Vec<(usize, usize, usize)>),
+}
+
+impl ChunkRows {
+    fn len(&self) -> usize {
+        match self {
+            Self::OnePerSample(n) => *n,
+            Self::Listed(rows) => rows.len(),
+        }
+    }
+
+    /// A column's values, row by row.
+    fn map<T>(&self, value: impl Fn((usize, usize, usize)) -> T) -> Vec<T> {
+        match self {
+            Self::OnePerSample(n) => (0..*n).map(|s| value((s, 0, s))).collect(),
+            Self::Listed(rows) => rows.iter().map(|&r| value(r)).collect(),
+        }
+    }
 }
 
 /// The columns of `workspace.parquet`: the union of every sweep's load
