@@ -319,49 +319,42 @@ fn encode_column(
     first_row: usize,
     mut writers: Vec<ArrowColumnWriter>,
 ) -> Result<Vec<ArrowColumnChunk>, ParquetError> {
+    // The file's row after the last one taken, and the slices taken of the
+    // run it is in.
     let mut row = first_row;
-    // The rows of a run begun in an array before the current one.
-    let mut carried: Vec<ArrayRef> = Vec::new();
-    let mut carried_rows = 0;
+    let mut run: Vec<ArrayRef> = Vec::new();
     for array in arrays {
         let mut offset = 0;
         while offset < array.len() {
-            let run_left = ENCODER_RUN_ROWS - (row + carried_rows) % ENCODER_RUN_ROWS;
+            let run_left = ENCODER_RUN_ROWS - row % ENCODER_RUN_ROWS;
             let take = run_left.min(array.len() - offset);
-            let part = array.slice(offset, take);
+            run.push(array.slice(offset, take));
             offset += take;
-            if take < run_left {
-                carried_rows += take;
-                carried.push(part);
-                continue;
+            row += take;
+            if take == run_left {
+                encode_run(field, &mut run, &mut writers)?;
             }
-            let run = if carried.is_empty() {
-                part
-            } else {
-                carried.push(part);
-                let joined = concat(&carried.iter().map(|a| a.as_ref()).collect::<Vec<_>>())?;
-                carried.clear();
-                carried_rows = 0;
-                joined
-            };
-            row += run.len();
-            encode_run(field, &run, &mut writers)?;
         }
     }
-    if !carried.is_empty() {
-        let run = concat(&carried.iter().map(|a| a.as_ref()).collect::<Vec<_>>())?;
-        encode_run(field, &run, &mut writers)?;
+    if !run.is_empty() {
+        encode_run(field, &mut run, &mut writers)?;
     }
     writers.into_iter().map(ArrowColumnWriter::close).collect()
 }
 
-/// One encoder run of a column through its leaf writers.
+/// One encoder run of a column (its slices, emptied; joined if more than
+/// one) through its leaf writers.
 fn encode_run(
     field: &Field,
-    run: &ArrayRef,
+    slices: &mut Vec<ArrayRef>,
     writers: &mut [ArrowColumnWriter],
 ) -> Result<(), ParquetError> {
-    let leaves = compute_leaves(field, run)?;
+    let run = match slices.as_slice() {
+        [one] => Arc::clone(one),
+        _ => concat(&slices.iter().map(|a| a.as_ref()).collect::<Vec<_>>())?,
+    };
+    slices.clear();
+    let leaves = compute_leaves(field, &run)?;
     for (writer, leaf) in writers.iter_mut().zip(&leaves) {
         writer.write(leaf)?;
     }
