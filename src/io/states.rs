@@ -767,7 +767,7 @@ fn read_parquet(path: &Path, layout: &NumericLayout) -> Result<NumericTable, IoE
         });
     }
     let (schema, roles, batch) = decoding(path, || {
-        let (schema, roles, reader) = open_parquet(path, file, layout, None)?;
+        let (schema, roles, reader) = open_parquet(path, file, layout)?;
         let batches = reader
             .collect::<Result<Vec<RecordBatch>, ArrowError>>()
             .map_err(arrow_error(path))?;
@@ -777,20 +777,15 @@ fn read_parquet(path: &Path, layout: &NumericLayout) -> Result<NumericTable, IoE
     parquet_piece(path, &schema, &roles, layout, &batch, 0)
 }
 
-/// Opens a Parquet state file's reader (record batches of `batch_rows`
-/// rows where given) after checking its columns' roles and types.
+/// Opens a Parquet state file's reader after checking its columns' roles
+/// and types.
 fn open_parquet(
     path: &Path,
     file: File,
     layout: &NumericLayout,
-    batch_rows: Option<usize>,
 ) -> Result<(SchemaRef, Vec<Role>, ParquetRecordBatchReader), IoError> {
     let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(parquet_error(path))?;
     let (schema, roles) = checked_columns(path, builder.schema(), layout)?;
-    let builder = match batch_rows {
-        Some(rows) => builder.with_batch_size(rows.max(1)),
-        None => builder,
-    };
     let reader = builder.build().map_err(parquet_error(path))?;
     Ok((schema, roles, reader))
 }
