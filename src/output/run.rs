@@ -9,8 +9,8 @@ use arrow::datatypes::{DataType, Field, Schema, SchemaRef};
 use arrow::record_batch::RecordBatch;
 
 use super::tables::{
-    column_with_validity, nullable_column, per_leg, robot_provenance, status_column, validity,
-    OutputError,
+    column_with_validity, joint_positions, nullable, nullable_column, per_leg, robot_provenance,
+    status_column, validity, OutputError,
 };
 use crate::envelope::{most_loaded, CaseEnvelope};
 use crate::exec::{load_motion, ChunkResult};
@@ -50,8 +50,7 @@ pub(super) fn effort_unit(robot: &Robot, unit: fn(Actuator) -> &'static str) -> 
 }
 
 fn floats(values: impl Iterator<Item = Real>) -> ArrayRef {
-    let v: Vec<Real> = values.collect();
-    nullable_column(&v)
+    nullable(values.collect())
 }
 
 fn finite_or_nan(x: Real) -> Real {
@@ -141,9 +140,7 @@ pub fn samples_batch(
     let status: Vec<Status> = rows.map(|r| result.status[r.2]);
     let mut columns: Vec<ArrayRef> = Vec::with_capacity(schema.fields().len());
     columns.push(Arc::new(UInt32Array::from(rows.map(|r| cases[r.1].1))));
-    let t = rows.map(|r| result.time[r.0]);
-    let valid = validity(n, |r| !t[r].is_nan());
-    columns.push(column_with_validity(t, valid));
+    columns.push(nullable(rows.map(|r| result.time[r.0])));
     for j in 0..18 {
         let values = rows.map(|r| match cases[r.1].2 {
             Some(motion) if j >= 6 => motion[j - 6],
@@ -153,9 +150,10 @@ pub fn samples_batch(
     }
     let actuators = workload.robot.legs.len();
     for i in 0..actuators {
-        let q = rows.map(|r| result.demand[r.2][i].q);
-        let valid = validity(n, |r| status[r].has_joint_positions() && q[r].is_finite());
-        columns.push(column_with_validity(q, valid));
+        columns.push(joint_positions(
+            rows.map(|r| result.demand[r.2][i].q),
+            &status,
+        ));
     }
     let ok_only = |value: Vec<Real>| {
         let valid = validity(n, |r| status[r] == Status::Ok && !value[r].is_nan());
@@ -322,7 +320,7 @@ impl WorkspaceColumns {
                     which.push(None);
                 }
             }
-            columns.push(nullable_column(&peak));
+            columns.push(nullable(peak));
             columns.push(Arc::new(UInt8Array::from(which)));
             columns.push(Arc::new(StringArray::from(status)));
         }

@@ -58,10 +58,13 @@ pub(super) fn column_with_validity(
 
 /// A float column where NaN means "not computed" and becomes null.
 pub fn nullable_column(values: &[Real]) -> ArrayRef {
-    column_with_validity(
-        values.to_vec(),
-        validity(values.len(), |r| !values[r].is_nan()),
-    )
+    nullable(values.to_vec())
+}
+
+/// [`nullable_column`] of values already in a vector of their own.
+pub(super) fn nullable(values: Vec<Real>) -> ArrayRef {
+    let valid = validity(values.len(), |r| !values[r].is_nan());
+    column_with_validity(values, valid)
 }
 
 /// The validity of the columns whose values exist only where the status
@@ -84,11 +87,16 @@ fn ok_only_column(values: &[Real], status: &[Status], ok: &Option<NullBuffer>) -
 /// The `q_i` column: null where the status has no joint positions
 /// ([`Status::has_joint_positions`]) or the value is not finite.
 pub fn joint_position_column(values: &[Real], status: &[Status]) -> ArrayRef {
-    let values = &values[..values.len().min(status.len())];
+    joint_positions(values[..values.len().min(status.len())].to_vec(), status)
+}
+
+/// [`joint_position_column`] of values already in a vector of their own,
+/// no longer than `status`.
+pub(super) fn joint_positions(values: Vec<Real>, status: &[Status]) -> ArrayRef {
     let valid = validity(values.len(), |r| {
         status[r].has_joint_positions() && values[r].is_finite()
     });
-    column_with_validity(values.to_vec(), valid)
+    column_with_validity(values, valid)
 }
 
 /// The status column.
