@@ -249,7 +249,7 @@ mod tests {
         names
     }
 
-    fn part_writer(dir: &Path, schema: SchemaRef, part_rows: usize) -> PartWriter {
+    fn part_writer(dir: &Path, schema: SchemaRef, part_rows: usize) -> Result<PartWriter, IoError> {
         PartWriter::create(
             dir,
             schema,
@@ -257,7 +257,6 @@ mod tests {
             &TableOptions::default(),
             part_rows,
         )
-        .unwrap()
     }
 
     fn x_column(dir: &Path) -> Vec<f64> {
@@ -270,7 +269,7 @@ mod tests {
         let scratch = tempfile::tempdir().unwrap();
         let out = scratch.path().join("table");
         let schema = schema();
-        let mut writer = part_writer(&out, schema.clone(), 4);
+        let mut writer = part_writer(&out, schema.clone(), 4).unwrap();
         // Batches that straddle the parts' boundaries.
         for (from, rows) in [(0, 3), (3, 6), (9, 1)] {
             writer.write(&batch(&schema, from, rows)).unwrap();
@@ -298,7 +297,7 @@ mod tests {
         let out = scratch.path().join("table");
         std::fs::create_dir(&out).unwrap();
         std::fs::write(out.join("part-000007.parquet"), b"old").unwrap();
-        let writer = part_writer(&out, schema(), 4);
+        let writer = part_writer(&out, schema(), 4).unwrap();
         writer.finish().unwrap();
         assert_eq!(names(&out), ["part-000000.parquet"]);
         assert!(x_column(&out).is_empty());
@@ -310,22 +309,14 @@ mod tests {
         let scratch = tempfile::tempdir().unwrap();
         let out = scratch.path().join("table");
         let schema = schema();
-        let mut writer = part_writer(&out, schema.clone(), 2);
+        let mut writer = part_writer(&out, schema.clone(), 2).unwrap();
         writer.write(&batch(&schema, 0, 5)).unwrap();
         drop(writer);
         assert!(names(scratch.path()).is_empty());
 
         let file = scratch.path().join("file");
         std::fs::write(&file, b"keep").unwrap();
-        let err = PartWriter::create(
-            &file,
-            schema,
-            &Provenance::new(),
-            &TableOptions::default(),
-            2,
-        )
-        .unwrap_err()
-        .to_string();
+        let err = part_writer(&file, schema, 2).unwrap_err().to_string();
         assert!(err.contains("file") && err.contains("folder"), "{err}");
         assert_eq!(std::fs::read(&file).unwrap(), b"keep");
     }
