@@ -557,19 +557,18 @@ fn envelopes_lanes<L: Lanes>(
     block: usize,
     out: &mut Vec<CaseEnvelope>,
 ) {
-    let offsets = L::from_fn(|k| k as Real);
+    let mut envelope = LaneEnvelope::<L>::new();
     let mut block_start = 0;
     while block_start < n {
         let end = (block_start + block).min(n);
-        let mut envelope = LaneEnvelope::<L>::new();
         let mut start = block_start;
         while start < end {
             let len = (end - start).min(L::WIDTH);
             let r = ups_inverse::<L, false>(m, &load_lanes(states, start, len));
-            envelope.add(&r, &m.order, L::splat(start as Real) + offsets, len);
+            envelope.add(&r, &m.order, start, len);
             start += len;
         }
-        out.push(envelope.finish(|row| place(states, time, row)));
+        out.push(envelope.finish(&m.order, |row| place(states, time, row)));
         block_start = end;
     }
 }

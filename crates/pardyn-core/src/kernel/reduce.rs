@@ -95,19 +95,13 @@ struct LaneActuator<L> {
     sum_sq: Real,
 }
 
-/// One block's envelope being reduced from lane groups.
-pub struct LaneEnvelope<L> {
-    actuators: [LaneActuator<L>; LEGS],
-    counts: [u64; 7],
-}
-
-impl<L: Lanes> LaneEnvelope<L> {
+impl<L: Lanes> LaneActuator<L> {
     /// No sample yet.
     #[inline(always)]
-    pub fn new() -> Self {
+    fn new() -> Self {
         let inf = L::splat(Real::INFINITY);
         let neg = L::splat(Real::NEG_INFINITY);
-        let a = LaneActuator {
+        Self {
             min_tau: inf,
             min_at: inf,
             max_tau: neg,
@@ -119,112 +113,215 @@ impl<L: Lanes> LaneEnvelope<L> {
             q_min: inf,
             q_max: neg,
             sum_sq: 0.0,
-        };
+        }
+    }
+}
+
+/// Lane groups held before they are reduced: reducing them as they come
+/// kept an actuator's ten running vectors in memory, loaded and stored
+/// again for every lane group (the kernel leaves no register free), and
+/// the stores were the reduction's cost; reduced an actuator at a time
+/// from this buffer (in the first level cache), they stay in registers.
+const HELD: usize = 16;
+
+/// The lane groups of a block not yet reduced, in the kernel's row
+/// order; `tau` is zero in the lanes not ok.
+struct Held<L: Lanes> {
+    q: [[L; HELD]; LEGS],
+    qd: [[L; HELD]; LEGS],
+    tau: [[L; HELD]; LEGS],
+    ok: [L::Mask; HELD],
+    /// Groups held.
+    len: usize,
+    /// The row of the first held group's first lane (the groups follow
+    /// one another, `L::WIDTH` rows apart).
+    row: usize,
+    /// Whether every lane of every held group is ok.
+    all_ok: bool,
+}
+
+/// One block's envelope being reduced from lane groups (reused from
+/// block to block: [`LaneEnvelope::finish`] starts the next).
+pub struct LaneEnvelope<L: Lanes> {
+    actuators: [LaneActuator<L>; LEGS],
+    counts: [u64; 7],
+    held: Held<L>,
+}
+
+impl<L: Lanes> LaneEnvelope<L> {
+    /// No sample yet.
+    #[inline(always)]
+    pub fn new() -> Self {
+        let zero = L::splat(0.0);
         Self {
-            actuators: [a; LEGS],
+            actuators: [LaneActuator::new(); LEGS],
             counts: [0; 7],
+            held: Held {
+                q: [[zero; HELD]; LEGS],
+                qd: [[zero; HELD]; LEGS],
+                tau: [[zero; HELD]; LEGS],
+                ok: [zero.lt(zero); HELD],
+                len: 0,
+                row: 0,
+                all_ok: true,
+            },
         }
     }
 
-    /// Adds lanes `0..len` of `r`, the samples at rows `row` (one per
-    /// lane), legs in `order` (see `KernelModel::order`).
+    /// Adds lanes `0..len` of `r`, the samples at rows `row..row + len`,
+    /// legs in `order` (see `KernelModel::order`); a block's groups come
+    /// one after the other, all but its last of `L::WIDTH` lanes.
     #[inline(always)]
-    pub fn add(&mut self, r: &LaneResults<L>, order: &[usize; LEGS], row: L, len: usize) {
+    pub fn add(&mut self, r: &LaneResults<L>, order: &[usize; LEGS], row: usize, len: usize) {
         let status = LaneStatus::new(r);
         if len == L::WIDTH && status.all_ok(len) {
             self.counts[Status::Ok as usize] += L::WIDTH as u64;
-            self.add_lanes::<true>(r, order, row, row.lt(row), (1 << L::WIDTH) - 1);
-            return;
-        }
-        let mut ok_bits = 0u32;
-        for k in 0..len {
-            let (s, _) = status.status(k);
-            self.counts[s as usize] += 1;
-            if s == Status::Ok {
-                ok_bits |= 1 << k;
+            let all = L::splat(0.0).le(L::splat(0.0));
+            self.hold(r, row, all, None);
+        } else {
+            let mut ok_bits = 0u32;
+            for k in 0..len {
+                let (s, _) = status.status(k);
+                self.counts[s as usize] += 1;
+                if s == Status::Ok {
+                    ok_bits |= 1 << k;
+                }
             }
+            // Held even without an ok lane: the held groups' rows follow
+            // one another.
+            let ok = L::splat(0.0).lt(L::from_fn(|k| ((ok_bits >> k) & 1) as Real));
+            self.hold(r, row, ok, Some(ok));
         }
-        if ok_bits != 0 {
-            let ok = L::from_fn(|k| if ok_bits & (1 << k) != 0 { 1.0 } else { 0.0 });
-            self.add_lanes::<false>(r, order, row, L::splat(0.0).lt(ok), ok_bits);
+        if self.held.len == HELD {
+            self.reduce_held(order);
         }
     }
 
-    /// The statistics of the lanes in `ok` (every lane if `ALL`; `ok_bits`
-    /// the same lanes as bits).
+    /// Holds `r`'s lanes, `ok` those ok (`zero_fail` too where some are
+    /// not: their efforts are held as zeros).
     #[inline(always)]
-    fn add_lanes<const ALL: bool>(
-        &mut self,
-        r: &LaneResults<L>,
-        order: &[usize; LEGS],
-        row: L,
-        ok: L::Mask,
-        ok_bits: u32,
-    ) {
-        // (No closure: it would not be inlined into the entry point.)
-        macro_rules! only_ok {
-            ($m:expr) => {
-                if ALL {
-                    $m
-                } else {
-                    L::and(ok, $m)
-                }
+    fn hold(&mut self, r: &LaneResults<L>, row: usize, ok: L::Mask, zero_fail: Option<L::Mask>) {
+        let h = &mut self.held;
+        if h.len == 0 {
+            h.row = row;
+        }
+        let g = h.len;
+        for j in 0..LEGS {
+            h.q[j][g] = r.q[j];
+            h.qd[j][g] = r.qd[j];
+            h.tau[j][g] = match zero_fail {
+                None => r.tau[j],
+                Some(ok) => L::select(ok, r.tau[j], L::splat(0.0)),
             };
         }
-        // A value where the lane is ok, `fill` elsewhere.
-        macro_rules! ok_or {
-            ($x:expr, $fill:expr) => {
-                if ALL {
-                    $x
-                } else {
-                    L::select(ok, $x, L::splat($fill))
-                }
-            };
+        h.ok[g] = ok;
+        h.all_ok &= zero_fail.is_none();
+        h.len += 1;
+    }
+
+    /// Reduces the held groups into the running statistics.
+    #[inline(always)]
+    fn reduce_held(&mut self, order: &[usize; LEGS]) {
+        if self.held.len == 0 {
+            return;
         }
+        if self.held.all_ok {
+            self.reduce::<true>(order);
+        } else {
+            self.reduce::<false>(order);
+        }
+        self.held.len = 0;
+        self.held.all_ok = true;
+    }
+
+    /// The statistics of the held groups' ok lanes (every lane if `ALL`),
+    /// an actuator at a time.
+    #[inline(always)]
+    fn reduce<const ALL: bool>(&mut self, order: &[usize; LEGS]) {
+        let h = &self.held;
+        let n = h.len;
+        let first_row = L::splat(h.row as Real) + L::from_fn(|k| k as Real);
+        let step = L::splat(L::WIDTH as Real);
+        let (neg, inf) = (Real::NEG_INFINITY, Real::INFINITY);
         for (j, &i) in order.iter().enumerate() {
-            let a = &mut self.actuators[i];
-            let tau = r.tau[j];
-            let peak = tau.abs();
-            let lower = only_ok!(tau.lt(a.min_tau));
-            let higher = only_ok!(tau.gt(a.max_tau));
-            let peaked = only_ok!(peak.gt(a.peak));
-            // An extreme and its place change rarely once a block is under
-            // way: only then are they selected and stored. (Stored on every
-            // batch, `store(select(m, x, load))` became a masked store,
-            // `vmaskmovpd`, which AMD cores run slowly and cannot forward
-            // to the next batch's loads: a third of the reduction's time.)
-            if L::bits(L::or(L::or(lower, higher), peaked)) != 0 {
+            let mut a = self.actuators[i];
+            let mut row = first_row;
+            for g in 0..n {
+                let ok = h.ok[g];
+                // (Macros, not closures: those would not be inlined into
+                // the entry point with its instruction set.)
+                macro_rules! only_ok {
+                    ($m:expr) => {
+                        if ALL {
+                            $m
+                        } else {
+                            L::and(ok, $m)
+                        }
+                    };
+                }
+                // A value where the lane is ok, `fill` elsewhere.
+                macro_rules! ok_or {
+                    ($x:expr, $fill:expr) => {
+                        if ALL {
+                            $x
+                        } else {
+                            L::select(ok, $x, L::splat($fill))
+                        }
+                    };
+                }
+                let tau = h.tau[j][g];
+                let peak = tau.abs();
+                let lower = only_ok!(tau.lt(a.min_tau));
+                let higher = only_ok!(tau.gt(a.max_tau));
+                let peaked = only_ok!(peak.gt(a.peak));
                 a.min_tau = L::select(lower, tau, a.min_tau);
                 a.min_at = L::select(lower, row, a.min_at);
                 a.max_tau = L::select(higher, tau, a.max_tau);
                 a.max_at = L::select(higher, row, a.max_at);
                 a.peak = L::select(peaked, peak, a.peak);
                 a.peak_at = L::select(peaked, row, a.peak_at);
+                // Extremes without a place: `larger` and `smaller` (one
+                // `vmaxpd` or `vminpd`, the same rule as the strict
+                // comparison), the lanes not ok made never larger (smaller)
+                // first.
+                let qd = h.qd[j][g].abs();
+                let q = h.q[j][g];
+                a.peak_qd = a.peak_qd.larger(ok_or!(qd, neg));
+                a.power = a.power.larger(ok_or!(peak * qd, neg));
+                a.q_max = a.q_max.larger(ok_or!(q, neg));
+                a.q_min = a.q_min.smaller(ok_or!(q, inf));
+                row = row + step;
             }
-            // Extremes without a place: `larger` and `smaller` (one `vmaxpd`
-            // or `vminpd`, the same rule as the strict comparison), the
-            // lanes not ok made never larger (smaller) first.
-            let (neg, inf) = (Real::NEG_INFINITY, Real::INFINITY);
-            let qd = r.qd[j].abs();
-            let power = peak * qd;
-            let q = r.q[j];
-            a.peak_qd = a.peak_qd.larger(ok_or!(qd, neg));
-            a.power = a.power.larger(ok_or!(power, neg));
-            a.q_max = a.q_max.larger(ok_or!(q, neg));
-            a.q_min = a.q_min.smaller(ok_or!(q, inf));
-            let mut squares = [0.0; 8];
-            (peak * peak).store(&mut squares);
-            for (k, s) in squares.iter().enumerate().take(L::WIDTH) {
-                if ALL || ok_bits & (1 << k) != 0 {
-                    a.sum_sq += s;
+            self.actuators[i] = a;
+        }
+        // The sums of squares in sample order, the six actuators' chains
+        // side by side. A lane not ok adds its held zero, which leaves a
+        // sum (never -0.0) as it was; `tau * tau` is `|tau| * |tau|` bit
+        // for bit.
+        let mut sums: [Real; LEGS] = std::array::from_fn(|j| self.actuators[order[j]].sum_sq);
+        for g in 0..n {
+            let squares: [[Real; 8]; LEGS] =
+                std::array::from_fn(|j| lanes(h.tau[j][g] * h.tau[j][g]));
+            for k in 0..L::WIDTH {
+                for (sum, sq) in sums.iter_mut().zip(&squares) {
+                    *sum += sq[k];
                 }
             }
         }
+        for (j, &i) in order.iter().enumerate() {
+            self.actuators[i].sum_sq = sums[j];
+        }
     }
 
-    /// The block's envelope; `place(row)` is where sample `row` is.
+    /// The block's envelope; `place(row)` is where sample `row` is. Starts
+    /// the next block.
     #[inline(always)]
-    pub fn finish(&self, place: impl Fn(usize) -> Place) -> CaseEnvelope {
+    pub fn finish(
+        &mut self,
+        order: &[usize; LEGS],
+        place: impl Fn(usize) -> Place,
+    ) -> CaseEnvelope {
+        self.reduce_held(order);
         let mut e = CaseEnvelope {
             counts: self.counts,
             ..CaseEnvelope::default()
@@ -254,6 +351,8 @@ impl<L: Lanes> LaneEnvelope<L> {
                 q_max: fold(&q_max[..w], greater),
             };
         }
+        self.actuators = [LaneActuator::new(); LEGS];
+        self.counts = [0; 7];
         e
     }
 }
