@@ -125,6 +125,15 @@ fn chunks(len: usize, chunk: usize) -> impl IndexedParallelIterator<Item = std::
 #[derive(Clone, Debug, Default)]
 pub struct BatchScratch {
     columns: [Vec<Real>; 18],
+    /// Bit k: column k holds, in its first `filled_rows[k]` rows, the
+    /// value of bits `filled_value[k]` that `fill_column` put there and
+    /// nothing wrote over since. A sweep's twist and acceleration columns
+    /// hold one value a load, and a chunk of one load then need not write
+    /// them again (twelve columns a chunk, a tenth of the samples' input,
+    /// written and read back for nothing).
+    filled: u32,
+    filled_value: [u64; 18],
+    filled_rows: [usize; 18],
     /// The results of the last [`BatchScratch::run`].
     pub out: KernelOutput,
 }
@@ -135,12 +144,17 @@ impl BatchScratch {
         for column in &mut self.columns {
             column.resize(n, 0.0);
         }
+        // Rows cut off and grown again are zeros.
+        for rows in &mut self.filled_rows {
+            *rows = (*rows).min(n);
+        }
     }
 
     /// Sets columns `columns` (of the 18 state columns) of the first
     /// `states.len()` rows from `states`, column by column.
     pub fn set_columns(&mut self, states: &[[Real; 18]], columns: std::ops::Range<usize>) {
         for k in columns {
+            self.filled &= !(1 << k);
             for (slot, x) in self.columns[k].iter_mut().zip(states) {
                 *slot = x[k];
             }
@@ -154,18 +168,29 @@ impl BatchScratch {
 
     /// Sets state column `k` of every row to `value`.
     pub fn fill_column(&mut self, k: usize, value: Real) {
+        let len = self.columns[k].len();
+        let bits = value.to_bits();
+        if self.filled & (1 << k) != 0 && self.filled_value[k] == bits && self.filled_rows[k] >= len
+        {
+            return;
+        }
         self.columns[k].fill(value);
+        self.filled |= 1 << k;
+        self.filled_value[k] = bits;
+        self.filled_rows[k] = len;
     }
 
     /// Puts the grid poses `start..start + n` of `sweep` (the first six
     /// state columns) in rows `0..n`.
     pub fn set_poses(&mut self, sweep: &crate::workload::WorkspaceSweep, start: u64, n: usize) {
+        self.filled &= !0b11_1111;
         let [x, y, z, roll, pitch, yaw, ..] = &mut self.columns;
         sweep.fill_poses(start, n, [x, y, z, roll, pitch, yaw]);
     }
 
     /// Puts `state` at `row`.
     pub fn set(&mut self, row: usize, state: &State) {
+        self.filled = 0;
         for (column, x) in self.columns.iter_mut().zip(state.to_array()) {
             column[row] = x;
         }
@@ -322,4 +347,36 @@ pub fn direct_columns(
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A column filled again with the value it holds is whole, however the
+    /// rows were cut and grown, or written over, in between.
+    #[test]
+    fn a_filled_column_is_whole_after_resizes_and_writes() {
+        let mut batch = BatchScratch::default();
+        let whole =
+            |batch: &BatchScratch, k: usize, x: Real| batch.columns()[k].iter().all(|v| *v == x);
+        batch.resize(8);
+        batch.fill_column(7, 2.5);
+        batch.resize(3);
+        batch.resize(8);
+        batch.fill_column(7, 2.5);
+        assert!(whole(&batch, 7, 2.5), "{:?}", batch.columns()[7]);
+        batch.set(4, &State::from_array(&[0.0; 18]));
+        batch.fill_column(7, 2.5);
+        assert!(whole(&batch, 7, 2.5), "{:?}", batch.columns()[7]);
+        batch.set_columns(&[[1.0; 18]; 8], 6..18);
+        batch.fill_column(7, 2.5);
+        assert!(whole(&batch, 7, 2.5), "{:?}", batch.columns()[7]);
+        batch.fill_column(7, -0.0);
+        assert!(batch.columns()[7]
+            .iter()
+            .all(|v| v.to_bits() == (-0.0f64).to_bits()));
+        batch.fill_column(7, 0.0);
+        assert!(batch.columns()[7].iter().all(|v| v.to_bits() == 0));
+    }
 }
