@@ -176,8 +176,7 @@ impl<L: Lanes> LaneEnvelope<L> {
         let status = LaneStatus::new(r);
         if len == L::WIDTH && status.all_ok(len) {
             self.counts[Status::Ok as usize] += L::WIDTH as u64;
-            let all = L::splat(0.0).le(L::splat(0.0));
-            self.hold(r, row, all, None);
+            self.hold(r, row, None);
         } else {
             let mut ok_bits = 0u32;
             for k in 0..len {
@@ -190,17 +189,17 @@ impl<L: Lanes> LaneEnvelope<L> {
             // Held even without an ok lane: the held groups' rows follow
             // one another.
             let ok = L::splat(0.0).lt(L::from_fn(|k| ((ok_bits >> k) & 1) as Real));
-            self.hold(r, row, ok, Some(ok));
+            self.hold(r, row, Some(ok));
         }
         if self.held.len == HELD {
             self.reduce_held(order);
         }
     }
 
-    /// Holds `r`'s lanes, `ok` those ok (`zero_fail` too where some are
-    /// not: their efforts are held as zeros).
+    /// Holds `r`'s lanes, `ok` those ok (`None`: every lane), the efforts
+    /// of the others as zeros.
     #[inline(always)]
-    fn hold(&mut self, r: &LaneResults<L>, row: usize, ok: L::Mask, zero_fail: Option<L::Mask>) {
+    fn hold(&mut self, r: &LaneResults<L>, row: usize, ok: Option<L::Mask>) {
         let h = &mut self.held;
         if h.len == 0 {
             h.row = row;
@@ -209,13 +208,14 @@ impl<L: Lanes> LaneEnvelope<L> {
         for j in 0..LEGS {
             h.q[j][g] = r.q[j];
             h.qd[j][g] = r.qd[j];
-            h.tau[j][g] = match zero_fail {
+            h.tau[j][g] = match ok {
                 None => r.tau[j],
                 Some(ok) => L::select(ok, r.tau[j], L::splat(0.0)),
             };
         }
-        h.ok[g] = ok;
-        h.all_ok &= zero_fail.is_none();
+        let zero = L::splat(0.0);
+        h.ok[g] = ok.unwrap_or(zero.le(zero));
+        h.all_ok &= ok.is_none();
         h.len += 1;
     }
 
