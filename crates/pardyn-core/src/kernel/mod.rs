@@ -315,8 +315,9 @@ impl KernelModel {
     /// each block, bit for bit what [`CaseEnvelope::add`] gives on its
     /// samples one after the other, with the statuses, `q`, `qd` and `tau`
     /// of [`KernelModel::inverse_with`] (either [`Condition`]), a sample's
-    /// place its pose and its time in `time` (NaN without); but without
-    /// storing any sample's results. For runs that keep only envelopes.
+    /// place its pose and its time in `time` (NaN without); but with no
+    /// output columns (a few lane groups' results are held until they are
+    /// reduced). For runs that keep only envelopes.
     pub fn inverse_envelopes(
         &self,
         isa: Isa,

@@ -1,5 +1,6 @@
-//! Envelopes taken from the kernel's lanes as they come out of it, for
-//! runs that need no per-sample records: no result is stored per sample.
+//! Envelopes taken from the kernel's lanes, for runs that need no
+//! per-sample records: a lane group's results are held (sixteen groups at
+//! most, see [`HELD`]) only until they are reduced.
 //!
 //! The result of a block is, bit for bit, what [`CaseEnvelope::add`] gives
 //! on the block's samples one after the other. Each lane keeps the running
@@ -205,15 +206,15 @@ impl<L: Lanes> LaneEnvelope<L> {
             h.row = row;
         }
         let g = h.len;
+        let zero = L::splat(0.0);
         for j in 0..LEGS {
             h.q[j][g] = r.q[j];
             h.qd[j][g] = r.qd[j];
             h.tau[j][g] = match ok {
                 None => r.tau[j],
-                Some(ok) => L::select(ok, r.tau[j], L::splat(0.0)),
+                Some(ok) => L::select(ok, r.tau[j], zero),
             };
         }
-        let zero = L::splat(0.0);
         h.ok[g] = ok.unwrap_or(zero.le(zero));
         h.all_ok &= ok.is_none();
         h.len += 1;
